@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.20)
+project(eshelby VERSION 0.1.0 LANGUAGES C)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(OpenMP REQUIRED COMPONENTS C)
+
+option(ESHELBY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(ESHELBY_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
+
+# Release: -O3, never -ffast-math. Floating-point contraction is off so that
+# a*b+c is rounded twice on every machine: the same bits with or without FMA.
+set(CMAKE_C_FLAGS_RELEASE "-O3")
+add_compile_options(-Wall -Wextra -Wshadow -Wpointer-arith -Wstrict-prototypes -ffp-contract=off)
+if(ESHELBY_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(ESHELBY_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+execute_process(COMMAND git describe --always --dirty --tags
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ESHELBY_GIT
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ESHELBY_GIT)
+  set(ESHELBY_GIT "unknown")
+endif()
+
+add_library(eshelby_core STATIC
+  src/cells.c
+  src/diag.c
+  src/forces.c
+  src/grains.c
+  src/neigh.c
+  src/packing.c
+  src/params.c
+  src/sim.c
+  src/timestep.c
+  src/util.c
+)
+target_include_directories(eshelby_core PUBLIC src)
+target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C m)
+target_compile_definitions(eshelby_core PUBLIC
+  ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}")
+
+add_executable(eshelby src/main.c src/bench.c)
+target_link_libraries(eshelby PRIVATE eshelby_core)
+
+enable_testing()
+add_subdirectory(tests)

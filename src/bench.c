@@ -1,0 +1,128 @@
+/* bench.c: builds a dense frictional packing and times the step loop alone.
+ * Prints one JSON line on stdout; progress goes to stderr. */
+#include "bench.h"
+
+#include <errno.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "diag.h"
+#include "packing.h"
+#include "timestep.h"
+#include "util.h"
+
+static void usage(FILE *f)
+{
+    fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--no-reorder]\n"
+          "  --n N        grains (default 65536, range [64, 67108864])\n"
+          "  --steps S    timed steps (default 2000)\n"
+          "  --relax R    damped frictionless steps under p0 before timing (default 9000)\n"
+          "  --seed K     seed of radii and positions (default 1)\n"
+          "  --mu MU      friction coefficient while timed (default 0.6)\n"
+          "  --no-reorder keep the initial storage order (no Morton reordering)\n"
+          "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
+          f);
+}
+
+/* Parses a whole number in [lo, hi] or exits with status 2. */
+static long parse_long(const char *opt, const char *v, long lo, long hi)
+{
+    char *end;
+    errno = 0;
+    long x = v ? strtol(v, &end, 10) : 0;
+    if (!v || errno || *end || end == v || x < lo || x > hi) {
+        fprintf(stderr, "eshelby bench: %s needs a whole number in [%ld, %ld], got '%s'\n", opt, lo,
+                hi, v ? v : "");
+        exit(2);
+    }
+    return x;
+}
+
+static double parse_double(const char *opt, const char *v, double lo, double hi)
+{
+    char *end;
+    errno = 0;
+    double x = v ? strtod(v, &end) : 0.0;
+    if (!v || errno || *end || end == v || !(x >= lo && x <= hi)) {
+        fprintf(stderr, "eshelby bench: %s needs a number in [%g, %g], got '%s'\n", opt, lo, hi,
+                v ? v : "");
+        exit(2);
+    }
+    return x;
+}
+
+int bench_main(int argc, char **argv)
+{
+    params p = params_default();
+    long steps = 2000, relax = 9000;
+    double mu = 0.6;
+    for (int a = 1; a < argc; a++) {
+        const char *o = argv[a], *v = a + 1 < argc ? argv[a + 1] : NULL;
+        if (!strcmp(o, "--n")) {
+            p.n = (int)parse_long(o, v, 64, 1L << 26);
+            a++;
+        } else if (!strcmp(o, "--steps")) {
+            steps = parse_long(o, v, 1, 100000000L);
+            a++;
+        } else if (!strcmp(o, "--relax")) {
+            relax = parse_long(o, v, 0, 100000000L);
+            a++;
+        } else if (!strcmp(o, "--seed")) {
+            p.seed = (uint64_t)parse_long(o, v, 0, 0x7fffffffffffffffL);
+            a++;
+        } else if (!strcmp(o, "--mu")) {
+            mu = parse_double(o, v, 0.0, 100.0);
+            a++;
+        } else if (!strcmp(o, "--no-reorder")) {
+            p.reorder = 0;
+        } else if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+            usage(stdout);
+            return 0;
+        } else {
+            fprintf(stderr, "eshelby bench: unknown option '%s'\n", o);
+            usage(stderr);
+            return 2;
+        }
+    }
+    p.mu = mu;
+    p.top_mode = WALL_VELOCITY;
+    p.top_speed = 0.0;
+
+    double t0 = util_now();
+    sim s;
+    sim_init(&s, &p);
+    char msg[256];
+    if (sim_derive(&s, msg, sizeof msg) != 0) {
+        fprintf(stderr, "eshelby bench: %s\n", msg);
+        return 2;
+    }
+    fprintf(stderr, "bench: %d grains, preparing (%ld relaxation steps)...\n", p.n, relax + 1000);
+    packing_make(&s, relax);
+    /* Biaxial loading while timed: top wall down at 2e-5 H0 / T0. */
+    s.p.top_speed = 2e-5 * sim_height(&s);
+    s.walls[WALL_TOP].vel = -s.p.top_speed;
+    double t_setup = util_now() - t0;
+    long rebuilds0 = s.nl.rebuilds;
+
+    fprintf(stderr, "bench: set-up %.1f s; timing %ld steps...\n", t_setup, steps);
+    double t1 = util_now();
+    timestep_run(&s, steps);
+    double secs = util_now() - t1;
+
+    diag d = diag_measure(&s);
+    printf("{\"n\": %d, \"steps\": %ld, \"threads\": %d, \"seconds\": %.6f, "
+           "\"particle_steps_per_s\": %.6e, \"ns_per_particle_step\": %.4f, "
+           "\"neighbors_per_particle\": %.4f, \"contacts_per_particle\": %.4f, "
+           "\"sliding_fraction\": %.4f, \"rebuilds\": %ld, \"setup_seconds\": %.3f, "
+           "\"packing_fraction\": %.5f, \"sigma_xx\": %.5f, \"sigma_yy\": %.5f, "
+           "\"dt\": %.6e, \"mu\": %g, \"reorder\": %d}\n",
+           p.n, steps, omp_get_max_threads(), secs, (double)p.n * steps / secs,
+           1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
+           d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
+           diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
+           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, mu, p.reorder);
+    sim_destroy(&s);
+    return 0;
+}

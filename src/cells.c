@@ -1,0 +1,102 @@
+#include "cells.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "util.h"
+
+void cells_init(cells *c) { memset(c, 0, sizeof *c); }
+
+void cells_destroy(cells *c)
+{
+    util_free(c->start);
+    util_free(c->order);
+    util_free(c->key);
+    memset(c, 0, sizeof *c);
+}
+
+/* Sorts a short run of ints ascending (cells hold a handful of grains). */
+static void sort_small(int *a, int len)
+{
+    for (int i = 1; i < len; i++) {
+        int v = a[i], k = i - 1;
+        while (k >= 0 && a[k] > v) {
+            a[k + 1] = a[k];
+            k--;
+        }
+        a[k + 1] = v;
+    }
+}
+
+void cells_build(cells *c, const grains *g, double h_min)
+{
+    int n = g->n;
+    double xlo = INFINITY, ylo = INFINITY, xhi = -INFINITY, yhi = -INFINITY;
+#pragma omp parallel for schedule(static) reduction(min : xlo, ylo) reduction(max : xhi, yhi)
+    for (int i = 0; i < n; i++) {
+        xlo = fmin(xlo, g->x[i]);
+        xhi = fmax(xhi, g->x[i]);
+        ylo = fmin(ylo, g->y[i]);
+        yhi = fmax(yhi, g->y[i]);
+    }
+    if (!isfinite(xlo + xhi + ylo + yhi))
+        util_die("grain positions are not finite: the simulation has blown up");
+
+    c->h = h_min;
+    c->xlo = xlo;
+    c->ylo = ylo;
+    double nxd = floor((xhi - xlo) / h_min) + 1.0, nyd = floor((yhi - ylo) / h_min) + 1.0;
+    if (nxd > 65535.0 || nyd > 65535.0)
+        util_die("cell grid of %.0f x %.0f cells is too large: grains are spread over "
+                 "[%g, %g] x [%g, %g]", nxd, nyd, xlo, xhi, ylo, yhi);
+    c->nx = (int)nxd;
+    c->ny = (int)nyd;
+    int side = 1;
+    while (side < c->nx || side < c->ny)
+        side *= 2;
+    c->nkey = side * side;
+
+    if (c->cap_key < c->nkey + 1) {
+        util_free(c->start);
+        c->start = util_alloc((size_t)c->nkey + 1, sizeof(int));
+        c->cap_key = c->nkey + 1;
+    }
+    if (c->cap_n < n) {
+        util_free(c->order);
+        util_free(c->key);
+        c->order = util_alloc((size_t)n, sizeof(int));
+        c->key = util_alloc((size_t)n, sizeof(int));
+        c->cap_n = n;
+    }
+    int *start = c->start, *key = c->key, *order = c->order;
+    memset(start, 0, ((size_t)c->nkey + 1) * sizeof(int));
+
+    /* Count grains per cell (integer atomics: exact, order-free). */
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; i++) {
+        int cx, cy;
+        cells_locate(c, g->x[i], g->y[i], &cx, &cy);
+        int k = (int)cells_morton((uint32_t)cx, (uint32_t)cy);
+        key[i] = k;
+#pragma omp atomic update
+        start[k + 1]++;
+    }
+    for (int k = 0; k < c->nkey; k++)
+        start[k + 1] += start[k];
+
+    /* Scatter with atomic cursors, then sort each cell by storage index so the
+     * result does not depend on which thread got there first. */
+    int *cursor = util_alloc((size_t)c->nkey, sizeof(int));
+    memcpy(cursor, start, (size_t)c->nkey * sizeof(int));
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; i++) {
+        int pos;
+#pragma omp atomic capture
+        pos = cursor[key[i]]++;
+        order[pos] = i;
+    }
+    util_free(cursor);
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < c->nkey; k++)
+        sort_small(order + start[k], start[k + 1] - start[k]);
+}

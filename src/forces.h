@@ -1,0 +1,22 @@
+/* forces.h: grain-grain contacts (SPEC 2), grain-wall contacts (SPEC 3),
+ * gravity and rolling resistance. */
+#ifndef ESH_FORCES_H
+#define ESH_FORCES_H
+
+#include "sim.h"
+
+/* Computes g.fx, g.fy, g.tq for every grain, updates every spring xi in the
+ * list, and sets each wall's force and contact count. Deterministic: the bits
+ * do not depend on thread count or storage order. */
+void forces_compute(sim *s);
+
+/* Naive serial reference: every pair of grains tested directly (O(N^2)), the
+ * contact law written in plain vector form. Reads springs from the list (it
+ * must be called before forces_compute advances them) and writes the forces,
+ * torques and wall forces it finds, plus the advanced spring of each list slot
+ * into xix/xiy (length nl.npairs). Returns the number of touching pairs missing
+ * from the list (0 when the list is complete). */
+int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *xix, double *xiy,
+                     double wall_force[4]);
+
+#endif

@@ -1,0 +1,90 @@
+#include "grains.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "params.h"
+#include "rng.h"
+#include "util.h"
+
+/* The per-grain double arrays, so that permute/copy/free cannot miss one. */
+#define GRAINS_DOUBLE_FIELDS(X) X(x) X(y) X(vx) X(vy) X(w) X(fx) X(fy) X(tq) X(r) X(im) X(ii) X(x0) X(y0)
+
+void grains_init(grains *g, int n)
+{
+    memset(g, 0, sizeof *g);
+    g->n = n;
+#define ALLOC(f) g->f = util_alloc((size_t)n, sizeof(double));
+    GRAINS_DOUBLE_FIELDS(ALLOC)
+#undef ALLOC
+    g->id = util_alloc((size_t)n, sizeof(int));
+    for (int i = 0; i < n; i++)
+        g->id[i] = i;
+}
+
+void grains_destroy(grains *g)
+{
+#define FREE(f) util_free(g->f);
+    GRAINS_DOUBLE_FIELDS(FREE)
+#undef FREE
+    util_free(g->id);
+    memset(g, 0, sizeof *g);
+}
+
+void grains_set_mass(grains *g)
+{
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < g->n; i++) {
+        double m = ESH_PI * g->r[i] * g->r[i];
+        g->im[i] = 1.0 / m;
+        g->ii[i] = 2.0 / (m * g->r[i] * g->r[i]);
+    }
+}
+
+void grains_make_radii(grains *g, uint64_t seed, double ratio)
+{
+    int n = g->n;
+    /* Unscaled radii in [1, ratio]; the area sum is taken in id order so the
+     * scale factor is the same for any thread count. */
+    double area = 0.0;
+    for (int i = 0; i < n; i++) {
+        g->id[i] = i;
+        g->r[i] = 1.0 + (ratio - 1.0) * rng_uniform(seed, RNG_RADIUS, (uint64_t)i);
+        area += ESH_PI * g->r[i] * g->r[i];
+    }
+    double s = 1.0 / sqrt(area);
+    for (int i = 0; i < n; i++)
+        g->r[i] *= s;
+    grains_set_mass(g);
+}
+
+void grains_permute(grains *g, const int *perm)
+{
+    int n = g->n;
+    double *tmp = util_alloc((size_t)n, sizeof(double));
+#define PERMUTE(f)                                                                                 \
+    {                                                                                              \
+        double *a = g->f;                                                                          \
+        _Pragma("omp parallel for schedule(static)") for (int k = 0; k < n; k++) tmp[k] = a[perm[k]]; \
+        g->f = tmp;                                                                                \
+        tmp = a;                                                                                   \
+    }
+    GRAINS_DOUBLE_FIELDS(PERMUTE)
+#undef PERMUTE
+    util_free(tmp);
+    int *itmp = util_alloc((size_t)n, sizeof(int));
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < n; k++)
+        itmp[k] = g->id[perm[k]];
+    util_free(g->id);
+    g->id = itmp;
+}
+
+void grains_copy(grains *dst, const grains *src)
+{
+    size_t bytes = (size_t)src->n * sizeof(double);
+#define COPY(f) memcpy(dst->f, src->f, bytes);
+    GRAINS_DOUBLE_FIELDS(COPY)
+#undef COPY
+    memcpy(dst->id, src->id, (size_t)src->n * sizeof(int));
+}

@@ -1,0 +1,41 @@
+/* grains.h: the grains, stored as a structure of arrays.
+ *
+ * Array order is free to change (Morton reordering); id[] is the permanent
+ * identity 0..n-1 and everything written out is keyed by it. All arrays are
+ * 64-byte aligned. */
+#ifndef ESH_GRAINS_H
+#define ESH_GRAINS_H
+
+#include <stdint.h>
+
+typedef struct {
+    int n;
+    double *x, *y;    /* centre position [L0] */
+    double *vx, *vy;  /* velocity [L0/T0] */
+    double *w;        /* angular velocity, counter-clockwise positive [1/T0] */
+    double *fx, *fy;  /* total force [p0 L0] */
+    double *tq;       /* total torque [p0 L0^2] */
+    double *r;        /* radius [L0] */
+    double *im;       /* inverse mass 1/(rho0 pi r^2) [1/M0] */
+    double *ii;       /* inverse moment of inertia 2/(m r^2) [1/(M0 L0^2)] */
+    double *x0, *y0;  /* position at the last neighbour-list build [L0] */
+    int *id;          /* permanent identity */
+} grains;
+
+void grains_init(grains *g, int n);
+void grains_destroy(grains *g);
+
+/* Draws radii uniform in [r_min, ratio r_min] keyed by id, scales them so that
+ * sum pi r^2 = 1 (M0 / rho0), and sets masses and inertias; ids become 0..n-1. */
+void grains_make_radii(grains *g, uint64_t seed, double ratio);
+
+/* Sets im and ii from r (density 1). */
+void grains_set_mass(grains *g);
+
+/* Reorders every per-grain array so that new slot k holds old slot perm[k]. */
+void grains_permute(grains *g, const int *perm);
+
+/* Copies grain state (all arrays) from src into dst, which must have the same n. */
+void grains_copy(grains *dst, const grains *src);
+
+#endif

@@ -1,0 +1,51 @@
+/* neigh.h: the half Verlet list and the tangential-spring history.
+ *
+ * Each pair {a, b} is stored once, in the row of its lower-id grain (the
+ * owner), and each row is sorted by partner id. Orienting pairs by id, not by
+ * storage index, makes every pair computation and every per-grain sum
+ * independent of the array order. The list holds every pair closer than
+ * r_a + r_b + skin and is rebuilt when some grain has moved more than skin/2.
+ *
+ * The spring xi of a pair lives in the pair's slot and is carried across
+ * rebuilds and reorders by matching (owner id, partner id). */
+#ifndef ESH_NEIGH_H
+#define ESH_NEIGH_H
+
+#include "cells.h"
+#include "grains.h"
+
+typedef struct {
+    int n;            /* grains the list was built for */
+    int npairs;       /* pairs (slots) in the list */
+    int cap;          /* allocated slots */
+    int *start;       /* n + 1 offsets: slots of owner i are start[i] .. start[i+1]-1 */
+    int *nb;          /* partner storage index of each slot */
+    int *own;         /* owner storage index of each slot */
+    double *xix, *xiy;/* tangential spring of each slot [L0]; zero when not touching */
+    double *pfx, *pfy;/* force on the partner from the owner, this step [p0 L0] */
+    double *ptq;      /* torque on the partner from this pair, this step [p0 L0^2] */
+    int *in_start;    /* n + 1 offsets into in_slot */
+    int *in_slot;     /* for each grain, the slots where it is the partner, by owner id */
+    long rebuilds;    /* number of builds so far */
+    /* history saved across a rebuild, keyed by owner id */
+    int *h_start;     /* n + 1 */
+    int *h_partner;   /* partner id */
+    double *h_xix, *h_xiy;
+    int h_cap;
+} neigh;
+
+void neigh_init(neigh *nl, int n);
+void neigh_destroy(neigh *nl);
+
+/* Saves the springs of the current list by id; call before grains move in
+ * memory (reorder) and before neigh_build. */
+void neigh_save_history(neigh *nl, const grains *g);
+
+/* Builds the list from the cell grid (whose side must be >= 2 r_max + skin),
+ * restores saved springs and builds the incidence lists. */
+void neigh_build(neigh *nl, const grains *g, const cells *c, double skin);
+
+/* Slot of the pair (i, j) by storage indices, or -1 if the list lacks it. */
+int neigh_find(const neigh *nl, const grains *g, int i, int j);
+
+#endif

@@ -1,0 +1,64 @@
+/* params.h: the physical and numerical parameters of a simulation.
+ *
+ * Units (SPEC 1): total grain mass M0 = 2-D density rho0 = confining pressure
+ * p0 = 1, so lengths are in L0 = sqrt(M0/rho0), times in T0 = sqrt(M0/p0).
+ * Stiffnesses and p0 are forces per length. Compression is positive for the
+ * stresses reported. Every field is a configuration key; the default is in
+ * params_default(). */
+#ifndef ESH_PARAMS_H
+#define ESH_PARAMS_H
+
+#include <stdint.h>
+
+#define ESH_PI 3.14159265358979323846
+
+typedef struct {
+    /* grains */
+    int n;             /* number of grains; default 65536, range [2, 2^26] */
+    uint64_t seed;     /* seed of every random draw; default 1 */
+    double r_ratio;    /* r_max / r_min, radii uniform in between; default 1.5, range [1, 3] */
+    /* grain-grain contact (SPEC 2) */
+    double kn;         /* normal stiffness [p0]; default 2000 */
+    double kt_ratio;   /* kT / kN; default 0.5 */
+    double e_n;        /* restitution of a head-on collision of two grains of mean mass;
+                          default 0.9, range (0, 1] (1: no damping) */
+    double gt_ratio;   /* gamma_t / gamma_n; default 0.5 */
+    double mu;         /* Coulomb friction coefficient mu_m; default 0.6, range [0, 100] */
+    double c_roll;     /* rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2;
+                          default 0.1 */
+    double gravity;    /* gravitational acceleration along -y [p0 L0 / M0]; default 1e-3 */
+    /* walls (SPEC 3) */
+    double wall_zeta;  /* damping ratio of the soft walls with the grain's mass; default 1 */
+    double wall_mass;  /* mass of a pressure-controlled wall [M0]; default 0.01 */
+    double pressure;   /* pressure on pressure-controlled walls [p0]; default 1 */
+    double top_speed;  /* speed of the top wall, downward positive [L0/T0]; default 0 */
+    int top_mode;      /* WALL_FIXED, WALL_VELOCITY or WALL_PRESSURE; default WALL_VELOCITY */
+    /* numerics (SPEC 4) */
+    double c_dt;       /* dt / t_c for the two smallest grains; default 1/50, range (0, 0.1] */
+    double skin;       /* Verlet skin in mean radii; default 0.3, range (0, 10] */
+    int reorder;       /* 1: Morton-reorder grains at every neighbour rebuild; default 1 */
+    double damp_global;/* extra viscous damping rate [1/T0], preparation only; default 0 */
+} params;
+
+/* Wall control modes. */
+enum { WALL_FIXED = 0, WALL_VELOCITY = 1, WALL_PRESSURE = 2 };
+
+/* Constants derived once from params and the radii (see model_derive). */
+typedef struct {
+    double dt;        /* time step [T0] */
+    double t_c;       /* contact duration scale pi sqrt(m_eff,min / kN) [T0] */
+    double kn, kt;    /* stiffnesses [p0] */
+    double gn, gt;    /* damping rates [1/T0]: F = -gamma m_eff v */
+    double k_wall;    /* soft-wall stiffness kN / sqrt(N) [p0] */
+    double r_mean;    /* mean radius [L0] */
+    double r_max;     /* largest radius [L0] */
+    double skin;      /* skin length [L0] */
+} model;
+
+params params_default(void);
+
+/* Damping rate gamma_n giving restitution e for a pair of effective mass m_eff
+ * under stiffness k (linear spring-dashpot, F = k delta - gamma m_eff v_n). */
+double params_gamma_from_restitution(double e, double k, double m_eff);
+
+#endif

@@ -1,0 +1,46 @@
+/* sim.h: the simulation, one owning struct passed explicitly everywhere. */
+#ifndef ESH_SIM_H
+#define ESH_SIM_H
+
+#include "cells.h"
+#include "grains.h"
+#include "neigh.h"
+#include "params.h"
+#include "walls.h"
+
+typedef struct {
+    params p;                 /* parameters as configured */
+    model m;                  /* constants derived from p and the radii */
+    grains g;                 /* the grains */
+    cells c;                  /* cell grid of the last neighbour build */
+    neigh nl;                 /* half Verlet list with spring history */
+    wall walls[WALL_COUNT];   /* left, bottom, right, top */
+    long step;                /* steps taken */
+    double t;                 /* time [T0] */
+    int rebuild_pending;      /* 1: rebuild the list before the next force evaluation */
+} sim;
+
+/* Allocates a simulation of p->n grains with radii drawn from p->seed; positions
+ * and walls are left to the caller (see packing.h), then sim_start(). */
+void sim_init(sim *s, const params *p);
+void sim_destroy(sim *s);
+
+/* Derives model constants from params and radii; returns 0, or fills msg and
+ * returns -1 when the parameters are unusable (such as dt > t_c / 10). */
+int sim_derive(sim *s, char *msg, int len);
+
+/* Sets wall stiffness and damping from the parameters and modes. */
+void sim_setup_walls(sim *s);
+
+/* Builds the neighbour list (reordering grains if p.reorder) and computes forces:
+ * call once after positions and walls are set, before stepping. */
+void sim_start(sim *s);
+
+/* Rebuilds the list now: cell grid, optional Morton reorder, history transfer. */
+void sim_rebuild(sim *s);
+
+/* Height between the bottom and top walls, width between left and right [L0]. */
+static inline double sim_height(const sim *s) { return s->walls[WALL_TOP].pos - s->walls[WALL_BOTTOM].pos; }
+static inline double sim_width(const sim *s) { return s->walls[WALL_RIGHT].pos - s->walls[WALL_LEFT].pos; }
+
+#endif

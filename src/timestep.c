@@ -1,0 +1,92 @@
+/* timestep.c: one velocity-Verlet (kick-drift-kick) step.
+ *
+ * Step order:
+ *   1. half kick of grains and pressure-controlled walls with the old forces;
+ *   2. drift: positions by a full step; walls moved by their velocity;
+ *      largest grain displacement since the last list build measured;
+ *   3. if it exceeds skin/2: rebuild the neighbour list (and reorder);
+ *   4. forces at the new positions (and half-step velocities);
+ *   5. second half kick with the new forces.
+ * Forces that depend on velocity (dashpots, friction, rolling) see the
+ * half-step velocity, as in LAMMPS's granular pair styles. */
+#include "timestep.h"
+
+#include "forces.h"
+
+/* External load minus grain push on a pressure-controlled wall, as the
+ * acceleration along its outward axis [L0/T0^2]. */
+static double wall_accel(const sim *s, int k)
+{
+    const wall *w = &s->walls[k];
+    double length = walls_axis(k) ? sim_width(s) : sim_height(s);
+    /* Extra damping during preparation acts on the walls as on the grains. */
+    double vout = -walls_sign(k) * w->vel;
+    return (w->force - w->pressure * length) / w->mass - s->p.damp_global * vout;
+}
+
+static void walls_kick(sim *s, double h)
+{
+    for (int k = 0; k < WALL_COUNT; k++) {
+        wall *w = &s->walls[k];
+        if (w->mode == WALL_PRESSURE)
+            w->vel += h * -walls_sign(k) * wall_accel(s, k);
+    }
+}
+
+static void kick(grains *g, double h)
+{
+    double *restrict vx = g->vx, *restrict vy = g->vy, *restrict w = g->w;
+    const double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
+    const double *restrict im = g->im, *restrict ii = g->ii;
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < g->n; i++) {
+        vx[i] += h * fx[i] * im[i];
+        vy[i] += h * fy[i] * im[i];
+        w[i] += h * tq[i] * ii[i];
+    }
+}
+
+/* Half kick, drift, and the largest squared displacement since the last build. */
+static double kick_drift(grains *g, double h, double dt)
+{
+    double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
+    double *restrict w = g->w;
+    const double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
+    const double *restrict im = g->im, *restrict ii = g->ii, *restrict x0 = g->x0, *restrict y0 = g->y0;
+    double d2max = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : d2max)
+    for (int i = 0; i < g->n; i++) {
+        double vxi = vx[i] + h * fx[i] * im[i];
+        double vyi = vy[i] + h * fy[i] * im[i];
+        w[i] += h * tq[i] * ii[i];
+        vx[i] = vxi;
+        vy[i] = vyi;
+        double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi;
+        x[i] = xi;
+        y[i] = yi;
+        double ex = xi - x0[i], ey = yi - y0[i];
+        double d2 = ex * ex + ey * ey;
+        d2max = d2 > d2max ? d2 : d2max;
+    }
+    return d2max;
+}
+
+void timestep_run(sim *s, long nsteps)
+{
+    const double dt = s->m.dt, h = 0.5 * dt;
+    const double half_skin2 = 0.25 * s->m.skin * s->m.skin;
+    for (long it = 0; it < nsteps; it++) {
+        walls_kick(s, h);
+        double d2max = kick_drift(&s->g, h, dt);
+        for (int k = 0; k < WALL_COUNT; k++)
+            if (s->walls[k].mode != WALL_FIXED)
+                s->walls[k].pos += dt * s->walls[k].vel;
+        if (d2max > half_skin2 || s->rebuild_pending)
+            sim_rebuild(s);
+        forces_compute(s);
+        kick(&s->g, h);
+        walls_kick(s, h);
+        s->step++;
+        s->t += dt;
+    }
+}

@@ -1,0 +1,54 @@
+#define _POSIX_C_SOURCE 200809L
+#include "util.h"
+
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+void util_die(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("eshelby: error: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    exit(1);
+}
+
+void *util_alloc(size_t n, size_t sz)
+{
+    if (n == 0)
+        n = 1;
+    if (sz != 0 && n > SIZE_MAX / sz)
+        util_die("allocation of %zu x %zu bytes overflows", n, sz);
+    size_t bytes = n * sz;
+    bytes = (bytes + UTIL_ALIGN - 1) / UTIL_ALIGN * UTIL_ALIGN;
+    void *p = aligned_alloc(UTIL_ALIGN, bytes);
+    if (!p)
+        util_die("out of memory allocating %zu bytes", bytes);
+    memset(p, 0, bytes);
+    return p;
+}
+
+void *util_realloc(void *p, size_t n_old, size_t n_new, size_t sz)
+{
+    void *q = util_alloc(n_new, sz);
+    if (p) {
+        memcpy(q, p, (n_old < n_new ? n_old : n_new) * sz);
+        free(p);
+    }
+    return q;
+}
+
+void util_free(void *p) { free(p); }
+
+double util_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}

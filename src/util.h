@@ -1,0 +1,26 @@
+/* util.h: checked allocation and fatal errors.
+ * Every allocation in the project goes through these, so a failed malloc is
+ * reported with its size instead of crashing later. */
+#ifndef ESH_UTIL_H
+#define ESH_UTIL_H
+
+#include <stddef.h>
+
+#define UTIL_ALIGN 64 /* bytes: one cache line, and room for AVX-512 loads */
+
+/* Aborts the program with a message on stderr (printf-style), exit status 1. */
+void util_die(const char *fmt, ...) __attribute__((noreturn, format(printf, 1, 2)));
+
+/* 64-byte aligned allocation of n elements of size sz, zero-filled; never NULL. */
+void *util_alloc(size_t n, size_t sz);
+
+/* Grows (or shrinks) an aligned block from n_old to n_new elements, keeping the
+ * first min(n_old, n_new) elements and zero-filling the rest; never NULL. */
+void *util_realloc(void *p, size_t n_old, size_t n_new, size_t sz);
+
+void util_free(void *p);
+
+/* Wall-clock seconds from a monotonic clock. */
+double util_now(void);
+
+#endif
