@@ -18,7 +18,7 @@ static void usage(FILE *f)
     fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--no-reorder]\n"
           "  --n N        grains (default 65536, range [64, 67108864])\n"
           "  --steps S    timed steps (default 2000)\n"
-          "  --relax R    damped frictionless steps under p0 before timing (default 9000)\n"
+          "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
           "  --seed K     seed of radii and positions (default 1)\n"
           "  --mu MU      friction coefficient while timed (default 0.6)\n"
           "  --no-reorder keep the initial storage order (no Morton reordering)\n"
@@ -56,7 +56,7 @@ static double parse_double(const char *opt, const char *v, double lo, double hi)
 int bench_main(int argc, char **argv)
 {
     params p = params_default();
-    long steps = 2000, relax = 9000;
+    long steps = 2000, relax = 2000;
     double mu = 0.6;
     for (int a = 1; a < argc; a++) {
         const char *o = argv[a], *v = a + 1 < argc ? argv[a + 1] : NULL;
@@ -98,8 +98,8 @@ int bench_main(int argc, char **argv)
         fprintf(stderr, "eshelby bench: %s\n", msg);
         return 2;
     }
-    fprintf(stderr, "bench: %d grains, preparing (%ld relaxation steps)...\n", p.n, relax + 1000);
-    packing_make(&s, relax);
+    fprintf(stderr, "bench: preparing a packing of %d grains...\n", p.n);
+    packing_make(&s, 3e-2, 1500, relax);
     /* Biaxial loading while timed: top wall down at 2e-5 H0 / T0. */
     s.p.top_speed = 2e-5 * sim_height(&s);
     s.walls[WALL_TOP].vel = -s.p.top_speed;

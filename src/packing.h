@@ -1,14 +1,11 @@
 /* packing.h: quick dense packings for benchmarks and tests.
  *
- * Not the paper's preparation protocol (a gas compressed slowly, see
- * SPEC 5): grains are placed at random, overlapping, in a square box at
- * packing fraction 0.845; the overlaps are relaxed by heavily damped
- * (overdamped) frictionless dynamics between fixed walls; then the top and
- * right walls are put under pressure p0 and the packing relaxes with extra
- * viscous damping (rate 100 / T0) on grains and walls. This gives a dense
- * (packing fraction about 0.82), disordered, slowly compacting packing in
- * about ten thousand steps; it is not relaxed to a static state, which takes
- * far longer at N = 65536. */
+ * Not the paper's preparation protocol (a gas compressed slowly, SPEC 5):
+ * grains are placed at random, overlapping, in a square box at packing
+ * fraction 0.845; heavily damped (overdamped) frictionless dynamics between
+ * fixed walls removes the large overlaps; FIRE energy minimisation with
+ * affine box rescaling then brings the static packing to Love pressure p0
+ * (coordination about 4, packing fraction about 0.84). */
 #ifndef ESH_PACKING_H
 #define ESH_PACKING_H
 
@@ -25,8 +22,28 @@ void packing_random(sim *s, double phi);
  * wall modes from s->p afterwards. */
 void packing_relax(sim *s, long nsteps, double damp, int pressure_walls);
 
-/* The whole recipe: packing_random, 1000 overdamped steps between fixed walls,
- * then nsteps damped steps under pressure p0. */
-void packing_make(sim *s, long nsteps);
+/* A jammed, compressed packing between fixed walls as stiff as grains:
+ * packing_random at 0.845, then `nsteps` overdamped frictionless steps
+ * (coordination about 4, Love pressure some tens of p0). */
+void packing_jammed(sim *s, long nsteps);
+
+/* Minimises the elastic energy at fixed walls by FIRE (Bitzek et al. 2006),
+ * frictionless, until the largest net force on a grain is below ftol
+ * [p0 L0] or maxit iterations have run. Returns the iterations used. All
+ * global sums are reproducible, so the result is the same for any thread
+ * count. */
+long packing_fire(sim *s, double ftol, long maxit);
+
+/* Brings a jammed packing to Love pressure p0, within ptol relative, by
+ * affine expansion or compression of the box, each followed by
+ * packing_fire(ftol, maxit). Returns the final pressure [p0]. */
+double packing_at_pressure(sim *s, double ptol, double ftol, long maxit);
+
+/* The whole recipe: packing_jammed(500); packing_at_pressure (within 10%)
+ * with FIRE to
+ * ftol times the typical contact force at p0 (p0 2 r_mean), at most maxit
+ * iterations a pass; then nsteps damped steps with the top and right walls
+ * under pressure p0. */
+void packing_make(sim *s, double ftol, long maxit, long nsteps);
 
 #endif

@@ -20,8 +20,9 @@ typedef struct {
     /* grain-grain contact (SPEC 2) */
     double kn;         /* normal stiffness [p0]; default 2000 */
     double kt_ratio;   /* kT / kN; default 0.5 */
-    double e_n;        /* restitution of a head-on collision of two grains of mean mass;
-                          default 0.9, range (0, 1] (1: no damping) */
+    double e_n;        /* restitution of a head-on collision of two grains of mean mass,
+                          exact for the unclamped dashpot; the clamp F_n >= 0 raises it by
+                          a relative O(zeta^2), 0.3% at 0.9; default 0.9, range (0, 1] */
     double gt_ratio;   /* gamma_t / gamma_n; default 0.5 */
     double mu;         /* Coulomb friction coefficient mu_m; default 0.6, range [0, 100] */
     double c_roll;     /* rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2;

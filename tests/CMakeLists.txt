@@ -1,1 +1,21 @@
-
+# Each test is a program that asserts with stated tolerances (check.h).
+# Label "fast": the unit tests, a few minutes in all; run them with
+#   ctest --test-dir build -L fast
+set(ESHELBY_TESTS
+  test_collision
+  test_friction
+  test_energy
+  test_neighbors
+  test_reorder
+  test_threads
+  test_walls
+  test_reference
+  test_symmetry
+)
+foreach(t ${ESHELBY_TESTS})
+  add_executable(${t} ${t}.c)
+  target_link_libraries(${t} PRIVATE eshelby_core)
+  add_test(NAME ${t} COMMAND ${t})
+  # Passive waiting: test_threads runs more threads than a CI machine has cores.
+  set_tests_properties(${t} PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endforeach()

@@ -1,0 +1,104 @@
+/* check.h: assertions for the test programs, and helpers shared by them.
+ * A failed check prints file:line and the values, and the program exits 1 at
+ * the end (check_exit), so one run reports every failure. */
+#ifndef ESH_CHECK_H
+#define ESH_CHECK_H
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "packing.h"
+#include "sim.h"
+#include "util.h"
+
+static int check_failures;
+
+#define CHECK(cond, ...)                                                                           \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            fprintf(stderr, "FAIL %s:%d: ", __FILE__, __LINE__);                                   \
+            fprintf(stderr, __VA_ARGS__);                                                          \
+            fputc('\n', stderr);                                                                   \
+            check_failures++;                                                                      \
+        }                                                                                          \
+    } while (0)
+
+/* |a - b| <= tol |b|, printing both. */
+#define CHECK_REL(a, b, tol, what)                                                                 \
+    do {                                                                                           \
+        double a_ = (a), b_ = (b);                                                                 \
+        CHECK(fabs(a_ - b_) <= (tol) * fabs(b_), "%s: %.15g vs expected %.15g (rel %.3g > %.3g)", \
+              what, a_, b_, fabs(a_ - b_) / fabs(b_), (double)(tol));                              \
+        printf("  %-40s %.12g (expected %.12g, rel %.2e, tol %.1e)\n", what, a_, b_,              \
+               fabs(a_ - b_) / fabs(b_), (double)(tol));                                           \
+    } while (0)
+
+static inline int check_exit(const char *name)
+{
+    if (check_failures) {
+        printf("%s: %d check(s) failed\n", name, check_failures);
+        return 1;
+    }
+    printf("%s: all checks passed\n", name);
+    return 0;
+}
+
+/* Storage slot of each id: slot[id[i]] = i. */
+static inline void check_slots(const grains *g, int *slot)
+{
+    for (int i = 0; i < g->n; i++)
+        slot[g->id[i]] = i;
+}
+
+/* Number of grains whose state (position, velocity, spin) differs in any bit
+ * between two simulations, matched by id. */
+static inline int check_state_diff(const sim *a, const sim *b)
+{
+    const grains *ga = &a->g, *gb = &b->g;
+    if (ga->n != gb->n)
+        return ga->n > gb->n ? ga->n : gb->n;
+    int n = ga->n, bad = 0;
+    int *sa = util_alloc((size_t)n, sizeof(int)), *sb = util_alloc((size_t)n, sizeof(int));
+    check_slots(ga, sa);
+    check_slots(gb, sb);
+    for (int id = 0; id < n; id++) {
+        int i = sa[id], j = sb[id];
+        double va[5] = {ga->x[i], ga->y[i], ga->vx[i], ga->vy[i], ga->w[i]};
+        double vb[5] = {gb->x[j], gb->y[j], gb->vx[j], gb->vy[j], gb->w[j]};
+        bad += memcmp(va, vb, sizeof va) != 0;
+    }
+    for (int k = 0; k < WALL_COUNT; k++) {
+        double wa[2] = {a->walls[k].pos, a->walls[k].vel}, wb[2] = {b->walls[k].pos, b->walls[k].vel};
+        bad += memcmp(wa, wb, sizeof wa) != 0;
+    }
+    util_free(sa);
+    util_free(sb);
+    return bad;
+}
+
+/* A dense, static, jammed packing of n grains between fixed walls as stiff as
+ * grains: packing_jammed, then FIRE until no net force exceeds 1e-6 of the
+ * typical contact force at p0 (at_p0: after bringing the Love pressure to p0,
+ * else at packing fraction 0.845, some ten p0). Velocities are zero; then mu
+ * is set. Parameters are otherwise default. */
+static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at_p0)
+{
+    params p = params_default();
+    p.n = n;
+    p.seed = seed;
+    p.top_mode = WALL_FIXED;
+    sim_init(s, &p);
+    char msg[256];
+    if (sim_derive(s, msg, sizeof msg) != 0)
+        util_die("%s", msg);
+    packing_jammed(s, 500);
+    double ftol = 1e-6 * p.pressure * 2.0 * s->m.r_mean;
+    if (at_p0)
+        packing_at_pressure(s, 0.02, ftol, 50000);
+    else
+        packing_fire(s, ftol, 50000);
+    s->p.mu = mu;
+}
+
+#endif

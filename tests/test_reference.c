@@ -1,0 +1,72 @@
+/* Test 6g: the threaded force loop equals a naive serial all-pairs reference
+ * (forces_reference: O(N^2) pair search, contact law in vector form) within
+ * 1e-12 relative, for forces, torques, springs and wall forces, on a shaken
+ * frictional packing whose springs are loaded and partly sliding. */
+#include <math.h>
+#include <omp.h>
+
+#include "check.h"
+#include "diag.h"
+#include "forces.h"
+#include "rng.h"
+#include "timestep.h"
+
+int main(void)
+{
+    omp_set_num_threads(2);
+    sim s;
+    check_packing(&s, 900, 13, 0.6, 0);
+    for (int i = 0; i < s.g.n; i++) {
+        s.g.vx[i] = 0.3 * (rng_uniform(4, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5);
+        s.g.vy[i] = 0.3 * (rng_uniform(4, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5);
+        s.g.w[i] = 30.0 * (rng_uniform(4, RNG_SHUFFLE, (uint64_t)s.g.id[i]) - 0.5);
+    }
+    sim_setup_walls(&s);
+    s.walls[WALL_RIGHT].pressure = 10.0;
+    sim_start(&s);
+    timestep_run(&s, 300);
+    diag d = diag_measure(&s);
+    printf("  %d contacts, %d sliding, %d wall contacts\n", d.contacts, d.sliding, d.wall_contacts);
+    CHECK(d.sliding > 10 && d.contacts - d.sliding > 10, "need both sticking and sliding contacts");
+
+    int n = s.g.n, np = s.nl.npairs;
+    double *fx = util_alloc((size_t)n, sizeof(double)), *fy = util_alloc((size_t)n, sizeof(double));
+    double *tq = util_alloc((size_t)n, sizeof(double));
+    double *xx = util_alloc((size_t)np, sizeof(double)), *xy = util_alloc((size_t)np, sizeof(double));
+    double wf[4];
+    int missing = forces_reference(&s, fx, fy, tq, xx, xy, wf);
+    CHECK(missing == 0, "%d touching pairs missing from the list", missing);
+    forces_compute(&s);
+
+    double fscale = 0.0, tscale = 0.0, xscale = 0.0, ef = 0.0, et = 0.0, ex = 0.0;
+    for (int i = 0; i < n; i++) {
+        fscale = fmax(fscale, hypot(fx[i], fy[i]));
+        tscale = fmax(tscale, fabs(tq[i]));
+        ef = fmax(ef, hypot(fx[i] - s.g.fx[i], fy[i] - s.g.fy[i]));
+        et = fmax(et, fabs(tq[i] - s.g.tq[i]));
+    }
+    for (int sl = 0; sl < np; sl++) {
+        xscale = fmax(xscale, hypot(xx[sl], xy[sl]));
+        ex = fmax(ex, hypot(xx[sl] - s.nl.xix[sl], xy[sl] - s.nl.xiy[sl]));
+    }
+    printf("  max force error %.2e of %.2e, torque %.2e of %.2e, spring %.2e of %.2e\n", ef, fscale, et,
+           tscale, ex, xscale);
+    CHECK(ef <= 1e-12 * fscale, "force differs from the reference: %.3e relative", ef / fscale);
+    CHECK(et <= 1e-12 * tscale, "torque differs from the reference: %.3e relative", et / tscale);
+    CHECK(ex <= 1e-12 * xscale, "spring differs from the reference: %.3e relative", ex / xscale);
+    for (int k = 0; k < WALL_COUNT; k++) {
+        char what[64];
+        snprintf(what, sizeof what, "force on wall %d", k);
+        if (wf[k] > 0.0)
+            CHECK_REL(s.walls[k].force, wf[k], 1e-12, what);
+        else
+            CHECK(s.walls[k].force == 0.0, "wall %d: force %g, reference 0", k, s.walls[k].force);
+    }
+    util_free(fx);
+    util_free(fy);
+    util_free(tq);
+    util_free(xx);
+    util_free(xy);
+    sim_destroy(&s);
+    return check_exit("test_reference");
+}
