@@ -9,19 +9,82 @@
 #include <string.h>
 
 #include "diag.h"
+#include "forces.h"
 #include "packing.h"
 #include "timestep.h"
 #include "util.h"
 
+/* Prepared packings are cached in a small raw file, so that repeated timings
+ * (thread sweeps, profiles) skip the preparation: magic, n, seed, then the
+ * wall positions and the grain arrays in storage order. Springs are not
+ * kept: the preparation is frictionless. */
+static const char CACHE_MAGIC[8] = "ESHPK02";
+
+static int cache_load(sim *s, const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    char magic[8];
+    int n;
+    uint64_t seed;
+    int ok = fread(magic, 1, 8, f) == 8 && !memcmp(magic, CACHE_MAGIC, 8) &&
+             fread(&n, sizeof n, 1, f) == 1 && fread(&seed, sizeof seed, 1, f) == 1 &&
+             n == s->g.n && seed == s->p.seed;
+    for (int k = 0; ok && k < WALL_COUNT; k++)
+        ok = fread(&s->walls[k].pos, sizeof(double), 1, f) == 1;
+    double *arr[] = {s->g.x, s->g.y, s->g.r, s->g.vx, s->g.vy, s->g.w};
+    for (int a = 0; ok && a < 6; a++)
+        ok = fread(arr[a], sizeof(double), (size_t)n, f) == (size_t)n;
+    ok = ok && fread(s->g.id, sizeof(int), (size_t)n, f) == (size_t)n;
+    fclose(f);
+    if (!ok) {
+        fprintf(stderr, "eshelby bench: cache '%s' does not match (n, seed); preparing anew\n", path);
+        return 0;
+    }
+    grains_set_mass(&s->g);
+    sim_setup_walls(s);
+    sim_start(s);
+    return 1;
+}
+
+static void cache_save(const sim *s, const char *path)
+{
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+        fprintf(stderr, "eshelby bench: cannot write cache '%s'\n", tmp);
+        return;
+    }
+    int n = s->g.n;
+    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&n, sizeof n, 1, f) == 1 &&
+             fwrite(&s->p.seed, sizeof s->p.seed, 1, f) == 1;
+    for (int k = 0; ok && k < WALL_COUNT; k++)
+        ok = fwrite(&s->walls[k].pos, sizeof(double), 1, f) == 1;
+    const double *arr[] = {s->g.x, s->g.y, s->g.r, s->g.vx, s->g.vy, s->g.w};
+    for (int a = 0; ok && a < 6; a++)
+        ok = fwrite(arr[a], sizeof(double), (size_t)n, f) == (size_t)n;
+    ok = ok && fwrite(s->g.id, sizeof(int), (size_t)n, f) == (size_t)n;
+    ok = (fclose(f) == 0) && ok;
+    if (!ok || rename(tmp, path) != 0) {
+        fprintf(stderr, "eshelby bench: writing cache '%s' failed\n", path);
+        remove(tmp);
+    }
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--no-reorder]\n"
+          "                    [--cache FILE]\n"
           "  --n N        grains (default 65536, range [64, 67108864])\n"
           "  --steps S    timed steps (default 2000)\n"
           "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
           "  --seed K     seed of radii and positions (default 1)\n"
           "  --mu MU      friction coefficient while timed (default 0.6)\n"
           "  --no-reorder keep the initial storage order (no Morton reordering)\n"
+          "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
+          "               else prepare it and save it there\n"
           "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
           f);
 }
@@ -58,6 +121,7 @@ int bench_main(int argc, char **argv)
     params p = params_default();
     long steps = 2000, relax = 2000;
     double mu = 0.6;
+    const char *cache = NULL;
     for (int a = 1; a < argc; a++) {
         const char *o = argv[a], *v = a + 1 < argc ? argv[a + 1] : NULL;
         if (!strcmp(o, "--n")) {
@@ -74,6 +138,13 @@ int bench_main(int argc, char **argv)
             a++;
         } else if (!strcmp(o, "--mu")) {
             mu = parse_double(o, v, 0.0, 100.0);
+            a++;
+        } else if (!strcmp(o, "--cache")) {
+            if (!v) {
+                fprintf(stderr, "eshelby bench: --cache needs a file name\n");
+                return 2;
+            }
+            cache = v;
             a++;
         } else if (!strcmp(o, "--no-reorder")) {
             p.reorder = 0;
@@ -98,8 +169,12 @@ int bench_main(int argc, char **argv)
         fprintf(stderr, "eshelby bench: %s\n", msg);
         return 2;
     }
-    fprintf(stderr, "bench: preparing a packing of %d grains...\n", p.n);
-    packing_make(&s, 3e-2, 1500, relax);
+    if (!cache || !cache_load(&s, cache)) {
+        fprintf(stderr, "bench: preparing a packing of %d grains...\n", p.n);
+        packing_make(&s, 3e-2, 1500, relax);
+        if (cache)
+            cache_save(&s, cache);
+    }
     /* Biaxial loading while timed: top wall down at 2e-5 H0 / T0. */
     s.p.top_speed = 2e-5 * sim_height(&s);
     s.walls[WALL_TOP].vel = -s.p.top_speed;

@@ -7,7 +7,7 @@
  *   1. rows are split among threads; the owner of a row (the lower-id grain of
  *      each pair) computes its pairs in partner-id order, adds minus each pair
  *      force to its own running sum, and stores the pair force for the partner;
- *   2. after a barrier, each grain adds the stored forces of the pairs where it
+ *   2. in a second pass, each grain adds the stored forces of the pairs where it
  *      is the partner, in owner-id order (the incidence list).
  * Both orders are fixed by grain ids, so the bits depend neither on the number
  * of threads nor on how the grains are laid out in memory. Wall forces are
@@ -46,7 +46,38 @@ static inline double wall_push(const wall *wl, int w, double q, double v, double
     return f > 0.0 ? f : 0.0;
 }
 
-void forces_compute(sim *s)
+/* Pass 2: adds to each grain the forces of the pairs where it is the partner,
+ * in owner-id order; then, if kick > 0, the half kick v += kick F / m. */
+static void gather(grains *g, const neigh *nl, double kick)
+{
+    double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
+    double *restrict vx = g->vx, *restrict vy = g->vy, *restrict w = g->w;
+    const double *restrict im = g->im, *restrict ii = g->ii;
+    const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
+    const int *restrict in_start = nl->in_start, *restrict in_slot = nl->in_slot;
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < g->n; i++) {
+        double fxi = fx[i], fyi = fy[i], tqi = tq[i];
+        for (int e = in_start[i]; e < in_start[i + 1]; e++) {
+            int sl = in_slot[e];
+            fxi += pfx[sl];
+            fyi += pfy[sl];
+            tqi += ptq[sl];
+        }
+        fx[i] = fxi;
+        fy[i] = fyi;
+        tq[i] = tqi;
+        if (kick > 0.0) {
+            vx[i] += kick * fxi * im[i];
+            vy[i] += kick * fyi * im[i];
+            w[i] += kick * tqi * ii[i];
+        }
+    }
+}
+
+/* kick > 0: fused with the closing half kick of velocity Verlet, v += kick F / m,
+ * which saves a pass over the grains. */
+static void compute(sim *s, double kick)
 {
     grains *g = &s->g;
     neigh *nl = &s->nl;
@@ -62,7 +93,6 @@ void forces_compute(sim *s)
     const int *restrict start = nl->start, *restrict nb = nl->nb;
     double *restrict xix = nl->xix, *restrict xiy = nl->xiy;
     double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
-    const int *restrict in_start = nl->in_start, *restrict in_slot = nl->in_slot;
 
     int nth = omp_get_max_threads();
     wall_acc *acc = util_alloc((size_t)nth, sizeof(wall_acc));
@@ -140,21 +170,6 @@ void forces_compute(sim *s)
             fy[i] = fyi;
             tq[i] = tqi;
         }
-        /* implicit barrier: every pair force is stored */
-
-#pragma omp for schedule(static)
-        for (int i = 0; i < n; i++) {
-            double fxi = fx[i], fyi = fy[i], tqi = tq[i];
-            for (int e = in_start[i]; e < in_start[i + 1]; e++) {
-                int sl = in_slot[e];
-                fxi += pfx[sl];
-                fyi += pfy[sl];
-                tqi += ptq[sl];
-            }
-            fx[i] = fxi;
-            fy[i] = fyi;
-            tq[i] = tqi;
-        }
     }
 
     for (int k = 0; k < WALL_COUNT; k++) {
@@ -171,7 +186,12 @@ void forces_compute(sim *s)
         s->walls[k].contacts = c;
     }
     util_free(acc);
+    gather(g, nl, kick);
 }
+
+void forces_compute(sim *s) { compute(s, 0.0); }
+
+void forces_compute_kick(sim *s, double h) { compute(s, h); }
 
 /* ---- naive reference ---------------------------------------------------- */
 

@@ -10,6 +10,10 @@
  * do not depend on thread count or storage order. */
 void forces_compute(sim *s);
 
+/* forces_compute followed by the half kick v += h F / m, w += h T / I of
+ * every grain, fused into its last pass. */
+void forces_compute_kick(sim *s, double h);
+
 /* Naive serial reference: every pair of grains tested directly (O(N^2)), the
  * contact law written in plain vector form. Reads springs from the list (it
  * must be called before forces_compute advances them) and writes the forces,

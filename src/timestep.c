@@ -5,8 +5,8 @@
  *   2. drift: positions by a full step; walls moved by their velocity;
  *      largest grain displacement since the last list build measured;
  *   3. if it exceeds skin/2: rebuild the neighbour list (and reorder);
- *   4. forces at the new positions (and half-step velocities);
- *   5. second half kick with the new forces.
+ *   4. forces at the new positions (and half-step velocities), and in the
+ *      same pass the second half kick with the new forces.
  * Forces that depend on velocity (dashpots, friction, rolling) see the
  * half-step velocity, as in LAMMPS's granular pair styles. */
 #include "timestep.h"
@@ -30,19 +30,6 @@ static void walls_kick(sim *s, double h)
         wall *w = &s->walls[k];
         if (w->mode == WALL_PRESSURE)
             w->vel += h * -walls_sign(k) * wall_accel(s, k);
-    }
-}
-
-static void kick(grains *g, double h)
-{
-    double *restrict vx = g->vx, *restrict vy = g->vy, *restrict w = g->w;
-    const double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
-    const double *restrict im = g->im, *restrict ii = g->ii;
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < g->n; i++) {
-        vx[i] += h * fx[i] * im[i];
-        vy[i] += h * fy[i] * im[i];
-        w[i] += h * tq[i] * ii[i];
     }
 }
 
@@ -83,8 +70,7 @@ void timestep_run(sim *s, long nsteps)
                 s->walls[k].pos += dt * s->walls[k].vel;
         if (d2max > half_skin2 || s->rebuild_pending)
             sim_rebuild(s);
-        forces_compute(s);
-        kick(&s->g, h);
+        forces_compute_kick(s, h);
         walls_kick(s, h);
         s->step++;
         s->t += dt;
