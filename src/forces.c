@@ -92,6 +92,7 @@ static void compute(sim *s, double kick)
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
     const int *restrict start = nl->start, *restrict nb = nl->nb;
     double *restrict xix = nl->xix, *restrict xiy = nl->xiy;
+    const double *restrict pmeff = nl->meff, *restrict pmr2 = nl->mr2;
     double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
 
     int nth = omp_get_max_threads();
@@ -138,7 +139,7 @@ static void compute(sim *s, double kick)
                 const double d = sqrt(d2), inv = 1.0 / d;
                 const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
                 const double delta = rs - d;
-                const double meff = 1.0 / (imi + im[j]);
+                const double meff = pmeff[sl];
                 const double dvx = vx[j] - vxi, dvy = vy[j] - vyi;
                 const double vn = dvx * nx + dvy * ny; /* > 0: separating */
                 /* Tangent t = (-ny, nx); sliding speed of j's contact point past i's. */
@@ -157,8 +158,7 @@ static void compute(sim *s, double kick)
                 xiy[sl] = xi_t * nx;
                 /* Force on j; rolling resistance on the relative rotation. */
                 const double Fx = fn * nx - ft * ny, Fy = fn * ny + ft * nx;
-                const double reff = ri * r[j] / rs;
-                const double troll = croll * meff * reff * reff * (wi - w[j]);
+                const double troll = croll * pmr2[sl] * (wi - w[j]);
                 fxi -= Fx;
                 fyi -= Fy;
                 tqi += -ri * ft - troll;
