@@ -75,13 +75,14 @@ static void cache_save(const sim *s, const char *path)
 
 static void usage(FILE *f)
 {
-    fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--no-reorder]\n"
-          "                    [--cache FILE]\n"
+    fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--skin S]\n"
+          "                    [--no-reorder] [--cache FILE]\n"
           "  --n N        grains (default 65536, range [64, 67108864])\n"
           "  --steps S    timed steps (default 2000)\n"
           "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
           "  --seed K     seed of radii and positions (default 1)\n"
           "  --mu MU      friction coefficient while timed (default 0.6)\n"
+          "  --skin S     Verlet skin in mean radii (default 0.3)\n"
           "  --no-reorder keep the initial storage order (no Morton reordering)\n"
           "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
           "               else prepare it and save it there\n"
@@ -135,6 +136,9 @@ int bench_main(int argc, char **argv)
             a++;
         } else if (!strcmp(o, "--seed")) {
             p.seed = (uint64_t)parse_long(o, v, 0, 0x7fffffffffffffffL);
+            a++;
+        } else if (!strcmp(o, "--skin")) {
+            p.skin = parse_double(o, v, 1e-3, 10.0);
             a++;
         } else if (!strcmp(o, "--mu")) {
             mu = parse_double(o, v, 0.0, 100.0);
@@ -192,12 +196,12 @@ int bench_main(int argc, char **argv)
            "\"neighbors_per_particle\": %.4f, \"contacts_per_particle\": %.4f, "
            "\"sliding_fraction\": %.4f, \"rebuilds\": %ld, \"setup_seconds\": %.3f, "
            "\"packing_fraction\": %.5f, \"sigma_xx\": %.5f, \"sigma_yy\": %.5f, "
-           "\"dt\": %.6e, \"mu\": %g, \"reorder\": %d}\n",
+           "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d}\n",
            p.n, steps, omp_get_max_threads(), secs, (double)p.n * steps / secs,
            1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
            d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
            diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
-           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, mu, p.reorder);
+           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, mu, p.skin, p.reorder);
     sim_destroy(&s);
     return 0;
 }

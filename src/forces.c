@@ -88,11 +88,12 @@ static void compute(sim *s, double kick)
     const wall *walls = s->walls;
 
     const double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
-    const double *restrict w = g->w, *restrict r = g->r, *restrict im = g->im, *restrict ii = g->ii;
+    const double *restrict w = g->w, *restrict r = g->r, *restrict ii = g->ii, *restrict m = g->m;
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
     const int *restrict start = nl->start, *restrict nb = nl->nb;
     double *restrict xix = nl->xix, *restrict xiy = nl->xiy;
     const double *restrict pmeff = nl->meff, *restrict pmr2 = nl->mr2;
+    unsigned char *restrict touch = nl->touch;
     double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
 
     int nth = omp_get_max_threads();
@@ -107,7 +108,7 @@ static void compute(sim *s, double kick)
 #pragma omp for schedule(static)
         for (int i = 0; i < n; i++) {
             const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i], wi = w[i];
-            const double ri = r[i], imi = im[i], mi = 1.0 / imi;
+            const double ri = r[i], mi = m[i];
             double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
             if (damp > 0.0) {
                 fxi -= damp * mi * vxi;
@@ -132,10 +133,16 @@ static void compute(sim *s, double kick)
                 const double rs = ri + r[j];
                 const double d2 = dx * dx + dy * dy;
                 if (d2 >= rs * rs) {
-                    xix[sl] = xiy[sl] = 0.0;
-                    pfx[sl] = pfy[sl] = ptq[sl] = 0.0;
+                    /* Separated: no spring, no force. The slot is cleared once,
+                     * when the pair separates, not at every step. */
+                    if (touch[sl]) {
+                        touch[sl] = 0;
+                        xix[sl] = xiy[sl] = 0.0;
+                        pfx[sl] = pfy[sl] = ptq[sl] = 0.0;
+                    }
                     continue;
                 }
+                touch[sl] = 1;
                 const double d = sqrt(d2), inv = 1.0 / d;
                 const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
                 const double delta = rs - d;

@@ -8,7 +8,7 @@
 #include "util.h"
 
 /* The per-grain double arrays, so that permute/copy/free cannot miss one. */
-#define GRAINS_DOUBLE_FIELDS(X) X(x) X(y) X(vx) X(vy) X(w) X(fx) X(fy) X(tq) X(r) X(im) X(ii) X(x0) X(y0)
+#define GRAINS_DOUBLE_FIELDS(X) X(x) X(y) X(vx) X(vy) X(w) X(fx) X(fy) X(tq) X(r) X(m) X(im) X(ii) X(x0) X(y0)
 
 void grains_init(grains *g, int n)
 {
@@ -36,6 +36,7 @@ void grains_set_mass(grains *g)
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < g->n; i++) {
         double m = ESH_PI * g->r[i] * g->r[i];
+        g->m[i] = m;
         g->im[i] = 1.0 / m;
         g->ii[i] = 2.0 / (m * g->r[i] * g->r[i]);
     }

@@ -16,7 +16,8 @@ typedef struct {
     double *fx, *fy;  /* total force [p0 L0] */
     double *tq;       /* total torque [p0 L0^2] */
     double *r;        /* radius [L0] */
-    double *im;       /* inverse mass 1/(rho0 pi r^2) [1/M0] */
+    double *m;        /* mass rho0 pi r^2 [M0] */
+    double *im;       /* inverse mass 1/m [1/M0] */
     double *ii;       /* inverse moment of inertia 2/(m r^2) [1/(M0 L0^2)] */
     double *x0, *y0;  /* position at the last neighbour-list build [L0] */
     int *id;          /* permanent identity */
@@ -29,7 +30,7 @@ void grains_destroy(grains *g);
  * sum pi r^2 = 1 (M0 / rho0), and sets masses and inertias; ids become 0..n-1. */
 void grains_make_radii(grains *g, uint64_t seed, double ratio);
 
-/* Sets im and ii from r (density 1). */
+/* Sets m, im and ii from r (density 1). */
 void grains_set_mass(grains *g);
 
 /* Reorders every per-grain array so that new slot k holds old slot perm[k]. */
