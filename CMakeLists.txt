@@ -16,9 +16,13 @@ option(ESHELBY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(ESHELBY_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
 
 # Release: -O3, never -ffast-math. Floating-point contraction is off so that
-# a*b+c is rounded twice on every machine: the same bits with or without FMA.
+# a*b+c is rounded twice on every machine: the same bits with or without FMA,
+# and in the scalar, AVX2 and AVX-512 clones of the contact kernel.
 set(CMAKE_C_FLAGS_RELEASE "-O3")
-add_compile_options(-Wall -Wextra -Wshadow -Wpointer-arith -Wstrict-prototypes -ffp-contract=off)
+# -fno-math-errno and -fno-trapping-math let the contact kernel vectorise (sqrt,
+# and arithmetic computed for every lane, then masked); they change no value.
+add_compile_options(-Wall -Wextra -Wshadow -Wpointer-arith -Wstrict-prototypes -ffp-contract=off
+  -fno-math-errno -fno-trapping-math)
 if(ESHELBY_NATIVE)
   add_compile_options(-march=native)
 endif()

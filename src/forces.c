@@ -4,11 +4,13 @@
  * scattering each pair's force to both grains from several threads would need
  * atomics or locks on doubles, whose order of arrival varies from run to run.
  * Instead each grain's total is summed by one thread in a fixed order:
- *   1. rows are split among threads; the owner of a row (the lower-id grain of
- *      each pair) computes its pairs in partner-id order, adds minus each pair
- *      force to its own running sum, and stores the pair force for the partner;
- *   2. in a second pass, each grain adds the stored forces of the pairs where it
- *      is the partner, in owner-id order (the incidence list).
+ *   1. the list's slots are split among threads; each pair (owned by its
+ *      lower-id grain) is evaluated once and its force and torques stored in
+ *      its slot; this flat loop has no branches and vectorises;
+ *   2. in a second pass each grain sums, in its own thread: minus the forces
+ *      of the pairs it owns, in partner-id order (its row), then the forces of
+ *      the pairs where it is the partner, in owner-id order (its incidence
+ *      list).
  * Both orders are fixed by grain ids, so the bits depend neither on the number
  * of threads nor on how the grains are laid out in memory. Wall forces are
  * summed in 128-bit fixed point (rsum.h), which is associative. No atomics,
@@ -46,23 +48,128 @@ static inline double wall_push(const wall *wl, int w, double q, double v, double
     return f > 0.0 ? f : 0.0;
 }
 
-/* Pass 2: adds to each grain the forces of the pairs where it is the partner,
- * in owner-id order; then, if kick > 0, the half kick v += kick F / m. */
-static void gather(grains *g, const neigh *nl, double kick)
+/* Constants of the contact law, shared by every pair. */
+typedef struct {
+    double kn, kt, gn, gt, mu, dt, croll;
+} contact_law;
+
+/* Pass 1, over list slots s0..s1-1: each pair's force on its partner (pfx,
+ * pfy), torques on owner (pto) and partner (ptp), and the advanced spring.
+ * Written without branches so that the compiler can vectorise it (gathers of
+ * the grains' data, masks for separated pairs); clones for AVX-512 and AVX2
+ * are chosen at run time. Each lane performs the same IEEE operations as the
+ * scalar code, and contraction into FMA is off, so every clone gives the same
+ * bits. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void pairs_kernel(const double *restrict x, const double *restrict y,
+                         const double *restrict vx, const double *restrict vy,
+                         const double *restrict w, const double *restrict r,
+                         const int *restrict own, const int *restrict nb,
+                         const double *restrict pmeff, const double *restrict pmr2,
+                         double *restrict xix, double *restrict xiy, double *restrict pfx,
+                         double *restrict pfy, double *restrict pto, double *restrict ptp,
+                         contact_law law, int s0, int s1)
 {
+    const double kn = law.kn, kt = law.kt, gn = law.gn, gt = law.gt;
+    const double mu = law.mu, dt = law.dt, croll = law.croll;
+    for (int sl = s0; sl < s1; sl++) {
+        const int i = own[sl], j = nb[sl];
+        const double ri = r[i], rj = r[j];
+        const double dx = x[j] - x[i], dy = y[j] - y[i];
+        const double rs = ri + rj;
+        const double d2 = dx * dx + dy * dy;
+        const int touching = d2 < rs * rs;
+        const double d = sqrt(d2), inv = 1.0 / d;
+        const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
+        const double delta = rs - d;
+        const double meff = pmeff[sl];
+        const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
+        const double vn = dvx * nx + dvy * ny; /* > 0: separating */
+        /* Tangent t = (-ny, nx); sliding speed of j's contact point past i's. */
+        const double vt = (dvy * nx - dvx * ny) - (ri * w[i] + rj * w[j]);
+        double fn = kn * delta - gn * meff * vn;
+        fn = fn > 0.0 ? fn : 0.0;
+        /* Spring projected onto the current tangent, then advanced. */
+        double xi_t = (xiy[sl] * nx - xix[sl] * ny) + vt * dt;
+        double ft = -kt * xi_t - gt * meff * vt;
+        /* Coulomb: when sliding, the spring alone sits at the limit. */
+        const double flim = mu * fn, ft_lim = copysign(flim, ft), xi_lim = -ft_lim / kt;
+        const int sliding = fabs(ft) > flim;
+        xi_t = sliding ? xi_lim : xi_t;
+        ft = sliding ? ft_lim : ft;
+        /* Separated pairs lose their spring and carry no force. */
+        xi_t = touching ? xi_t : 0.0;
+        fn = touching ? fn : 0.0;
+        ft = touching ? ft : 0.0;
+        xix[sl] = -xi_t * ny;
+        xiy[sl] = xi_t * nx;
+        /* Force on j; rolling resistance on the relative rotation. */
+        const double roll = croll * pmr2[sl] * (w[i] - w[j]);
+        const double troll = touching ? roll : 0.0;
+        pfx[sl] = fn * nx - ft * ny;
+        pfy[sl] = fn * ny + ft * nx;
+        pto[sl] = -ri * ft - troll;
+        ptp[sl] = -rj * ft + troll;
+    }
+}
+
+static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int s0, int s1)
+{
+    if (s1 <= s0)
+        return;
+    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->own, nl->nb, nl->meff, nl->mr2, nl->xix,
+                 nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
+}
+
+/* Pass 2, per grain: gravity, extra damping and walls, then minus the forces
+ * of the pairs it owns (by partner id), plus those of the pairs where it is
+ * the partner (by owner id); then, if kick > 0, the half kick
+ * v += kick F / m. */
+static void grain_sums(const sim *s, wall_acc *my, double kick)
+{
+    grains *g = (grains *)&s->g;
+    const neigh *nl = &s->nl;
+    const wall *walls = s->walls;
+    const double grav = s->p.gravity, damp = s->p.damp_global;
+    double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
+    double *restrict w = g->w;
+    const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
-    double *restrict vx = g->vx, *restrict vy = g->vy, *restrict w = g->w;
-    const double *restrict im = g->im, *restrict ii = g->ii;
-    const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
-    const int *restrict in_start = nl->in_start, *restrict in_slot = nl->in_slot;
-#pragma omp parallel for schedule(static)
+    const int *restrict start = nl->start, *restrict in_start = nl->in_start;
+    const int *restrict in_slot = nl->in_slot;
+    const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
+    const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
+#pragma omp for schedule(static)
     for (int i = 0; i < g->n; i++) {
-        double fxi = fx[i], fyi = fy[i], tqi = tq[i];
+        const double mi = m[i];
+        double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
+        if (damp > 0.0) {
+            fxi -= damp * mi * vx[i];
+            fyi -= damp * mi * vy[i];
+            tqi -= damp * w[i] / ii[i];
+        }
+        for (int k = 0; k < WALL_COUNT; k++) {
+            int ax = walls_axis(k);
+            double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], mi);
+            if (f > 0.0) {
+                rsum_add(&my->f[k], f);
+                my->contacts[k]++;
+                if (ax)
+                    fyi += walls_sign(k) * f;
+                else
+                    fxi += walls_sign(k) * f;
+            }
+        }
+        for (int sl = start[i]; sl < start[i + 1]; sl++) {
+            fxi -= pfx[sl];
+            fyi -= pfy[sl];
+            tqi += pto[sl];
+        }
         for (int e = in_start[i]; e < in_start[i + 1]; e++) {
             int sl = in_slot[e];
             fxi += pfx[sl];
             fyi += pfy[sl];
-            tqi += ptq[sl];
+            tqi += ptp[sl];
         }
         fx[i] = fxi;
         fy[i] = fyi;
@@ -75,108 +182,37 @@ static void gather(grains *g, const neigh *nl, double kick)
     }
 }
 
-/* kick > 0: fused with the closing half kick of velocity Verlet, v += kick F / m,
- * which saves a pass over the grains. */
+static contact_law law_of(const sim *s)
+{
+    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn};
+}
+
+void forces_pairs(sim *s, int s0, int s1)
+{
+    const contact_law law = law_of(s);
+    pairs_range(&law, &s->g, &s->nl, s0, s1);
+}
+
+/* kick > 0: fused with the closing half kick of velocity Verlet, which saves
+ * a pass over the grains. */
 static void compute(sim *s, double kick)
 {
-    grains *g = &s->g;
-    neigh *nl = &s->nl;
-    const int n = g->n;
-    const double kn = s->m.kn, kt = s->m.kt, gn = s->m.gn, gt = s->m.gt;
-    const double mu = s->p.mu, dt = s->m.dt, croll = s->p.c_roll * s->m.gn;
-    const double grav = s->p.gravity, damp = s->p.damp_global;
-    const wall *walls = s->walls;
-
-    const double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
-    const double *restrict w = g->w, *restrict r = g->r, *restrict ii = g->ii, *restrict m = g->m;
-    double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
-    const int *restrict start = nl->start, *restrict nb = nl->nb;
-    double *restrict xix = nl->xix, *restrict xiy = nl->xiy;
-    const double *restrict pmeff = nl->meff, *restrict pmr2 = nl->mr2;
-    unsigned char *restrict touch = nl->touch;
-    double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy, *restrict ptq = nl->ptq;
-
+    const contact_law law = law_of(s);
     int nth = omp_get_max_threads();
     wall_acc *acc = util_alloc((size_t)nth, sizeof(wall_acc));
+    const int np = s->nl.npairs;
 
 #pragma omp parallel
     {
-        wall_acc *my = &acc[omp_get_thread_num()];
+        int t = omp_get_thread_num(), nt = omp_get_num_threads();
+        /* Static split of the slots; each pair is independent of the others. */
+        int s0 = (int)((long)np * t / nt), s1 = (int)((long)np * (t + 1) / nt);
+        pairs_range(&law, &s->g, &s->nl, s0, s1);
+#pragma omp barrier
+        wall_acc *my = &acc[t];
         for (int k = 0; k < WALL_COUNT; k++)
             rsum_zero(&my->f[k]);
-
-#pragma omp for schedule(static)
-        for (int i = 0; i < n; i++) {
-            const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i], wi = w[i];
-            const double ri = r[i], mi = m[i];
-            double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
-            if (damp > 0.0) {
-                fxi -= damp * mi * vxi;
-                fyi -= damp * mi * vyi;
-                tqi -= damp * wi / ii[i];
-            }
-            for (int k = 0; k < WALL_COUNT; k++) {
-                int ax = walls_axis(k);
-                double f = wall_push(&walls[k], k, ax ? yi : xi, ax ? vyi : vxi, ri, mi);
-                if (f > 0.0) {
-                    rsum_add(&my->f[k], f);
-                    my->contacts[k]++;
-                    if (ax)
-                        fyi += walls_sign(k) * f;
-                    else
-                        fxi += walls_sign(k) * f;
-                }
-            }
-            for (int sl = start[i]; sl < start[i + 1]; sl++) {
-                const int j = nb[sl];
-                const double dx = x[j] - xi, dy = y[j] - yi;
-                const double rs = ri + r[j];
-                const double d2 = dx * dx + dy * dy;
-                if (d2 >= rs * rs) {
-                    /* Separated: no spring, no force. The slot is cleared once,
-                     * when the pair separates, not at every step. */
-                    if (touch[sl]) {
-                        touch[sl] = 0;
-                        xix[sl] = xiy[sl] = 0.0;
-                        pfx[sl] = pfy[sl] = ptq[sl] = 0.0;
-                    }
-                    continue;
-                }
-                touch[sl] = 1;
-                const double d = sqrt(d2), inv = 1.0 / d;
-                const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
-                const double delta = rs - d;
-                const double meff = pmeff[sl];
-                const double dvx = vx[j] - vxi, dvy = vy[j] - vyi;
-                const double vn = dvx * nx + dvy * ny; /* > 0: separating */
-                /* Tangent t = (-ny, nx); sliding speed of j's contact point past i's. */
-                const double vt = (dvy * nx - dvx * ny) - (ri * wi + r[j] * w[j]);
-                double fn = kn * delta - gn * meff * vn;
-                fn = fn > 0.0 ? fn : 0.0;
-                /* Spring projected onto the current tangent, then advanced. */
-                double xi_t = (xiy[sl] * nx - xix[sl] * ny) + vt * dt;
-                double ft = -kt * xi_t - gt * meff * vt;
-                const double flim = mu * fn;
-                if (fabs(ft) > flim) {
-                    ft = copysign(flim, ft);
-                    xi_t = -ft / kt; /* the spring alone sits at the Coulomb limit */
-                }
-                xix[sl] = -xi_t * ny;
-                xiy[sl] = xi_t * nx;
-                /* Force on j; rolling resistance on the relative rotation. */
-                const double Fx = fn * nx - ft * ny, Fy = fn * ny + ft * nx;
-                const double troll = croll * pmr2[sl] * (wi - w[j]);
-                fxi -= Fx;
-                fyi -= Fy;
-                tqi += -ri * ft - troll;
-                pfx[sl] = Fx;
-                pfy[sl] = Fy;
-                ptq[sl] = -r[j] * ft + troll;
-            }
-            fx[i] = fxi;
-            fy[i] = fyi;
-            tq[i] = tqi;
-        }
+        grain_sums(s, my, kick);
     }
 
     for (int k = 0; k < WALL_COUNT; k++) {
@@ -193,7 +229,6 @@ static void compute(sim *s, double kick)
         s->walls[k].contacts = c;
     }
     util_free(acc);
-    gather(g, nl, kick);
 }
 
 void forces_compute(sim *s) { compute(s, 0.0); }

@@ -14,6 +14,11 @@ void forces_compute(sim *s);
  * every grain, fused into its last pass. */
 void forces_compute_kick(sim *s, double h);
 
+/* Pass 1 of forces_compute alone, on list slots s0..s1-1: pair forces and
+ * advanced springs stored in the list. For tests: a range of one slot runs the
+ * kernel's scalar remainder, a long range its vector body. */
+void forces_pairs(sim *s, int s0, int s1);
+
 /* Naive serial reference: every pair of grains tested directly (O(N^2)), the
  * contact law written in plain vector form. Reads springs from the list (it
  * must be called before forces_compute advances them) and writes the forces,

@@ -22,10 +22,10 @@ void neigh_destroy(neigh *nl)
     util_free(nl->xiy);
     util_free(nl->pfx);
     util_free(nl->pfy);
-    util_free(nl->ptq);
+    util_free(nl->pto);
+    util_free(nl->ptp);
     util_free(nl->meff);
     util_free(nl->mr2);
-    util_free(nl->touch);
     util_free(nl->in_start);
     util_free(nl->in_slot);
     util_free(nl->h_start);
@@ -48,10 +48,10 @@ static void reserve(neigh *nl, int need)
     nl->xiy = util_realloc(nl->xiy, old, (size_t)cap, sizeof(double));
     nl->pfx = util_realloc(nl->pfx, 0, (size_t)cap, sizeof(double));
     nl->pfy = util_realloc(nl->pfy, 0, (size_t)cap, sizeof(double));
-    nl->ptq = util_realloc(nl->ptq, 0, (size_t)cap, sizeof(double));
+    nl->pto = util_realloc(nl->pto, 0, (size_t)cap, sizeof(double));
+    nl->ptp = util_realloc(nl->ptp, 0, (size_t)cap, sizeof(double));
     nl->meff = util_realloc(nl->meff, 0, (size_t)cap, sizeof(double));
     nl->mr2 = util_realloc(nl->mr2, 0, (size_t)cap, sizeof(double));
-    nl->touch = util_realloc(nl->touch, 0, (size_t)cap, 1);
     nl->cap = cap;
 }
 
@@ -198,8 +198,7 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
                 nl->xix[s] = 0.0;
                 nl->xiy[s] = 0.0;
             }
-            nl->pfx[s] = nl->pfy[s] = nl->ptq[s] = 0.0;
-            nl->touch[s] = 0;
+            nl->pfx[s] = nl->pfy[s] = nl->pto[s] = nl->ptp[s] = 0.0;
             /* Per-pair constants, so the force loop needs no division for them. */
             int j = nb[s];
             double meff = 1.0 / (g->im[i] + g->im[j]);

@@ -11,6 +11,7 @@ set(ESHELBY_TESTS
   test_walls
   test_reference
   test_symmetry
+  test_simd
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)

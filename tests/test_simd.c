@@ -1,0 +1,58 @@
+/* The vectorised contact kernel gives the same bits in its vector lanes as in
+ * its scalar remainder: the pairs of a shaken frictional packing (sticking and
+ * sliding, touching and separated) evaluated in one long range and one slot at
+ * a time agree exactly, forces, torques and springs. */
+#include <string.h>
+
+#include "check.h"
+#include "forces.h"
+#include "rng.h"
+#include "timestep.h"
+
+int main(void)
+{
+    sim s;
+    check_packing(&s, 1000, 17, 0.6, 0);
+    for (int i = 0; i < s.g.n; i++) {
+        s.g.vx[i] = 0.3 * (rng_uniform(6, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5);
+        s.g.vy[i] = 0.3 * (rng_uniform(6, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5);
+        s.g.w[i] = 30.0 * (rng_uniform(6, RNG_SHUFFLE, (uint64_t)s.g.id[i]) - 0.5);
+    }
+    sim_setup_walls(&s);
+    s.walls[WALL_RIGHT].pressure = 10.0;
+    sim_start(&s);
+    timestep_run(&s, 200);
+
+    int np = s.nl.npairs;
+    size_t bytes = (size_t)np * sizeof(double);
+    double *keep_x = util_alloc((size_t)np, sizeof(double)), *keep_y = util_alloc((size_t)np, sizeof(double));
+    memcpy(keep_x, s.nl.xix, bytes);
+    memcpy(keep_y, s.nl.xiy, bytes);
+    double *out[6] = {s.nl.xix, s.nl.xiy, s.nl.pfx, s.nl.pfy, s.nl.pto, s.nl.ptp};
+    double *vec[6];
+    forces_pairs(&s, 0, np);
+    for (int a = 0; a < 6; a++) {
+        vec[a] = util_alloc((size_t)np, sizeof(double));
+        memcpy(vec[a], out[a], bytes);
+    }
+    memcpy(s.nl.xix, keep_x, bytes);
+    memcpy(s.nl.xiy, keep_y, bytes);
+    for (int sl = 0; sl < np; sl++)
+        forces_pairs(&s, sl, sl + 1);
+    int touching = 0;
+    for (int sl = 0; sl < np; sl++)
+        touching += s.nl.pfx[sl] != 0.0 || s.nl.pfy[sl] != 0.0;
+    int diff = 0;
+    for (int a = 0; a < 6; a++)
+        diff += memcmp(vec[a], out[a], bytes) != 0;
+    printf("  %d slots (%d touching): %d of 6 output arrays differ between vector and scalar\n", np,
+           touching, diff);
+    CHECK(touching > np / 2 && touching < np, "need touching and separated slots");
+    CHECK(diff == 0, "vector lanes and scalar remainder disagree");
+    for (int a = 0; a < 6; a++)
+        util_free(vec[a]);
+    util_free(keep_x);
+    util_free(keep_y);
+    sim_destroy(&s);
+    return check_exit("test_simd");
+}
