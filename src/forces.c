@@ -28,6 +28,7 @@
 typedef struct {
     rsum f[WALL_COUNT];
     int contacts[WALL_COUNT];
+    double d2max; /* largest squared displacement since the last list build */
     char pad[64];
 } wall_acc;
 
@@ -123,11 +124,14 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
 
 /* Pass 2, per grain: gravity, extra damping and walls, then minus the forces
  * of the pairs it owns (by partner id), plus those of the pairs where it is
- * the partner (by owner id); then, if kick > 0, the half kick
- * v += kick F / m. */
-static void grain_sums(const sim *s, wall_acc *my, double kick)
+ * the partner (by owner id). Then, by mode: nothing; the closing half kick
+ * v += h F / m; or that kick, the opening half kick of the next step and its
+ * drift x += dt v, with the largest squared displacement since the last list
+ * build left in my->d2max. The kicks and the drift are the same operations
+ * as in separate passes, so the bits are the same. */
+static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt)
 {
-    grains *g = (grains *)&s->g;
+    grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
     const wall *walls = s->walls;
     const double grav = s->p.gravity, damp = s->p.damp_global;
@@ -139,6 +143,8 @@ static void grain_sums(const sim *s, wall_acc *my, double kick)
     const int *restrict in_slot = nl->in_slot;
     const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
     const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
+    const double *restrict x0 = g->x0, *restrict y0 = g->y0;
+    double d2m = 0.0;
 #pragma omp for schedule(static)
     for (int i = 0; i < g->n; i++) {
         const double mi = m[i];
@@ -174,12 +180,27 @@ static void grain_sums(const sim *s, wall_acc *my, double kick)
         fx[i] = fxi;
         fy[i] = fyi;
         tq[i] = tqi;
-        if (kick > 0.0) {
-            vx[i] += kick * fxi * im[i];
-            vy[i] += kick * fyi * im[i];
-            w[i] += kick * tqi * ii[i];
+        if (mode == FORCES_KICK) {
+            vx[i] += h * fxi * im[i];
+            vy[i] += h * fyi * im[i];
+            w[i] += h * tqi * ii[i];
+        } else if (mode == FORCES_KICK_DRIFT) {
+            double vxi = vx[i] + h * fxi * im[i], vyi = vy[i] + h * fyi * im[i];
+            double wi = w[i] + h * tqi * ii[i];
+            vxi = vxi + h * fxi * im[i];
+            vyi = vyi + h * fyi * im[i];
+            w[i] = wi + h * tqi * ii[i];
+            vx[i] = vxi;
+            vy[i] = vyi;
+            double xn = x[i] + dt * vxi, yn = y[i] + dt * vyi;
+            x[i] = xn;
+            y[i] = yn;
+            double ex = xn - x0[i], ey = yn - y0[i];
+            double d2 = ex * ex + ey * ey;
+            d2m = d2 > d2m ? d2 : d2m;
         }
     }
+    my->d2max = d2m;
 }
 
 static contact_law law_of(const sim *s)
@@ -193,9 +214,7 @@ void forces_pairs(sim *s, int s0, int s1)
     pairs_range(&law, &s->g, &s->nl, s0, s1);
 }
 
-/* kick > 0: fused with the closing half kick of velocity Verlet, which saves
- * a pass over the grains. */
-static void compute(sim *s, double kick)
+static double compute(sim *s, int mode, double h)
 {
     const contact_law law = law_of(s);
     int nth = omp_get_max_threads();
@@ -212,7 +231,8 @@ static void compute(sim *s, double kick)
         wall_acc *my = &acc[t];
         for (int k = 0; k < WALL_COUNT; k++)
             rsum_zero(&my->f[k]);
-        grain_sums(s, my, kick);
+        my->d2max = 0.0;
+        grain_sums(s, my, mode, h, s->m.dt);
     }
 
     for (int k = 0; k < WALL_COUNT; k++) {
@@ -228,12 +248,16 @@ static void compute(sim *s, double kick)
         s->walls[k].force = rsum_value(&tot);
         s->walls[k].contacts = c;
     }
+    double d2max = 0.0; /* a maximum is exact: the order of threads does not matter */
+    for (int t = 0; t < nth; t++)
+        d2max = fmax(d2max, acc[t].d2max);
     util_free(acc);
+    return d2max;
 }
 
-void forces_compute(sim *s) { compute(s, 0.0); }
+void forces_compute(sim *s) { compute(s, FORCES_ONLY, 0.0); }
 
-void forces_compute_kick(sim *s, double h) { compute(s, h); }
+double forces_step(sim *s, int mode, double h) { return compute(s, mode, h); }
 
 /* ---- naive reference ---------------------------------------------------- */
 

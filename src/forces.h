@@ -10,9 +10,17 @@
  * do not depend on thread count or storage order. */
 void forces_compute(sim *s);
 
-/* forces_compute followed by the half kick v += h F / m, w += h T / I of
- * every grain, fused into its last pass. */
-void forces_compute_kick(sim *s, double h);
+/* What forces_step does after the forces, in the same pass over the grains. */
+enum {
+    FORCES_ONLY = 0,      /* nothing */
+    FORCES_KICK = 1,      /* closing half kick v += h F / m, w += h T / I */
+    FORCES_KICK_DRIFT = 2 /* that kick, the next step's opening half kick and its
+                             drift x += dt v */
+};
+
+/* forces_compute, then `mode`; returns the largest squared displacement since
+ * the last list build after a FORCES_KICK_DRIFT, else 0. */
+double forces_step(sim *s, int mode, double h);
 
 /* Pass 1 of forces_compute alone, on list slots s0..s1-1: pair forces and
  * advanced springs stored in the list. For tests: a range of one slot runs the

@@ -5,8 +5,10 @@
  *   2. drift: positions by a full step; walls moved by their velocity;
  *      largest grain displacement since the last list build measured;
  *   3. if it exceeds skin/2: rebuild the neighbour list (and reorder);
- *   4. forces at the new positions (and half-step velocities), and in the
- *      same pass the second half kick with the new forces.
+ *   4. forces at the new positions (and half-step velocities);
+ *   5. second half kick with the new forces.
+ * Within timestep_run, 4 and 5 and the next step's 1 and 2 for the grains
+ * share one pass over memory (forces_step); the arithmetic is the same.
  * Forces that depend on velocity (dashpots, friction, rolling) see the
  * half-step velocity, as in LAMMPS's granular pair styles. */
 #include "timestep.h"
@@ -62,17 +64,24 @@ void timestep_run(sim *s, long nsteps)
 {
     const double dt = s->m.dt, h = 0.5 * dt;
     const double half_skin2 = 0.25 * s->m.skin * s->m.skin;
+    if (nsteps <= 0)
+        return;
+    walls_kick(s, h);
+    double d2max = kick_drift(&s->g, h, dt);
     for (long it = 0; it < nsteps; it++) {
-        walls_kick(s, h);
-        double d2max = kick_drift(&s->g, h, dt);
+        int last = it == nsteps - 1;
         for (int k = 0; k < WALL_COUNT; k++)
             if (s->walls[k].mode != WALL_FIXED)
                 s->walls[k].pos += dt * s->walls[k].vel;
         if (d2max > half_skin2 || s->rebuild_pending)
             sim_rebuild(s);
-        forces_compute_kick(s, h);
+        /* Closing half kick; unless this is the last step, the next step's
+         * opening half kick and drift too, in the same pass. */
+        d2max = forces_step(s, last ? FORCES_KICK : FORCES_KICK_DRIFT, h);
         walls_kick(s, h);
         s->step++;
         s->t += dt;
+        if (!last)
+            walls_kick(s, h);
     }
 }
