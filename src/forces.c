@@ -65,8 +65,8 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 static void pairs_kernel(const double *restrict x, const double *restrict y,
                          const double *restrict vx, const double *restrict vy,
                          const double *restrict w, const double *restrict r,
-                         const int *restrict own, const int *restrict nb,
-                         const double *restrict pmeff, const double *restrict pmr2,
+                         const double *restrict im, const int *restrict own,
+                         const int *restrict nb,
                          double *restrict xix, double *restrict xiy, double *restrict pfx,
                          double *restrict pfy, double *restrict pto, double *restrict ptp,
                          contact_law law, int s0, int s1)
@@ -83,7 +83,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         const double d = sqrt(d2), inv = 1.0 / d;
         const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
         const double delta = rs - d;
-        const double meff = pmeff[sl];
+        const double meff = 1.0 / (im[i] + im[j]);
         const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
         const double vn = dvx * nx + dvy * ny; /* > 0: separating */
         /* Tangent t = (-ny, nx); sliding speed of j's contact point past i's. */
@@ -105,7 +105,8 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         xix[sl] = -xi_t * ny;
         xiy[sl] = xi_t * nx;
         /* Force on j; rolling resistance on the relative rotation. */
-        const double roll = croll * pmr2[sl] * (w[i] - w[j]);
+        const double reff = ri * rj / rs;
+        const double roll = croll * meff * reff * reff * (w[i] - w[j]);
         const double troll = touching ? roll : 0.0;
         pfx[sl] = fn * nx - ft * ny;
         pfy[sl] = fn * ny + ft * nx;
@@ -118,7 +119,7 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
 {
     if (s1 <= s0)
         return;
-    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->own, nl->nb, nl->meff, nl->mr2, nl->xix,
+    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, g->im, nl->own, nl->nb, nl->xix,
                  nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
 }
 

@@ -24,8 +24,6 @@ void neigh_destroy(neigh *nl)
     util_free(nl->pfy);
     util_free(nl->pto);
     util_free(nl->ptp);
-    util_free(nl->meff);
-    util_free(nl->mr2);
     util_free(nl->in_start);
     util_free(nl->in_slot);
     util_free(nl->h_start);
@@ -50,8 +48,6 @@ static void reserve(neigh *nl, int need)
     nl->pfy = util_realloc(nl->pfy, 0, (size_t)cap, sizeof(double));
     nl->pto = util_realloc(nl->pto, 0, (size_t)cap, sizeof(double));
     nl->ptp = util_realloc(nl->ptp, 0, (size_t)cap, sizeof(double));
-    nl->meff = util_realloc(nl->meff, 0, (size_t)cap, sizeof(double));
-    nl->mr2 = util_realloc(nl->mr2, 0, (size_t)cap, sizeof(double));
     nl->cap = cap;
 }
 
@@ -199,12 +195,6 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
                 nl->xiy[s] = 0.0;
             }
             nl->pfx[s] = nl->pfy[s] = nl->pto[s] = nl->ptp[s] = 0.0;
-            /* Per-pair constants, so the force loop needs no division for them. */
-            int j = nb[s];
-            double meff = 1.0 / (g->im[i] + g->im[j]);
-            double reff = g->r[i] * g->r[j] / (g->r[i] + g->r[j]);
-            nl->meff[s] = meff;
-            nl->mr2[s] = meff * reff * reff;
         }
     }
     /* The history has been consumed: an unmatched saved spring belonged to a

@@ -22,8 +22,6 @@ typedef struct {
     int *nb;          /* partner storage index of each slot */
     int *own;         /* owner storage index of each slot */
     double *xix, *xiy;/* tangential spring of each slot [L0]; zero when not touching */
-    double *meff;     /* effective mass m_i m_j / (m_i + m_j) of each slot [M0] */
-    double *mr2;      /* m_eff r_eff^2, r_eff = r_i r_j / (r_i + r_j): rolling inertia [M0 L0^2] */
     double *pfx, *pfy;/* force on the partner from the owner, this step [p0 L0] */
     double *pto, *ptp;/* torque of the pair on its owner and on its partner [p0 L0^2] */
     int *in_start;    /* n + 1 offsets into in_slot */
