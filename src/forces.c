@@ -178,9 +178,13 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
             fyi += pfy[sl];
             tqi += ptp[sl];
         }
-        fx[i] = fxi;
-        fy[i] = fyi;
-        tq[i] = tqi;
+        /* Within a run of fused steps the force is used here and nowhere else,
+         * so it is stored only when the run ends (and for FORCES_ONLY). */
+        if (mode != FORCES_KICK_DRIFT) {
+            fx[i] = fxi;
+            fy[i] = fyi;
+            tq[i] = tqi;
+        }
         if (mode == FORCES_KICK) {
             vx[i] += h * fxi * im[i];
             vy[i] += h * fyi * im[i];

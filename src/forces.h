@@ -15,7 +15,7 @@ enum {
     FORCES_ONLY = 0,      /* nothing */
     FORCES_KICK = 1,      /* closing half kick v += h F / m, w += h T / I */
     FORCES_KICK_DRIFT = 2 /* that kick, the next step's opening half kick and its
-                             drift x += dt v */
+                             drift x += dt v; g.fx, g.fy, g.tq are not stored */
 };
 
 /* forces_compute, then `mode`; returns the largest squared displacement since
