@@ -26,7 +26,7 @@ jsonl=$out/sweep-$host-$n.jsonl
 : > "$jsonl"
 
 # Prepare (and cache) the packing once, outside the timings.
-OMP_NUM_THREADS=$(nproc) "$exe" bench --n "$n" --steps 1 --cache "$cache" > /dev/null
+OMP_NUM_THREADS=$(nproc) "$exe" bench --n "$n" --steps 1 --cache "$cache" > /dev/null 2>&1
 
 list=$(echo "$threads" | tr ' ' ',')
 hyperfine --runs "$runs" --warmup 0 \
