@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "packing.h"
+#include "rng.h"
 #include "sim.h"
 #include "util.h"
 
@@ -99,6 +100,36 @@ static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at
     else
         packing_fire(s, ftol, 50000);
     s->p.mu = mu;
+}
+
+/* Random velocities in [-v/2, v/2) and spins in [-w/2, w/2), keyed by id. */
+static inline void check_shake(sim *s, uint64_t seed, double v, double w)
+{
+    for (int i = 0; i < s->g.n; i++) {
+        uint64_t id = (uint64_t)s->g.id[i];
+        s->g.vx[i] = v * (rng_uniform(seed, RNG_VEL_X, id) - 0.5);
+        s->g.vy[i] = v * (rng_uniform(seed, RNG_VEL_Y, id) - 0.5);
+        s->g.w[i] = w * (rng_uniform(seed, RNG_SHUFFLE, id) - 0.5);
+    }
+}
+
+/* Two grains of the mean mass M0 / 2 = 0.5 with parameters p (p->n = 2), walls
+ * fixed and far away; positions are left to the caller, then sim_start. */
+static inline void check_two_grains(sim *s, params *p)
+{
+    p->n = 2;
+    p->top_mode = WALL_FIXED;
+    sim_init(s, p);
+    for (int i = 0; i < 2; i++)
+        s->g.r[i] = sqrt(0.5 / ESH_PI);
+    grains_set_mass(&s->g);
+    char msg[256];
+    if (sim_derive(s, msg, sizeof msg) != 0)
+        util_die("%s", msg);
+    sim_setup_walls(s);
+    s->walls[WALL_LEFT].pos = s->walls[WALL_BOTTOM].pos = -10.0;
+    s->walls[WALL_RIGHT].pos = s->walls[WALL_TOP].pos = 10.0;
+    s->walls[WALL_RIGHT].mode = WALL_FIXED;
 }
 
 #endif

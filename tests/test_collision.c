@@ -12,27 +12,13 @@
 static void collide(double e_n)
 {
     params p = params_default();
-    p.n = 2;
     p.e_n = e_n;
     p.gravity = 0.0;
     p.c_roll = 0.0;
     p.c_dt = 1.0 / 200.0;
-    p.top_mode = WALL_FIXED;
     sim s;
-    sim_init(&s, &p);
-    /* Two grains of the mean mass M0 / N = 0.5. */
-    for (int i = 0; i < 2; i++)
-        s.g.r[i] = sqrt(0.5 / ESH_PI);
-    grains_set_mass(&s.g);
-    char msg[256];
-    CHECK(sim_derive(&s, msg, sizeof msg) == 0, "%s", msg);
-    sim_setup_walls(&s);
+    check_two_grains(&s, &p);
     double r = s.g.r[0], v0 = 0.01;
-    s.walls[WALL_LEFT].pos = -10.0;
-    s.walls[WALL_BOTTOM].pos = -10.0;
-    s.walls[WALL_RIGHT].pos = 10.0;
-    s.walls[WALL_RIGHT].mode = WALL_FIXED;
-    s.walls[WALL_TOP].pos = 10.0;
     s.g.x[0] = -r - 0.3 * v0 * 50 * s.m.dt;
     s.g.x[1] = r + 0.3 * v0 * 50 * s.m.dt;
     s.g.y[0] = s.g.y[1] = 0.0;

@@ -10,7 +10,6 @@
 #include "check.h"
 #include "diag.h"
 #include "forces.h"
-#include "rng.h"
 #include "timestep.h"
 
 static double total_energy(const sim *s)
@@ -36,11 +35,7 @@ static double max_drift(double c_dt, double *e0, long *steps)
     /* Velocities up to 0.5 L0/T0: a third of the energy is kinetic, and grains
      * travel several diameters, opening and closing many contacts. */
     double vamp = 1.0;
-    for (int i = 0; i < s.g.n; i++) {
-        uint64_t id = (uint64_t)s.g.id[i];
-        s.g.vx[i] = vamp * (rng_uniform(3, RNG_VEL_X, id) - 0.5);
-        s.g.vy[i] = vamp * (rng_uniform(3, RNG_VEL_Y, id) - 0.5);
-    }
+    check_shake(&s, 3, vamp, 0.0);
     forces_compute(&s);
     double E0 = total_energy(&s), dev = 0.0;
     long n = (long)llround(1e4 * (1.0 / 50.0) / c_dt);

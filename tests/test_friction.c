@@ -10,21 +10,10 @@
 int main(void)
 {
     params p = params_default();
-    p.n = 2;
     p.gravity = 0.0;
     p.mu = 0.5;
-    p.top_mode = WALL_FIXED;
     sim s;
-    sim_init(&s, &p);
-    for (int i = 0; i < 2; i++)
-        s.g.r[i] = sqrt(0.5 / ESH_PI);
-    grains_set_mass(&s.g);
-    char msg[256];
-    CHECK(sim_derive(&s, msg, sizeof msg) == 0, "%s", msg);
-    sim_setup_walls(&s);
-    s.walls[WALL_LEFT].pos = s.walls[WALL_BOTTOM].pos = -10.0;
-    s.walls[WALL_RIGHT].pos = s.walls[WALL_TOP].pos = 10.0;
-    s.walls[WALL_RIGHT].mode = WALL_FIXED;
+    check_two_grains(&s, &p);
 
     double r = s.g.r[0], delta = 1e-3 * r, v = 0.02, D = 2.0 * r - delta, theta = 0.0;
     int a = 0, b = 1; /* slots of ids 0 and 1 before sim_start */

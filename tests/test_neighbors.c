@@ -5,7 +5,6 @@
 #include <stdlib.h>
 
 #include "check.h"
-#include "rng.h"
 #include "timestep.h"
 
 /* Pair key by ids, lower first. */
@@ -100,10 +99,7 @@ int main(void)
      * the brute-force set. */
     sim s;
     check_packing(&s, 1500, 4, 0.6, 0);
-    for (int i = 0; i < s.g.n; i++) {
-        s.g.vx[i] = rng_uniform(5, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5;
-        s.g.vy[i] = rng_uniform(5, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5;
-    }
+    check_shake(&s, 5, 1.0, 0.0);
     long rebuilds0 = s.nl.rebuilds;
     for (int block = 0; block < 6; block++) {
         timestep_run(&s, 500);

@@ -8,7 +8,6 @@
 #include "check.h"
 #include "diag.h"
 #include "forces.h"
-#include "rng.h"
 #include "timestep.h"
 
 int main(void)
@@ -16,11 +15,7 @@ int main(void)
     omp_set_num_threads(2);
     sim s;
     check_packing(&s, 900, 13, 0.6, 0);
-    for (int i = 0; i < s.g.n; i++) {
-        s.g.vx[i] = 0.3 * (rng_uniform(4, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5);
-        s.g.vy[i] = 0.3 * (rng_uniform(4, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5);
-        s.g.w[i] = 30.0 * (rng_uniform(4, RNG_SHUFFLE, (uint64_t)s.g.id[i]) - 0.5);
-    }
+    check_shake(&s, 4, 0.3, 30.0);
     sim_setup_walls(&s);
     s.walls[WALL_RIGHT].pressure = 10.0;
     sim_start(&s);

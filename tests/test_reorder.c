@@ -3,7 +3,6 @@
  * reordered, shaken and run 2000 steps with the walls active, end bitwise
  * identical grain by grain (matched by id), walls included. */
 #include "check.h"
-#include "rng.h"
 #include "timestep.h"
 
 static void run(sim *s, int reorder)
@@ -19,10 +18,7 @@ static void run(sim *s, int reorder)
         grains_permute(&s->g, perm);
         util_free(perm);
     }
-    for (int i = 0; i < s->g.n; i++) {
-        s->g.vx[i] = 0.6 * (rng_uniform(9, RNG_VEL_X, (uint64_t)s->g.id[i]) - 0.5);
-        s->g.vy[i] = 0.6 * (rng_uniform(9, RNG_VEL_Y, (uint64_t)s->g.id[i]) - 0.5);
-    }
+    check_shake(s, 9, 0.6, 0.0);
     sim_setup_walls(s);
     s->walls[WALL_TOP].mode = WALL_VELOCITY;
     s->walls[WALL_TOP].vel = -0.01;

@@ -6,18 +6,13 @@
 
 #include "check.h"
 #include "forces.h"
-#include "rng.h"
 #include "timestep.h"
 
 int main(void)
 {
     sim s;
     check_packing(&s, 1000, 17, 0.6, 0);
-    for (int i = 0; i < s.g.n; i++) {
-        s.g.vx[i] = 0.3 * (rng_uniform(6, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5);
-        s.g.vy[i] = 0.3 * (rng_uniform(6, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5);
-        s.g.w[i] = 30.0 * (rng_uniform(6, RNG_SHUFFLE, (uint64_t)s.g.id[i]) - 0.5);
-    }
+    check_shake(&s, 6, 0.3, 30.0);
     sim_setup_walls(&s);
     s.walls[WALL_RIGHT].pressure = 10.0;
     sim_start(&s);

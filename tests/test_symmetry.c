@@ -9,7 +9,6 @@
 
 #include "check.h"
 #include "forces.h"
-#include "rng.h"
 #include "timestep.h"
 
 /* A two-grain system; grain data are given by id, storage follows sim_start. */
@@ -118,10 +117,7 @@ static void packing_balance(void)
 {
     sim s;
     check_packing(&s, 800, 3, 0.6, 0);
-    for (int i = 0; i < s.g.n; i++) {
-        s.g.vx[i] = 0.3 * (rng_uniform(8, RNG_VEL_X, (uint64_t)s.g.id[i]) - 0.5);
-        s.g.vy[i] = 0.3 * (rng_uniform(8, RNG_VEL_Y, (uint64_t)s.g.id[i]) - 0.5);
-    }
+    check_shake(&s, 8, 0.3, 0.0);
     sim_setup_walls(&s);
     s.walls[WALL_RIGHT].pressure = 10.0;
     sim_start(&s);

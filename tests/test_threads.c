@@ -4,17 +4,13 @@
 #include <omp.h>
 
 #include "check.h"
-#include "rng.h"
 #include "timestep.h"
 
 static void run(sim *s, int threads)
 {
     omp_set_num_threads(threads);
     check_packing(s, 1500, 21, 0.6, 0);
-    for (int i = 0; i < s->g.n; i++) {
-        s->g.vx[i] = 0.4 * (rng_uniform(2, RNG_VEL_X, (uint64_t)s->g.id[i]) - 0.5);
-        s->g.vy[i] = 0.4 * (rng_uniform(2, RNG_VEL_Y, (uint64_t)s->g.id[i]) - 0.5);
-    }
+    check_shake(s, 2, 0.4, 0.0);
     sim_setup_walls(s);
     s->walls[WALL_TOP].mode = WALL_VELOCITY;
     s->walls[WALL_TOP].vel = -0.01;
