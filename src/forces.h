@@ -5,9 +5,10 @@
 
 #include "sim.h"
 
-/* Computes g.fx, g.fy, g.tq for every grain, updates every spring xi in the
- * list, and sets each wall's force and contact count. Deterministic: the bits
- * do not depend on thread count or storage order. */
+/* Computes g.fx, g.fy, g.tq for every grain, advances every spring xi in the
+ * list by one step (so call it once per step, not to merely look), and sets
+ * each wall's force and contact count. Deterministic: the bits do not depend
+ * on thread count or storage order. */
 void forces_compute(sim *s);
 
 /* What forces_step does after the forces, in the same pass over the grains. */

@@ -110,7 +110,6 @@ void sim_rebuild(sim *s)
         g->x0[i] = g->x[i];
         g->y0[i] = g->y[i];
     }
-    s->rebuild_pending = 0;
 }
 
 void sim_start(sim *s)

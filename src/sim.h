@@ -17,7 +17,6 @@ typedef struct {
     wall walls[WALL_COUNT];   /* left, bottom, right, top */
     long step;                /* steps taken */
     double t;                 /* time [T0] */
-    int rebuild_pending;      /* 1: rebuild the list before the next force evaluation */
 } sim;
 
 /* Allocates a simulation of p->n grains with radii drawn from p->seed; positions

@@ -73,7 +73,7 @@ void timestep_run(sim *s, long nsteps)
         for (int k = 0; k < WALL_COUNT; k++)
             if (s->walls[k].mode != WALL_FIXED)
                 s->walls[k].pos += dt * s->walls[k].vel;
-        if (d2max > half_skin2 || s->rebuild_pending)
+        if (d2max > half_skin2)
             sim_rebuild(s);
         /* Closing half kick; unless this is the last step, the next step's
          * opening half kick and drift too, in the same pass. */
