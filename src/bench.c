@@ -85,7 +85,8 @@ static void usage(FILE *f)
           "  --skin S     Verlet skin in mean radii (default 0.3)\n"
           "  --no-reorder keep the initial storage order (no Morton reordering)\n"
           "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
-          "               else prepare it and save it there\n"
+          "               else prepare it and save it there (remove the file when the\n"
+          "               preparation code changes: it is not part of the key)\n"
           "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
           f);
 }
