@@ -15,7 +15,7 @@ find_package(OpenMP REQUIRED COMPONENTS C)
 option(ESHELBY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(ESHELBY_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
 
-# Release: -O3, never -ffast-math. Floating-point contraction is off so that
+# Release: -O3, and no fast-math flags. Floating-point contraction is off so that
 # a*b+c is rounded twice on every machine: the same bits with or without FMA,
 # and in the scalar, AVX2 and AVX-512 clones of the contact kernel.
 set(CMAKE_C_FLAGS_RELEASE "-O3")
