@@ -81,8 +81,7 @@ void cells_build(cells *c, const grains *g, double h_min)
 #pragma omp atomic update
         start[k + 1]++;
     }
-    for (int k = 0; k < c->nkey; k++)
-        start[k + 1] += start[k];
+    util_scan(start, c->nkey);
 
     /* Scatter with atomic cursors, then sort each cell by storage index so the
      * result does not depend on which thread got there first. */

@@ -5,6 +5,7 @@
 
 #include "params.h"
 #include "rng.h"
+#include "rsum.h"
 #include "util.h"
 
 /* The per-grain double arrays, so that permute/copy/free cannot miss one. */
@@ -45,15 +46,25 @@ void grains_set_mass(grains *g)
 void grains_make_radii(grains *g, uint64_t seed, double ratio)
 {
     int n = g->n;
-    /* Unscaled radii in [1, ratio]; the area sum is taken in id order so the
+    /* Unscaled radii in [1, ratio]; the area is summed exactly (rsum.h), so the
      * scale factor is the same for any thread count. */
-    double area = 0.0;
-    for (int i = 0; i < n; i++) {
-        g->id[i] = i;
-        g->r[i] = 1.0 + (ratio - 1.0) * rng_uniform(seed, RNG_RADIUS, (uint64_t)i);
-        area += ESH_PI * g->r[i] * g->r[i];
+    rsum area;
+    rsum_zero(&area);
+#pragma omp parallel
+    {
+        rsum part;
+        rsum_zero(&part);
+#pragma omp for schedule(static)
+        for (int i = 0; i < n; i++) {
+            g->id[i] = i;
+            g->r[i] = 1.0 + (ratio - 1.0) * rng_uniform(seed, RNG_RADIUS, (uint64_t)i);
+            rsum_add(&part, ESH_PI * g->r[i] * g->r[i]);
+        }
+#pragma omp critical
+        rsum_merge(&area, &part); /* integer sum: any order gives the same bits */
     }
-    double s = 1.0 / sqrt(area);
+    double s = 1.0 / sqrt(rsum_value(&area));
+#pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++)
         g->r[i] *= s;
     grains_set_mass(g);

@@ -66,8 +66,7 @@ void neigh_save_history(neigh *nl, const grains *g)
             c += (nl->xix[s] != 0.0 || nl->xiy[s] != 0.0);
         hs[g->id[i] + 1] = c;
     }
-    for (int a = 0; a < n; a++)
-        hs[a + 1] += hs[a];
+    util_scan(hs, n);
     int total = hs[n];
     if (total > nl->h_cap) {
         int cap = total + total / 4 + 64;
@@ -162,8 +161,7 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
         start[i + 1] = cnt;
     }
     start[0] = 0;
-    for (int i = 0; i < n; i++)
-        start[i + 1] += start[i];
+    util_scan(start, n);
     nl->npairs = start[n];
     reserve(nl, nl->npairs);
 
@@ -209,8 +207,7 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
 #pragma omp atomic update
         ins[nb[s] + 1]++;
     }
-    for (int i = 0; i < n; i++)
-        ins[i + 1] += ins[i];
+    util_scan(ins, n);
     int *cursor = util_alloc((size_t)n, sizeof(int));
     memcpy(cursor, ins, (size_t)n * sizeof(int));
 #pragma omp parallel for schedule(static)

@@ -8,6 +8,8 @@
 #include <string.h>
 #include <time.h>
 
+#include <omp.h>
+
 void util_die(const char *fmt, ...)
 {
     va_list ap;
@@ -45,6 +47,37 @@ void *util_realloc(void *p, size_t n_old, size_t n_new, size_t sz)
 }
 
 void util_free(void *p) { free(p); }
+
+void util_scan(int *a, int n)
+{
+    if (n < 65536) { /* not worth a thread team */
+        for (int k = 0; k < n; k++)
+            a[k + 1] += a[k];
+        return;
+    }
+    int nt = omp_get_max_threads();
+    long *part = util_alloc((size_t)nt + 1, sizeof(long));
+#pragma omp parallel num_threads(nt)
+    {
+        int t = omp_get_thread_num(), T = omp_get_num_threads();
+        int k0 = 1 + (int)((long)n * t / T), k1 = 1 + (int)((long)n * (t + 1) / T);
+        long sum = 0;
+        for (int k = k0; k < k1; k++)
+            sum += a[k];
+        part[t + 1] = sum;
+#pragma omp barrier
+#pragma omp single
+        for (int u = 0; u < T; u++)
+            part[u + 1] += part[u];
+        /* implicit barrier after single */
+        long run = a[0] + part[t];
+        for (int k = k0; k < k1; k++) {
+            run += a[k];
+            a[k] = (int)run;
+        }
+    }
+    util_free(part);
+}
 
 double util_now(void)
 {

@@ -20,6 +20,11 @@ void *util_realloc(void *p, size_t n_old, size_t n_new, size_t sz);
 
 void util_free(void *p);
 
+/* Inclusive prefix sum in place over a[1..n]: a[k+1] += a[k] for k = 0..n-1,
+ * so that counts in a[1..n] with a[0] = 0 become offsets. Threaded; integer
+ * sums, so the result does not depend on the thread count. */
+void util_scan(int *a, int n);
+
 /* Wall-clock seconds from a monotonic clock. */
 double util_now(void);
 

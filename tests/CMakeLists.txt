@@ -12,6 +12,7 @@ set(ESHELBY_TESTS
   test_reference
   test_symmetry
   test_simd
+  test_scan
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)
