@@ -60,3 +60,6 @@ target_link_libraries(eshelby PRIVATE eshelby_core)
 
 enable_testing()
 add_subdirectory(tests)
+
+add_executable(eshelby_triad bench/triad.c)
+target_link_libraries(eshelby_triad PRIVATE eshelby_core)
