@@ -136,15 +136,14 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     const neigh *nl = &s->nl;
     const wall *walls = s->walls;
     const double grav = s->p.gravity, damp = s->p.damp_global;
-    double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
-    double *restrict w = g->w;
+    /* Positions and velocities are also written by grains_kick_drift: plain pointers. */
+    const double *x = g->x, *y = g->y, *vx = g->vx, *vy = g->vy, *w = g->w;
     const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
     const int *restrict start = nl->start, *restrict in_start = nl->in_start;
     const int *restrict in_slot = nl->in_slot;
     const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
     const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
-    const double *restrict x0 = g->x0, *restrict y0 = g->y0;
     double d2m = 0.0;
 #pragma omp for schedule(static)
     for (int i = 0; i < g->n; i++) {
@@ -185,23 +184,13 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
             fy[i] = fyi;
             tq[i] = tqi;
         }
-        if (mode == FORCES_KICK) {
-            vx[i] += h * fxi * im[i];
-            vy[i] += h * fyi * im[i];
-            w[i] += h * tqi * ii[i];
-        } else if (mode == FORCES_KICK_DRIFT) {
-            double vxi = vx[i] + h * fxi * im[i], vyi = vy[i] + h * fyi * im[i];
-            double wi = w[i] + h * tqi * ii[i];
-            vxi = vxi + h * fxi * im[i];
-            vyi = vyi + h * fyi * im[i];
-            w[i] = wi + h * tqi * ii[i];
-            vx[i] = vxi;
-            vy[i] = vyi;
-            double xn = x[i] + dt * vxi, yn = y[i] + dt * vyi;
-            x[i] = xn;
-            y[i] = yn;
-            double ex = xn - x0[i], ey = yn - y0[i];
-            double d2 = ex * ex + ey * ey;
+        if (mode != FORCES_ONLY) { /* closing half kick */
+            g->vx[i] += h * fxi * im[i];
+            g->vy[i] += h * fyi * im[i];
+            g->w[i] += h * tqi * ii[i];
+        }
+        if (mode == FORCES_KICK_DRIFT) {
+            double d2 = grains_kick_drift(g, i, fxi, fyi, tqi, h, dt);
             d2m = d2 > d2m ? d2 : d2m;
         }
     }

@@ -36,6 +36,24 @@ void grains_set_mass(grains *g);
 /* Reorders every per-grain array so that new slot k holds old slot perm[k]. */
 void grains_permute(grains *g, const int *perm);
 
+/* Opening half kick of grain i with force (fx, fy) and torque tq, then its
+ * drift over dt; returns its squared displacement since the last list build.
+ * The one place where velocity Verlet's kick-and-drift is written. */
+static inline double grains_kick_drift(grains *g, int i, double fx, double fy, double tq, double h,
+                                       double dt)
+{
+    double vxi = g->vx[i] + h * fx * g->im[i];
+    double vyi = g->vy[i] + h * fy * g->im[i];
+    g->w[i] += h * tq * g->ii[i];
+    g->vx[i] = vxi;
+    g->vy[i] = vyi;
+    double xi = g->x[i] + dt * vxi, yi = g->y[i] + dt * vyi;
+    g->x[i] = xi;
+    g->y[i] = yi;
+    double ex = xi - g->x0[i], ey = yi - g->y0[i];
+    return ex * ex + ey * ey;
+}
+
 /* Copies grain state (all arrays) from src into dst, which must have the same n. */
 void grains_copy(grains *dst, const grains *src);
 

@@ -38,23 +38,10 @@ static void walls_kick(sim *s, double h)
 /* Half kick, drift, and the largest squared displacement since the last build. */
 static double kick_drift(grains *g, double h, double dt)
 {
-    double *restrict x = g->x, *restrict y = g->y, *restrict vx = g->vx, *restrict vy = g->vy;
-    double *restrict w = g->w;
-    const double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
-    const double *restrict im = g->im, *restrict ii = g->ii, *restrict x0 = g->x0, *restrict y0 = g->y0;
     double d2max = 0.0;
 #pragma omp parallel for schedule(static) reduction(max : d2max)
     for (int i = 0; i < g->n; i++) {
-        double vxi = vx[i] + h * fx[i] * im[i];
-        double vyi = vy[i] + h * fy[i] * im[i];
-        w[i] += h * tq[i] * ii[i];
-        vx[i] = vxi;
-        vy[i] = vyi;
-        double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi;
-        x[i] = xi;
-        y[i] = yi;
-        double ex = xi - x0[i], ey = yi - y0[i];
-        double d2 = ex * ex + ey * ey;
+        double d2 = grains_kick_drift(g, i, g->fx[i], g->fy[i], g->tq[i], h, dt);
         d2max = d2 > d2max ? d2 : d2max;
     }
     return d2max;
