@@ -11,6 +11,7 @@
 #include "packing.h"
 #include "rng.h"
 #include "sim.h"
+#include "timestep.h"
 #include "util.h"
 
 static int check_failures;
@@ -111,6 +112,20 @@ static inline void check_shake(sim *s, uint64_t seed, double v, double w)
         s->g.vy[i] = v * (rng_uniform(seed, RNG_VEL_Y, id) - 0.5);
         s->g.w[i] = w * (rng_uniform(seed, RNG_SHUFFLE, id) - 0.5);
     }
+}
+
+/* check_packing, shaken (check_shake), then `steps` steps with the default
+ * walls, the mobile one under 10 p0 (the jammed box's own pressure), so that
+ * springs are loaded and some contacts slide. */
+static inline void check_shaken_run(sim *s, int n, uint64_t seed, uint64_t shake, double v, double w,
+                                    long steps)
+{
+    check_packing(s, n, seed, 0.6, 0);
+    check_shake(s, shake, v, w);
+    sim_setup_walls(s);
+    s->walls[WALL_RIGHT].pressure = 10.0;
+    sim_start(s);
+    timestep_run(s, steps);
 }
 
 /* Two grains of the mean mass M0 / 2 = 0.5 with parameters p (p->n = 2), walls

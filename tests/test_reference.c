@@ -14,12 +14,7 @@ int main(void)
 {
     omp_set_num_threads(2);
     sim s;
-    check_packing(&s, 900, 13, 0.6, 0);
-    check_shake(&s, 4, 0.3, 30.0);
-    sim_setup_walls(&s);
-    s.walls[WALL_RIGHT].pressure = 10.0;
-    sim_start(&s);
-    timestep_run(&s, 300);
+    check_shaken_run(&s, 900, 13, 4, 0.3, 30.0, 300);
     diag d = diag_measure(&s);
     printf("  %d contacts, %d sliding, %d wall contacts\n", d.contacts, d.sliding, d.wall_contacts);
     CHECK(d.sliding > 10 && d.contacts - d.sliding > 10, "need both sticking and sliding contacts");

@@ -11,12 +11,7 @@
 int main(void)
 {
     sim s;
-    check_packing(&s, 1000, 17, 0.6, 0);
-    check_shake(&s, 6, 0.3, 30.0);
-    sim_setup_walls(&s);
-    s.walls[WALL_RIGHT].pressure = 10.0;
-    sim_start(&s);
-    timestep_run(&s, 200);
+    check_shaken_run(&s, 1000, 17, 6, 0.3, 30.0, 200);
 
     int np = s.nl.npairs;
     size_t bytes = (size_t)np * sizeof(double);

@@ -116,12 +116,7 @@ static void random_pairs(void)
 static void packing_balance(void)
 {
     sim s;
-    check_packing(&s, 800, 3, 0.6, 0);
-    check_shake(&s, 8, 0.3, 0.0);
-    sim_setup_walls(&s);
-    s.walls[WALL_RIGHT].pressure = 10.0;
-    sim_start(&s);
-    timestep_run(&s, 200);
+    check_shaken_run(&s, 800, 3, 8, 0.3, 0.0, 200);
     double sx = 0.0, sy = 0.0, mg = 0.0, scale = 0.0;
     for (int i = 0; i < s.g.n; i++) {
         sx += s.g.fx[i];
