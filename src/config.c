@@ -1,0 +1,827 @@
+/* config.c: the key table, the INI reader built on inih, and the writers.
+ *
+ * inih splits lines into section / key / value; everything else is ours. It
+ * reports only the first malformed line and no line numbers (the packaged
+ * build has INI_HANDLER_LINENO 0), so lines reach it through cfg_reader, which
+ * counts them, rejects lines longer than inih's buffer instead of letting
+ * fgets split them, parses section headers itself (to report an unknown one
+ * once, on its own line) and notices lines that inih dropped without calling
+ * the handler (no '='). The reader also strips leading whitespace: inih
+ * would take an indented line for the continuation of the previous value
+ * (INI_ALLOW_MULTILINE), so an indented key would silently be lost. */
+#define _POSIX_C_SOURCE 200809L /* getline */
+
+#include "config.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h> /* ssize_t */
+
+#include <ini.h>
+
+#include "util.h"
+
+typedef enum { CFG_REAL, CFG_INT, CFG_LONG, CFG_SEED, CFG_BOOL } cfg_type;
+
+typedef struct {
+    const char *section, *key;
+    cfg_type type;
+    size_t offset;       /* of the field in config */
+    const char *unit;    /* "" when dimensionless */
+    double def, lo, hi;  /* default and bounds (unused for CFG_SEED) */
+    int lo_open, hi_open;/* 1: the bound itself is excluded */
+    const char *meaning;
+} cfg_key;
+
+#define P(f) offsetof(config, p.f)
+#define C(f) offsetof(config, f)
+
+/* The one table: config_default, config_load, config_write and config_doc all
+ * read it, so a key exists everywhere or nowhere. Defaults of the params
+ * fields repeat params_default(); tests/test_config checks that they agree. */
+static const cfg_key cfg_keys[] = {
+    /* section, key, type, offset, unit, default, lo, hi, lo_open, hi_open, meaning */
+    {"grains", "n", CFG_INT, P(n), "", 65536, 2, 67108864, 0, 0, "number of grains"},
+    {"grains", "seed", CFG_SEED, P(seed), "", 1, 0, 0, 0, 0, "seed of every random draw"},
+    {"grains", "r_ratio", CFG_REAL, P(r_ratio), "", 1.5, 1, 3, 0, 0,
+     "r_max / r_min; radii uniform in between"},
+    {"contact", "kn", CFG_REAL, P(kn), "p0", 2000, 0, 1e9, 1, 0, "normal contact stiffness k_N"},
+    {"contact", "kt_ratio", CFG_REAL, P(kt_ratio), "", 0.5, 0, 10, 0, 0,
+     "tangential stiffness ratio k_T / k_N"},
+    {"contact", "e_n", CFG_REAL, P(e_n), "", 0.9, 0, 1, 1, 0,
+     "restitution of a head-on collision of two grains of mean mass"},
+    {"contact", "gt_ratio", CFG_REAL, P(gt_ratio), "", 0.5, 0, 10, 0, 0,
+     "tangential damping ratio gamma_t / gamma_n"},
+    {"contact", "mu", CFG_REAL, P(mu), "", 0.6, 0, 100, 0, 0, "Coulomb friction coefficient"},
+    {"contact", "c_roll", CFG_REAL, P(c_roll), "", 0.1, 0, 10, 0, 0,
+     "rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2"},
+    {"contact", "gravity", CFG_REAL, P(gravity), "p0 L0/M0", 1e-3, 0, 1, 0, 0,
+     "gravitational acceleration along -y"},
+    {"walls", "zeta", CFG_REAL, P(wall_zeta), "", 1, 0, 100, 0, 0,
+     "damping ratio of the soft walls, with the grain's mass"},
+    {"walls", "mass", CFG_REAL, P(wall_mass), "M0", 0.01, 0, 1e6, 1, 0,
+     "mass of a pressure-controlled wall"},
+    {"walls", "pressure", CFG_REAL, P(pressure), "p0", 1, 0, 1e6, 1, 0,
+     "pressure on pressure-controlled walls"},
+    {"numerics", "c_dt", CFG_REAL, P(c_dt), "", 1.0 / 50.0, 0, 0.1, 1, 0,
+     "time step dt / t_c, t_c the contact duration of the two smallest grains"},
+    {"numerics", "skin", CFG_REAL, P(skin), "mean radii", 0.3, 0, 10, 1, 0, "Verlet skin"},
+    {"numerics", "reorder", CFG_BOOL, P(reorder), "", 1, 0, 1, 0, 0,
+     "1: Morton-reorder the grains at every neighbour rebuild"},
+    {"prepare", "phi_gas", CFG_REAL, C(prepare.phi_gas), "", 0.4, 0.05, 0.5, 0, 0,
+     "packing fraction of the initial gas"},
+    {"prepare", "rate", CFG_REAL, C(prepare.rate), "1/T0", 2, 0, 100, 1, 0,
+     "largest compression strain rate"},
+    {"prepare", "damping", CFG_REAL, C(prepare.damping), "1/T0", 20, 0, 1e4, 0, 0,
+     "extra viscous damping rate"},
+    {"prepare", "ke_tol", CFG_REAL, C(prepare.ke_tol), "p0 <a>", 1e-7, 0, 1, 1, 0,
+     "done when the kinetic energy per grain is below ke_tol p0 <a>, <a> = L0^2/N the mean "
+     "grain area ..."},
+    {"prepare", "wall_speed_tol", CFG_REAL, C(prepare.wall_speed_tol), "L0/T0", 1e-5, 0, 1, 1, 0,
+     "... and both pressure walls are slower than this"},
+    {"prepare", "max_time", CFG_REAL, C(prepare.max_time), "T0", 100, 0, 1e6, 1, 0,
+     "give up (exit status 1) after this simulated time"},
+    {"biaxial", "rate", CFG_REAL, C(biaxial.rate), "H0/T0", 2e-5, 0, 1, 1, 0,
+     "top-wall speed, downward"},
+    {"biaxial", "target_strain", CFG_REAL, C(biaxial.target_strain), "", 0.05, 0, 0.5, 1, 0,
+     "stop when eps_yy reaches this"},
+    {"biaxial", "ref_increment", CFG_REAL, C(biaxial.ref_increment), "", 1e-5, 1e-9, 1e-2, 0, 0,
+     "strain increment that renews the reference state (SPEC 5)"},
+    {"biaxial", "record_every", CFG_LONG, C(biaxial.record_every), "steps", 500, 1, 1e9, 0, 0,
+     "steps between time-series rows"},
+    {"biaxial", "snapshot_strain", CFG_REAL, C(biaxial.snapshot_strain), "", 1e-4, 1e-7, 1, 0, 0,
+     "increment of eps_yy between full snapshots"},
+    {"biaxial", "checkpoint_interval", CFG_REAL, C(biaxial.checkpoint_interval), "s", 600, 0, 1e6,
+     0, 0, "wall-clock seconds between checkpoints; 0: at every snapshot"},
+    {"output", "compression", CFG_INT, C(output.compression), "", 4, 0, 9, 0, 0,
+     "gzip level of the HDF5 datasets"},
+    {"output", "progress_interval", CFG_REAL, C(output.progress_interval), "s", 10, 0.1, 1e6, 0, 0,
+     "wall-clock seconds between progress lines when not on a terminal"},
+};
+
+#undef P
+#undef C
+
+#define CFG_NKEYS (sizeof cfg_keys / sizeof cfg_keys[0])
+
+/* In table order; config_write and config_doc group keys by these. */
+static const char *const cfg_sections[] = {"grains",  "contact", "walls",  "numerics",
+                                           "prepare", "biaxial", "output"};
+#define CFG_NSECTIONS (sizeof cfg_sections / sizeof cfg_sections[0])
+
+typedef union {
+    double d;
+    long long i; /* CFG_INT, CFG_LONG, CFG_BOOL */
+    uint64_t u;  /* CFG_SEED */
+} cfg_val;
+
+/* memcpy, not a cast: the field's type is known only through the table. */
+static void key_set(config *c, const cfg_key *k, cfg_val v)
+{
+    char *at = (char *)c + k->offset;
+    switch (k->type) {
+    case CFG_REAL:
+        memcpy(at, &v.d, sizeof v.d);
+        break;
+    case CFG_INT:
+    case CFG_BOOL: {
+        int x = (int)v.i;
+        memcpy(at, &x, sizeof x);
+        break;
+    }
+    case CFG_LONG: {
+        long x = (long)v.i;
+        memcpy(at, &x, sizeof x);
+        break;
+    }
+    case CFG_SEED:
+        memcpy(at, &v.u, sizeof v.u);
+        break;
+    }
+}
+
+static cfg_val key_get(const config *c, const cfg_key *k)
+{
+    const char *at = (const char *)c + k->offset;
+    cfg_val v = {0};
+    switch (k->type) {
+    case CFG_REAL:
+        memcpy(&v.d, at, sizeof v.d);
+        break;
+    case CFG_INT:
+    case CFG_BOOL: {
+        int x;
+        memcpy(&x, at, sizeof x);
+        v.i = x;
+        break;
+    }
+    case CFG_LONG: {
+        long x;
+        memcpy(&x, at, sizeof x);
+        v.i = x;
+        break;
+    }
+    case CFG_SEED:
+        memcpy(&v.u, at, sizeof v.u);
+        break;
+    }
+    return v;
+}
+
+static cfg_val key_default(const cfg_key *k)
+{
+    cfg_val v = {0};
+    if (k->type == CFG_REAL)
+        v.d = k->def;
+    else if (k->type == CFG_SEED)
+        v.u = (uint64_t)k->def;
+    else
+        v.i = (long long)k->def;
+    return v;
+}
+
+config config_default(void)
+{
+    config c;
+    memset(&c, 0, sizeof c);
+    c.p = params_default(); /* the protocol fields, which are not keys */
+    for (size_t i = 0; i < CFG_NKEYS; i++)
+        key_set(&c, &cfg_keys[i], key_default(&cfg_keys[i]));
+    return c;
+}
+
+/* ---- formatting ---- */
+
+/* The shortest %g form that reads back to v, for people (messages, comments,
+ * docs), not for round trips: whole numbers below 1e5 in full (2000, not
+ * 2e+03), and exponents written 1e-7 rather than 1e-07. */
+static void fmt_short(char *buf, size_t n, double v)
+{
+    int prec = 1;
+    while (prec < 17) {
+        snprintf(buf, n, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            break;
+        prec++;
+    }
+    if (fabs(v) < 1e5) {
+        int digits = 1;
+        for (double a = fabs(v); a >= 10; a /= 10)
+            digits++;
+        if (digits > prec)
+            prec = digits;
+    }
+    snprintf(buf, n, "%.*g", prec, v);
+    char *e = strchr(buf, 'e');
+    if (!e)
+        return;
+    char *src = e + 1, *dst = e + 1;
+    if (*src == '+')
+        src++;
+    else if (*src == '-')
+        *dst++ = *src++;
+    while (*src == '0' && src[1])
+        src++;
+    memmove(dst, src, strlen(src) + 1);
+}
+
+/* A bound or default of key k: integers as integers. */
+static void fmt_bound(char *buf, size_t n, const cfg_key *k, double v)
+{
+    if (k->type == CFG_REAL)
+        fmt_short(buf, n, v);
+    else
+        snprintf(buf, n, "%.0f", v);
+}
+
+static void fmt_range(char *buf, size_t n, const cfg_key *k)
+{
+    if (k->type == CFG_SEED) {
+        snprintf(buf, n, "[0, 2^64 - 1]");
+        return;
+    }
+    char lo[26], hi[26]; /* the longest %.17g is 24 characters */
+    fmt_bound(lo, sizeof lo, k, k->lo);
+    fmt_bound(hi, sizeof hi, k, k->hi);
+    snprintf(buf, n, "%c%s, %s%c", k->lo_open ? '(' : '[', lo, hi, k->hi_open ? ')' : ']');
+}
+
+/* Exact text of the value: %.17g reads back to the same double. */
+static void fmt_value(char *buf, size_t n, const cfg_key *k, cfg_val v)
+{
+    switch (k->type) {
+    case CFG_REAL:
+        snprintf(buf, n, "%.17g", v.d);
+        break;
+    case CFG_SEED:
+        snprintf(buf, n, "%" PRIu64, v.u);
+        break;
+    default:
+        snprintf(buf, n, "%lld", v.i);
+        break;
+    }
+}
+
+static const char *type_name(cfg_type t)
+{
+    switch (t) {
+    case CFG_REAL:
+        return "real";
+    case CFG_INT:
+    case CFG_LONG:
+        return "integer";
+    case CFG_SEED:
+        return "uint64";
+    case CFG_BOOL:
+        return "bool";
+    }
+    return "?";
+}
+
+/* ---- parsing values ---- */
+
+static int is_blank(const char *s)
+{
+    while (isspace((unsigned char)*s))
+        s++;
+    return *s == '\0';
+}
+
+/* Optional sign (if allowed), then decimal digits only, blanks around: the
+ * integer keys take no exponent, no fraction and no hex. */
+static int is_decimal_integer(const char *s, int sign_ok)
+{
+    while (isspace((unsigned char)*s))
+        s++;
+    if (sign_ok && (*s == '+' || *s == '-'))
+        s++;
+    if (!isdigit((unsigned char)*s))
+        return 0;
+    while (isdigit((unsigned char)*s))
+        s++;
+    return is_blank(s);
+}
+
+static int in_range(const cfg_key *k, double x)
+{
+    if (k->lo_open ? !(x > k->lo) : !(x >= k->lo))
+        return 0;
+    if (k->hi_open ? !(x < k->hi) : !(x <= k->hi))
+        return 0;
+    return 1;
+}
+
+/* Parses s for key k into *out. Returns NULL, or what is wrong. */
+static const char *key_parse(const cfg_key *k, const char *s, cfg_val *out)
+{
+    if (is_blank(s))
+        return k->type == CFG_REAL   ? "empty value, expected a real number"
+               : k->type == CFG_BOOL ? "empty value, expected 0 or 1"
+                                     : "empty value, expected a decimal integer";
+    char *end;
+    errno = 0;
+    switch (k->type) {
+    case CFG_REAL: {
+        double d = strtod(s, &end);
+        /* Decimal notation only: strtod would also take hex floats. */
+        if (end == s || !is_blank(end) || strpbrk(s, "xX"))
+            return "not a real number";
+        if (errno == ERANGE && fabs(d) > 1)
+            return "too large for a double";
+        if (errno == ERANGE && d == 0)
+            return "too small for a double, it would read as 0";
+        if (!isfinite(d))
+            return "not a finite number"; /* "nan", "inf" */
+        if (!in_range(k, d))
+            return "out of range";
+        out->d = d;
+        return NULL;
+    }
+    case CFG_SEED: {
+        if (!is_decimal_integer(s, 0))
+            return "not a non-negative decimal integer";
+        unsigned long long u = strtoull(s, &end, 10);
+        if (errno == ERANGE)
+            return "out of range";
+        out->u = (uint64_t)u;
+        return NULL;
+    }
+    default: {
+        if (!is_decimal_integer(s, 1))
+            return k->type == CFG_BOOL ? "not 0 or 1" : "not a decimal integer";
+        long long i = strtoll(s, &end, 10);
+        if (errno == ERANGE || !in_range(k, (double)i))
+            return k->type == CFG_BOOL ? "not 0 or 1" : "out of range";
+        out->i = i;
+        return NULL;
+    }
+    }
+}
+
+/* ---- looking keys up ---- */
+
+static int find_section(const char *s)
+{
+    for (size_t i = 0; i < CFG_NSECTIONS; i++)
+        if (strcmp(cfg_sections[i], s) == 0)
+            return (int)i;
+    return -1;
+}
+
+static int find_key(const char *section, const char *key)
+{
+    for (size_t i = 0; i < CFG_NKEYS; i++)
+        if (strcmp(cfg_keys[i].section, section) == 0 && strcmp(cfg_keys[i].key, key) == 0)
+            return (int)i;
+    return -1;
+}
+
+/* Case-blind Levenshtein distance, for "did you mean"; long names: no hint. */
+static int edit_distance(const char *a, const char *b)
+{
+    enum { MAXLEN = 64 };
+    size_t na = strlen(a), nb = strlen(b);
+    if (na >= MAXLEN || nb >= MAXLEN)
+        return MAXLEN;
+    int row[MAXLEN + 1];
+    for (size_t j = 0; j <= nb; j++)
+        row[j] = (int)j;
+    for (size_t i = 1; i <= na; i++) {
+        int diag = row[0];
+        row[0] = (int)i;
+        for (size_t j = 1; j <= nb; j++) {
+            int up = row[j];
+            int subst = diag + (tolower((unsigned char)a[i - 1]) != tolower((unsigned char)b[j - 1]));
+            int best = subst < up + 1 ? subst : up + 1;
+            row[j] = best < row[j - 1] + 1 ? best : row[j - 1] + 1;
+            diag = up;
+        }
+    }
+    return row[nb];
+}
+
+/* A name close enough to be a typo of name: at most two edits, and fewer
+ * edits than the name has letters (so "x" does not suggest "n"). */
+static int is_typo(const char *name, const char *candidate)
+{
+    int d = edit_distance(name, candidate);
+    return d <= 2 && (size_t)d < strlen(name);
+}
+
+/* ---- problems ---- */
+
+typedef struct {
+    config *c;
+    FILE *err;
+    int problems;
+    /* Where the problem being reported is: a file line or an override. */
+    const char *path; /* the file; NULL while applying overrides */
+    int line;         /* 0: the file as a whole */
+    const char *set;  /* the override being applied */
+    /* The setting on that line, for the message; key NULL: a line-level problem. */
+    const char *sec, *key, *val;
+    /* State of the file reader. */
+    FILE *f;
+    char *buf;
+    size_t cap;
+    const char *text;   /* the current line, blanks stripped both ends (in buf) */
+    int text_len;
+    int expects_pair;   /* the current line must reach the handler */
+    int had_pair;       /* ... and it did */
+    int skip_section;   /* after an unknown or malformed [section]: keys already reported */
+    int read_errno;
+    int first_line[CFG_NKEYS]; /* line where each key was set in the file; 0: not yet */
+} cfg_load;
+
+static void report(cfg_load *st, const char *fmt, ...)
+{
+    st->problems++;
+    if (!st->err)
+        return;
+    if (!st->path)
+        fprintf(st->err, "--set %s: ", st->set);
+    else if (st->line == 0)
+        fprintf(st->err, "%s: ", st->path);
+    else if (!st->key)
+        fprintf(st->err, "%s:%d: ", st->path, st->line);
+    else if (st->sec && *st->sec)
+        fprintf(st->err, "%s:%d: [%s] %s = %s: ", st->path, st->line, st->sec, st->key, st->val);
+    else
+        fprintf(st->err, "%s:%d: %s = %s: ", st->path, st->line, st->key, st->val);
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(st->err, fmt, ap);
+    va_end(ap);
+    fputc('\n', st->err);
+}
+
+/* The closest known section to sec, if it looks like a typo; else the list. */
+static void report_unknown_section(cfg_load *st, const char *sec)
+{
+    int best = -1, best_d = 0;
+    for (size_t i = 0; i < CFG_NSECTIONS; i++) {
+        int d = edit_distance(sec, cfg_sections[i]);
+        if (is_typo(sec, cfg_sections[i]) && (best < 0 || d < best_d))
+            best = (int)i, best_d = d;
+    }
+    if (best >= 0) {
+        report(st, "unknown section [%s] (did you mean [%s]?)", sec, cfg_sections[best]);
+        return;
+    }
+    char list[256] = "";
+    for (size_t i = 0; i < CFG_NSECTIONS; i++) {
+        strncat(list, i ? ", " : "", sizeof list - strlen(list) - 1);
+        strncat(list, cfg_sections[i], sizeof list - strlen(list) - 1);
+    }
+    report(st, "unknown section [%s] (sections: %s)", sec, list);
+}
+
+/* A key of another section is named as such; else the closest key of this
+ * section, if it looks like a typo; else the section's keys. */
+static void report_unknown_key(cfg_load *st, const char *sec, const char *key)
+{
+    for (size_t i = 0; i < CFG_NKEYS; i++)
+        if (strcmp(cfg_keys[i].key, key) == 0) {
+            report(st, "unknown key in [%s] (%s is a key of [%s])", sec, key, cfg_keys[i].section);
+            return;
+        }
+    int best = -1, best_d = 0;
+    for (size_t i = 0; i < CFG_NKEYS; i++) {
+        if (strcmp(cfg_keys[i].section, sec) != 0 || !is_typo(key, cfg_keys[i].key))
+            continue;
+        int d = edit_distance(key, cfg_keys[i].key);
+        if (best < 0 || d < best_d)
+            best = (int)i, best_d = d;
+    }
+    if (best >= 0) {
+        report(st, "unknown key in [%s] (did you mean %s?)", sec, cfg_keys[best].key);
+        return;
+    }
+    char list[512] = "";
+    for (size_t i = 0; i < CFG_NKEYS; i++)
+        if (strcmp(cfg_keys[i].section, sec) == 0) {
+            strncat(list, *list ? ", " : "", sizeof list - strlen(list) - 1);
+            strncat(list, cfg_keys[i].key, sizeof list - strlen(list) - 1);
+        }
+    report(st, "unknown key in [%s] (keys: %s)", sec, list);
+}
+
+/* One setting, from the file (st->path set) or an override. */
+static void apply_setting(cfg_load *st, const char *sec, const char *key, const char *val)
+{
+    if (find_section(sec) < 0) {
+        report_unknown_section(st, sec);
+        return;
+    }
+    if (!*key) {
+        report(st, "missing key name");
+        return;
+    }
+    int ki = find_key(sec, key);
+    if (ki < 0) {
+        report_unknown_key(st, sec, key);
+        return;
+    }
+    if (st->path) {
+        /* The first one is kept: a duplicate is a mistake either way, and the
+         * run stops before anything is written. */
+        if (st->first_line[ki]) {
+            report(st, "duplicate key, first set on line %d", st->first_line[ki]);
+            return;
+        }
+        st->first_line[ki] = st->line;
+    }
+    const cfg_key *k = &cfg_keys[ki];
+    cfg_val v;
+    const char *why = key_parse(k, val, &v);
+    if (why) {
+        char range[64], def[32];
+        fmt_range(range, sizeof range, k);
+        fmt_bound(def, sizeof def, k, k->def);
+        report(st, "%s (valid range %s, default %s)", why, range, def);
+        return;
+    }
+    key_set(st->c, k, v);
+}
+
+/* ---- reading the file ---- */
+
+/* [ name ] with the blanks inside dropped; copied into out. */
+static void strip_copy(char *out, size_t n, const char *s, size_t len)
+{
+    while (len && isspace((unsigned char)*s))
+        s++, len--;
+    while (len && isspace((unsigned char)s[len - 1]))
+        len--;
+    if (len >= n)
+        len = n - 1;
+    memcpy(out, s, len);
+    out[len] = '\0';
+}
+
+static int on_pair(void *user, const char *section, const char *name, const char *value)
+{
+    cfg_load *st = user;
+    st->had_pair = 1;
+    if (st->skip_section)
+        return 1;
+    char sec[128];
+    strip_copy(sec, sizeof sec, section, strlen(section));
+    st->sec = sec;
+    st->key = name;
+    st->val = value;
+    if (!*sec) {
+        int ki = -1;
+        for (size_t i = 0; i < CFG_NKEYS && ki < 0; i++)
+            if (strcmp(cfg_keys[i].key, name) == 0)
+                ki = (int)i;
+        if (ki >= 0)
+            report(st, "key outside any section (it belongs in [%s])", cfg_keys[ki].section);
+        else
+            report(st, "key outside any section");
+    } else {
+        apply_setting(st, sec, name, value);
+    }
+    st->sec = st->key = st->val = NULL;
+    return 1; /* problems are ours to count; inih's first-error line is not used */
+}
+
+/* The line just processed was a key line, but inih called no handler: it
+ * found no '=' (or ':') before a comment. */
+static void line_finish(cfg_load *st)
+{
+    if (st->expects_pair && !st->had_pair)
+        report(st, "cannot parse \"%.*s\": expected key = value, [section] or a comment",
+               st->text_len, st->text);
+    st->expects_pair = 0;
+}
+
+/* A [section] line, as inih reads it: up to ']', unless an inline comment
+ * (';' after a blank) comes first. */
+static void section_line(cfg_load *st, const char *s)
+{
+    const char *p = s + 1;
+    int was_space = 0;
+    while (*p && *p != ']' && !(was_space && *p == ';')) {
+        was_space = isspace((unsigned char)*p);
+        p++;
+    }
+    if (*p != ']') {
+        report(st, "section header without ']'");
+        st->skip_section = 1;
+        return;
+    }
+    char sec[128];
+    strip_copy(sec, sizeof sec, s + 1, (size_t)(p - s - 1));
+    if (find_section(sec) >= 0) {
+        st->skip_section = 0;
+        return;
+    }
+    report_unknown_section(st, sec);
+    st->skip_section = 1;
+}
+
+/* inih's fgets: hands over one whole line at a time, counted. */
+static char *cfg_reader(char *str, int num, void *stream)
+{
+    cfg_load *st = stream;
+    line_finish(st);
+    errno = 0;
+    ssize_t got = getline(&st->buf, &st->cap, st->f);
+    if (got < 0) {
+        if (!feof(st->f))
+            st->read_errno = errno ? errno : EIO;
+        return NULL;
+    }
+    st->line++;
+    char *s = st->buf;
+    size_t len = (size_t)got;
+    if (st->line == 1 && len >= 3 && memcmp(s, "\xEF\xBB\xBF", 3) == 0)
+        s += 3, len -= 3; /* UTF-8 byte-order mark */
+    size_t content = len;
+    while (content && (s[content - 1] == '\n' || s[content - 1] == '\r'))
+        content--;
+    /* inih needs room for "\r\n\0" beyond the text; a longer line would be
+     * split by fgets and the rest read as a line of its own. */
+    int limit = num - 3;
+    while (len && isspace((unsigned char)*s))
+        s++, len--;
+    str[0] = '\0';
+    /* (The second test: a run of '\r' before the newline, which content omits.) */
+    if ((long)content > limit || len + 1 > (size_t)num) {
+        report(st, "line too long (%zu characters, at most %d)", content, limit);
+        if (*s == '[')
+            st->skip_section = 1; /* which section follows is unknown */
+        return str;
+    }
+    memcpy(str, s, len);
+    str[len] = '\0';
+    st->text = s;
+    st->text_len = (int)len;
+    while (st->text_len && isspace((unsigned char)s[st->text_len - 1]))
+        st->text_len--;
+    if (st->text_len == 0 || *s == ';' || *s == '#')
+        return str;
+    if (*s == '[') {
+        section_line(st, s);
+        return str;
+    }
+    st->expects_pair = 1;
+    st->had_pair = 0;
+    return str;
+}
+
+static void load_file(cfg_load *st, const char *path)
+{
+    st->path = path;
+    st->line = 0;
+    st->f = fopen(path, "r");
+    if (!st->f) {
+        report(st, "cannot open (%s)", strerror(errno));
+        return;
+    }
+    int rc = ini_parse_stream(cfg_reader, st, on_pair, st);
+    line_finish(st); /* the last line */
+    st->line = 0;
+    if (rc == -2)
+        report(st, "out of memory while parsing");
+    if (st->read_errno)
+        report(st, "read error (%s)", strerror(st->read_errno));
+    fclose(st->f);
+    free(st->buf); /* from getline */
+    st->f = NULL;
+    st->buf = NULL;
+}
+
+/* "section.key=value", blanks around each part allowed. */
+static void load_override(cfg_load *st, const char *o)
+{
+    st->path = NULL;
+    st->set = o;
+    const char *eq = strchr(o, '=');
+    const char *dot = eq ? memchr(o, '.', (size_t)(eq - o)) : NULL;
+    if (!dot) {
+        report(st, "expected section.key=value");
+        return;
+    }
+    size_t n = strlen(o) + 1;
+    char *sec = util_alloc(n, 1), *key = util_alloc(n, 1), *val = util_alloc(n, 1);
+    strip_copy(sec, n, o, (size_t)(dot - o));
+    strip_copy(key, n, dot + 1, (size_t)(eq - dot - 1));
+    strip_copy(val, n, eq + 1, strlen(eq + 1));
+    if (!*sec)
+        report(st, "expected section.key=value");
+    else
+        apply_setting(st, sec, key, val);
+    util_free(sec);
+    util_free(key);
+    util_free(val);
+}
+
+int config_load(config *c, const char *path, int noverrides, char *const *overrides, FILE *err)
+{
+    cfg_load st;
+    memset(&st, 0, sizeof st);
+    st.c = c;
+    st.err = err;
+    if (path)
+        load_file(&st, path);
+    for (int i = 0; i < noverrides; i++)
+        load_override(&st, overrides[i]);
+    return st.problems;
+}
+
+/* ---- writing ---- */
+
+void config_write(FILE *f, const config *c)
+{
+    fprintf(f, "; eshelby configuration: every key, with its unit, valid range and default\n");
+    for (size_t s = 0; s < CFG_NSECTIONS; s++) {
+        fprintf(f, "\n[%s]\n", cfg_sections[s]);
+        for (size_t i = 0; i < CFG_NKEYS; i++) {
+            const cfg_key *k = &cfg_keys[i];
+            if (strcmp(k->section, cfg_sections[s]) != 0)
+                continue;
+            char val[40], range[64], def[32];
+            fmt_value(val, sizeof val, k, key_get(c, k));
+            fmt_range(range, sizeof range, k);
+            fmt_bound(def, sizeof def, k, k->def);
+            /* The blank before ';' makes it an inline comment for inih. */
+            fprintf(f, "%s = %s  ; %s%s%srange %s, default %s\n", k->key, val, *k->unit ? "[" : "",
+                    k->unit, *k->unit ? "] " : "", range, def);
+        }
+    }
+}
+
+/* A table cell: '<' would open an HTML tag and '|' end the cell. */
+static void md_cell(FILE *f, const char *s)
+{
+    fputs("| ", f);
+    for (; *s; s++) {
+        if (*s == '<' || *s == '>' || *s == '|')
+            fputc('\\', f);
+        fputc(*s, f);
+    }
+    fputc(' ', f);
+}
+
+void config_doc(FILE *f)
+{
+    fputs("# Configuration reference\n"
+          "\n"
+          "Generated by `config_doc()` in `src/config.c` (`eshelby config --doc`);\n"
+          "`tests/test_config` fails when this file differs from its output.\n"
+          "\n"
+          "A run reads one INI file: `[section]` headers, `key = value` lines, and\n"
+          "comments that start a line with `;` or `#`, or follow a value after a blank\n"
+          "and `;`. Keys not given keep their defaults. After the file, each\n"
+          "`--set section.key=value` on the command line is applied in order, so it\n"
+          "overrides the file (for example `--set contact.mu=0.3`).\n"
+          "\n"
+          "Every problem is reported at once, with file, line, key and valid range:\n"
+          "unknown sections and keys (with the closest name, for typos), values that\n"
+          "do not parse, values out of range, keys given twice, lines that are not\n"
+          "`key = value`, and lines longer than ",
+          f);
+    fprintf(f, "%d", INI_MAX_LINE - 3);
+    fputs(" characters. The run then stops\n"
+          "before writing anything. Real keys take decimal or exponent notation\n"
+          "(`65536`, `1e4`); integer keys take plain decimal integers only; bool keys\n"
+          "take `0` or `1`. In a range, `[` and `]` include the bound, `(` and `)`\n"
+          "exclude it.\n"
+          "\n"
+          "Units: the total grain mass M0, the 2-D density rho0 and the confining\n"
+          "pressure p0 are 1, so lengths are in L0 = sqrt(M0/rho0) = 1 and times in\n"
+          "T0 = sqrt(M0/p0) = 1; stiffnesses and pressures are forces per length, in p0.\n"
+          "H0 is the height of the sample after preparation. `s` is wall-clock\n"
+          "seconds, `-` dimensionless.\n",
+          f);
+    for (size_t s = 0; s < CFG_NSECTIONS; s++) {
+        fprintf(f, "\n## [%s]\n\n", cfg_sections[s]);
+        fputs("| key | type | unit | default | valid range | meaning |\n"
+              "|-----|------|------|---------|-------------|---------|\n",
+              f);
+        for (size_t i = 0; i < CFG_NKEYS; i++) {
+            const cfg_key *k = &cfg_keys[i];
+            if (strcmp(k->section, cfg_sections[s]) != 0)
+                continue;
+            char range[64], def[32];
+            if (k->type == CFG_BOOL)
+                snprintf(range, sizeof range, "0 or 1");
+            else
+                fmt_range(range, sizeof range, k);
+            fmt_bound(def, sizeof def, k, k->def);
+            fprintf(f, "| `%s` | %s ", k->key, type_name(k->type));
+            md_cell(f, *k->unit ? k->unit : "-");
+            fprintf(f, "| %s | %s ", def, range);
+            md_cell(f, k->meaning);
+            fputs("|\n", f);
+        }
+    }
+}
