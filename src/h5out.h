@@ -1,0 +1,98 @@
+/* h5out.h: the HDF5 output of a run, laid out after H5MD 1.1.
+ *
+ * Layout (N grains, every per-grain array in id order, row k = grain id k):
+ *   /h5md                      attrs version = [1, 1]; groups author (name),
+ *                              creator (name = "eshelby", version)
+ *   /parameters                attrs: config (the complete INI text), version,
+ *                              git, compiler, flags, threads, seed, command
+ *   /particles/grains/box      attrs dimension = 2, boundary = ["none", "none"];
+ *                              edges/{step,time,value[F,2]} (width, height) and
+ *                              the custom walls/{step,time,value[F,4]} (left,
+ *                              bottom, right, top wall positions)
+ *   /particles/grains/position/{step[F], time[F], value[F,N,2]}
+ *   /particles/grains/velocity/{step, time, value[F,N,2]}
+ *   /observables/<name>/{step[R], time[R], value[R]}, one per observable;
+ *                              step and time are hard links to /observables/step
+ *                              and /observables/time
+ *   /grains/radius[N]          (custom: what H5MD lacks)
+ *   /grains/omega/{step, time, value[F,N]}
+ *   /grains/stress/{step, time, value[F,N,3]}   sxx, syy, sxy (SPEC 7)
+ *   /contacts/offset[F+1]      contacts of frame f are rows offset[f] .. offset[f+1]-1
+ *   /contacts/{i, j, fn, ft, xi}[total rows]     ids i < j; force on j by i
+ *                              = fn n + ft t, n from i to j, t = (-n_y, n_x);
+ *                              xi: tangential spring along t [L0]
+ * F = frames (snapshots), R = time-series rows. Time-dependent datasets are
+ * chunked, gzip-compressed (level from the configuration; 0: none) and
+ * extensible along their first axis. Units are attributes ("unit") of every
+ * value dataset.
+ *
+ * Crash safety: the file is written in SWMR mode (HDF5 >= 1.10, libver
+ * latest), so a process killed at any moment leaves a valid file holding
+ * every frame and row up to the last h5out_flush(). h5out_reopen() continues
+ * such a file: it clears the writer's mark, shrinks every dataset back to the
+ * counts a checkpoint recorded and appends from there.
+ *
+ * An XDMF sidecar PATH.xdmf (PATH with its .h5 suffix replaced) describes the
+ * snapshot series for ParaView: one polyvertex grid per frame with position,
+ * velocity, omega, radius and stress; rewritten atomically at each flush. */
+#ifndef ESH_H5OUT_H
+#define ESH_H5OUT_H
+
+typedef struct h5out h5out;
+
+/* What an output records about where it came from. */
+typedef struct {
+    const char *config;   /* complete configuration, INI text (config_write) */
+    const char *command;  /* command line */
+    const char *version, *git, *compiler, *flags;
+    int threads;
+    unsigned long long seed;
+} h5out_meta;
+
+/* One snapshot; arrays by grain id. */
+typedef struct {
+    long step;
+    double time;              /* [T0] */
+    double walls[4];          /* left, bottom, right, top wall positions [L0] */
+    const double *pos;        /* 2N: x0 y0 x1 y1 ... [L0] */
+    const double *vel;        /* 2N [L0/T0] */
+    const double *omega;      /* N [1/T0] */
+    const double *stress;     /* 3N: sxx syy sxy per grain, compression positive [p0] */
+    long ncontacts;
+    const int *ci, *cj;       /* ids, ci < cj */
+    const double *fn, *ft;    /* [p0 L0] */
+    const double *xi;         /* [L0] */
+} h5out_frame;
+
+/* Creates the file (which must not exist: the caller decides about --force),
+ * with nobs observables of the given names and units and the fixed radii.
+ * Returns NULL and fills err on failure. */
+h5out *h5out_create(const char *path, int n, const double *radius, int nobs,
+                    const char *const *obs_names, const char *const *obs_units,
+                    const h5out_meta *meta, int compression, char *err, int errlen);
+
+/* Reopens a file left by a killed or finished run and truncates it to nrows
+ * time-series rows and nframes frames (the counts a checkpoint recorded).
+ * Returns NULL and fills err if the file is missing, unreadable, has other n
+ * or observables, or holds fewer rows or frames than asked. */
+h5out *h5out_reopen(const char *path, int n, int nobs, const char *const *obs_names,
+                    long nrows, long nframes, char *err, int errlen);
+
+/* Appends one time-series row: values[nobs] in the order given at creation. */
+void h5out_row(h5out *o, long step, double time, const double *values);
+
+/* Appends one snapshot. */
+void h5out_frame_write(h5out *o, const h5out_frame *f);
+
+/* Makes everything appended so far durable in the file and rewrites the
+ * XDMF sidecar. */
+void h5out_flush(h5out *o);
+
+/* Rows and frames appended so far (including those before a reopen). */
+long h5out_rows(const h5out *o);
+long h5out_frames(const h5out *o);
+
+/* Flushes and closes; NULL is allowed. */
+void h5out_close(h5out *o);
+
+#endif
