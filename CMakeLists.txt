@@ -11,6 +11,9 @@ set(CMAKE_C_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 
 option(ESHELBY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(ESHELBY_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
@@ -40,18 +43,24 @@ endif()
 
 add_library(eshelby_core STATIC
   src/cells.c
+  src/config.c
   src/diag.c
   src/forces.c
   src/grains.c
+  src/h5out.c
   src/neigh.c
   src/packing.c
   src/params.c
+  src/prepare.c
   src/sim.c
+  src/strain.c
+  src/stress.c
   src/timestep.c
   src/util.c
 )
 target_include_directories(eshelby_core PUBLIC src)
-target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C m)
+target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES} m)
 target_compile_definitions(eshelby_core PUBLIC
   ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}")
 

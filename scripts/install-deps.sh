@@ -7,6 +7,10 @@ packages=(
   build-essential cmake        # compiler and build system
   hyperfine                    # whole-program timings (bench/)
   python3                      # bench/ and scripts/ helpers
+  libhdf5-dev hdf5-tools       # output files (HDF5, H5MD layout) and h5dump/h5clear
+  libinih-dev pkg-config       # configuration files (INI)
+  python3-numpy python3-h5py   # reading outputs in tests and scripts
+  python3-matplotlib           # figures (scripts/)
 )
 
 if [ "$(id -u)" -ne 0 ]; then

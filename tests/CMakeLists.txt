@@ -21,3 +21,8 @@ foreach(t ${ESHELBY_TESTS})
   # Passive waiting: test_threads runs more threads than a CI machine has cores.
   set_tests_properties(${t} PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endforeach()
+
+# Configuration parsing (config.c).
+include(config.cmake)
+# HDF5 output (h5out.c).
+include(output.cmake)
