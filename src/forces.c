@@ -251,6 +251,13 @@ static double compute(sim *s, int mode, double h)
 
 void forces_compute(sim *s) { compute(s, FORCES_ONLY, 0.0); }
 
+double forces_wall_push(const sim *s, int w, int i)
+{
+    const grains *g = &s->g;
+    int ax = walls_axis(w);
+    return wall_push(&s->walls[w], w, ax ? g->y[i] : g->x[i], ax ? g->vy[i] : g->vx[i], g->r[i], g->m[i]);
+}
+
 double forces_step(sim *s, int mode, double h) { return compute(s, mode, h); }
 
 /* ---- naive reference ---------------------------------------------------- */

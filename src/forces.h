@@ -28,6 +28,10 @@ double forces_step(sim *s, int mode, double h);
  * kernel's scalar remainder, a long range its vector body. */
 void forces_pairs(sim *s, int s0, int s1);
 
+/* Force of wall w on the grain at storage index i along the wall's inward
+ * normal (>= 0), from the current positions and velocities [p0 L0]. */
+double forces_wall_push(const sim *s, int w, int i);
+
 /* Naive serial reference: every pair of grains tested directly (O(N^2)), the
  * contact law written in plain vector form. Reads springs from the list (it
  * must be called before forces_compute advances them) and writes the forces,
