@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "forces.h"
+#include "rsum.h"
 #include "util.h"
 
 void sim_init(sim *s, const params *p)
@@ -35,10 +36,13 @@ int sim_derive(sim *s, char *msg, int len)
         return -1;
     }
     /* Mean and largest radius; the two smallest masses set the time step. */
-    double rsum = 0.0, rmax = 0.0, m1 = INFINITY, m2 = INFINITY;
+    /* The sum is exact so that r_mean does not depend on the storage order. */
+    rsum rtot;
+    rsum_zero(&rtot);
+    double rmax = 0.0, m1 = INFINITY, m2 = INFINITY;
     for (int i = 0; i < g->n; i++) {
         double mi = 1.0 / g->im[i];
-        rsum += g->r[i];
+        rsum_add(&rtot, g->r[i]);
         rmax = fmax(rmax, g->r[i]);
         if (mi < m1) {
             m2 = m1;
@@ -47,7 +51,7 @@ int sim_derive(sim *s, char *msg, int len)
             m2 = mi;
         }
     }
-    m->r_mean = rsum / g->n;
+    m->r_mean = rsum_value(&rtot) / g->n;
     m->r_max = rmax;
     m->kn = p->kn;
     m->kt = p->kt_ratio * p->kn;
@@ -96,9 +100,14 @@ void sim_setup_walls(sim *s)
 
 void sim_rebuild(sim *s)
 {
+    neigh_save_history(&s->nl, &s->g);
+    sim_rebuild_from_history(s);
+}
+
+void sim_rebuild_from_history(sim *s)
+{
     grains *g = &s->g;
     double reach = 2.0 * s->m.r_max + s->m.skin;
-    neigh_save_history(&s->nl, g);
     cells_build(&s->c, g, reach);
     if (s->p.reorder) {
         grains_permute(g, s->c.order);

@@ -38,6 +38,11 @@ void sim_start(sim *s);
 /* Rebuilds the list now: cell grid, optional Morton reorder, history transfer. */
 void sim_rebuild(sim *s);
 
+/* Rebuilds the list as sim_rebuild does, but restores the springs from the
+ * history already in s->nl (h_start, h_partner, h_xix, h_xiy: a checkpoint's)
+ * instead of saving the current list's. */
+void sim_rebuild_from_history(sim *s);
+
 /* Height between the bottom and top walls, width between left and right [L0]. */
 static inline double sim_height(const sim *s) { return s->walls[WALL_TOP].pos - s->walls[WALL_BOTTOM].pos; }
 static inline double sim_width(const sim *s) { return s->walls[WALL_RIGHT].pos - s->walls[WALL_LEFT].pos; }
