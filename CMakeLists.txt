@@ -42,11 +42,15 @@ if(NOT ESHELBY_GIT)
 endif()
 
 add_library(eshelby_core STATIC
+  src/biaxial.c
   src/cells.c
+  src/checkpoint.c
+  src/cli.c
   src/config.c
   src/diag.c
   src/forces.c
   src/grains.c
+  src/h5in.c
   src/h5out.c
   src/neigh.c
   src/packing.c
@@ -61,8 +65,10 @@ add_library(eshelby_core STATIC
 target_include_directories(eshelby_core PUBLIC src)
 target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES} m)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" ESHELBY_BT)
 target_compile_definitions(eshelby_core PUBLIC
-  ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}")
+  ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}"
+  ESH_FLAGS="${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math")
 
 add_executable(eshelby src/main.c src/bench.c)
 target_link_libraries(eshelby PRIVATE eshelby_core)

@@ -92,7 +92,7 @@ def main(argv=None):
         if args.label:
             label = args.label[k]
         elif mu is not None:
-            label = r"$\mu = %s$" % mu
+            label = r"$\mu = %g$" % float(mu)
         else:
             label = os.path.splitext(os.path.basename(path))[0]
         runs.append((label, eps_yy, eps_v, sigma_yy))

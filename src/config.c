@@ -76,9 +76,9 @@ static const cfg_key cfg_keys[] = {
      "1: Morton-reorder the grains at every neighbour rebuild"},
     {"prepare", "phi_gas", CFG_REAL, C(prepare.phi_gas), "", 0.4, 0.05, 0.5, 0, 0,
      "packing fraction of the initial gas"},
-    {"prepare", "rate", CFG_REAL, C(prepare.rate), "1/T0", 2, 0, 100, 1, 0,
+    {"prepare", "rate", CFG_REAL, C(prepare.rate), "1/T0", 5, 0, 100, 1, 0,
      "largest compression strain rate"},
-    {"prepare", "damping", CFG_REAL, C(prepare.damping), "1/T0", 20, 0, 1e4, 0, 0,
+    {"prepare", "damping", CFG_REAL, C(prepare.damping), "1/T0", 5, 0, 1e4, 0, 0,
      "extra viscous damping rate"},
     {"prepare", "ke_tol", CFG_REAL, C(prepare.ke_tol), "p0 <a>", 1e-7, 0, 1, 1, 0,
      "done when the kinetic energy per grain is below ke_tol p0 <a>, <a> = L0^2/N the mean "
@@ -252,12 +252,17 @@ static void fmt_range(char *buf, size_t n, const cfg_key *k)
     snprintf(buf, n, "%c%s, %s%c", k->lo_open ? '(' : '[', lo, hi, k->hi_open ? ')' : ']');
 }
 
-/* Exact text of the value: %.17g reads back to the same double. */
+/* Exact text of the value: the shortest of %.15g, %.16g, %.17g that reads
+ * back to the same double (%.17g always does). */
 static void fmt_value(char *buf, size_t n, const cfg_key *k, cfg_val v)
 {
     switch (k->type) {
     case CFG_REAL:
-        snprintf(buf, n, "%.17g", v.d);
+        for (int digits = 15; digits <= 17; digits++) {
+            snprintf(buf, n, "%.*g", digits, v.d);
+            if (strtod(buf, NULL) == v.d)
+                break;
+        }
         break;
     case CFG_SEED:
         snprintf(buf, n, "%" PRIu64, v.u);

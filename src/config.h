@@ -20,8 +20,8 @@ typedef struct {
     params p;
     struct {
         double phi_gas;        /* packing fraction of the initial gas; default 0.4, range [0.05, 0.5] */
-        double rate;           /* largest compression strain rate [1/T0]; default 2, range (0, 100] */
-        double damping;        /* extra viscous damping rate [1/T0]; default 20, range [0, 1e4] */
+        double rate;           /* largest compression strain rate [1/T0]; default 5, range (0, 100] */
+        double damping;        /* extra viscous damping rate [1/T0]; default 5, range [0, 1e4] */
         double ke_tol;         /* stop when kinetic energy per grain < ke_tol p0 <a>, <a> = L0^2/N
                                   the mean grain area; default 1e-7, range (0, 1] */
         double wall_speed_tol; /* ... and both pressure walls slower than this [L0/T0];

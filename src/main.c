@@ -3,6 +3,8 @@
 #include <string.h>
 
 #include "bench.h"
+#include "biaxial.h"
+#include "config.h"
 
 #ifndef ESH_VERSION
 #define ESH_VERSION "unknown"
@@ -12,6 +14,9 @@ static void usage(FILE *f)
 {
     fputs("usage: eshelby <command> [options]\n"
           "commands:\n"
+          "  prepare   a packing at pressure p0 from a random gas (HDF5)\n"
+          "  biaxial   load a packing biaxially, with snapshots and checkpoints (HDF5)\n"
+          "  config    print the configuration: --defaults (INI) or --doc (Markdown)\n"
           "  bench     time the step loop on a dense frictional packing (JSON line)\n"
           "  version   print the version\n"
           "Run 'eshelby <command> --help' for a command's options.\n",
@@ -25,6 +30,23 @@ int main(int argc, char **argv)
         return 2;
     }
     const char *cmd = argv[1];
+    if (!strcmp(cmd, "prepare"))
+        return biaxial_prepare_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "biaxial"))
+        return biaxial_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "config")) {
+        if (argc == 3 && !strcmp(argv[2], "--doc")) {
+            config_doc(stdout);
+            return 0;
+        }
+        if (argc == 3 && !strcmp(argv[2], "--defaults")) {
+            config c = config_default();
+            config_write(stdout, &c);
+            return 0;
+        }
+        fputs("usage: eshelby config --defaults | --doc\n", stderr);
+        return 2;
+    }
     if (!strcmp(cmd, "bench"))
         return bench_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {

@@ -125,8 +125,8 @@ static void test_defaults(void)
     memset(&ref, 0, sizeof ref);
     ref.p = p;
     ref.prepare.phi_gas = 0.4;
-    ref.prepare.rate = 2;
-    ref.prepare.damping = 20;
+    ref.prepare.rate = 5;
+    ref.prepare.damping = 5;
     ref.prepare.ke_tol = 1e-7;
     ref.prepare.wall_speed_tol = 1e-5;
     ref.prepare.max_time = 100;

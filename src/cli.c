@@ -1,0 +1,224 @@
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <omp.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "util.h"
+
+#ifndef ESH_GIT
+#define ESH_GIT "unknown"
+#endif
+#ifndef ESH_FLAGS
+#define ESH_FLAGS "unknown"
+#endif
+
+static int usage_error(const cli *c, const char *usage, const char *fmt, const char *arg)
+{
+    fprintf(stderr, "eshelby %s: ", c->cmd);
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\n%s", usage);
+    return 2;
+}
+
+int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)
+{
+    memset(c, 0, sizeof *c);
+    c->cmd = argv[0];
+    c->sets = util_alloc((size_t)argc + 1, sizeof(char *));
+    size_t len = 1;
+    for (int a = 0; a < argc; a++)
+        len += strlen(argv[a]) + 1;
+    c->command_line = util_alloc(len + 8, 1);
+    strcpy(c->command_line, "eshelby");
+    for (int a = 0; a < argc; a++) {
+        strcat(c->command_line, " ");
+        strcat(c->command_line, argv[a]);
+    }
+    for (int a = 1; a < argc; a++) {
+        const char *o = argv[a];
+        int has_arg = a + 1 < argc;
+        if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
+            fputs(usage, stdout);
+            return -1;
+        } else if (!strcmp(o, "-c") || !strcmp(o, "--config")) {
+            if (!has_arg)
+                return usage_error(c, usage, "%s needs a file", o);
+            c->config_path = argv[++a];
+        } else if (!strcmp(o, "--set")) {
+            if (!has_arg)
+                return usage_error(c, usage, "%s needs section.key=value", o);
+            c->sets[c->nsets++] = argv[++a];
+        } else if (!strcmp(o, "-o") || !strcmp(o, "--output")) {
+            if (!has_arg)
+                return usage_error(c, usage, "%s needs a file", o);
+            c->output = argv[++a];
+        } else if (allow_from && !strcmp(o, "--from")) {
+            if (!has_arg)
+                return usage_error(c, usage, "%s needs a file", o);
+            c->from = argv[++a];
+        } else if (!strcmp(o, "--force")) {
+            c->force = 1;
+        } else if (allow_resume && !strcmp(o, "--resume")) {
+            c->resume = 1;
+        } else if (!strcmp(o, "-q") || !strcmp(o, "--quiet")) {
+            c->quiet = 1;
+        } else {
+            return usage_error(c, usage, "unknown option '%s'", o);
+        }
+    }
+    if (!c->output)
+        return usage_error(c, usage, "%s", "an output file is needed (-o FILE)");
+    if (c->resume && c->force)
+        return usage_error(c, usage, "%s", "--resume and --force exclude each other");
+    c->cfg = config_default();
+    int problems = config_load(&c->cfg, c->config_path, c->nsets, c->sets, stderr);
+    if (problems) {
+        fprintf(stderr, "eshelby %s: %d configuration problem%s; nothing was written\n", c->cmd,
+                problems, problems > 1 ? "s" : "");
+        return 2;
+    }
+    char *buf = NULL;
+    size_t blen = 0;
+    FILE *m = open_memstream(&buf, &blen);
+    if (!m)
+        util_die("out of memory");
+    config_write(m, &c->cfg);
+    fclose(m);
+    c->config_text = buf;
+    return 0;
+}
+
+void cli_free(cli *c)
+{
+    util_free(c->sets);
+    util_free(c->command_line);
+    free(c->config_text);
+    memset(c, 0, sizeof *c);
+}
+
+h5out_meta cli_meta(const cli *c)
+{
+    h5out_meta m = {
+        .config = c->config_text,
+        .command = c->command_line,
+        .version = ESH_VERSION,
+        .git = ESH_GIT,
+        .compiler = "gcc " __VERSION__,
+        .flags = ESH_FLAGS,
+        .threads = omp_get_max_threads(),
+        .seed = c->cfg.p.seed,
+    };
+    return m;
+}
+
+char *cli_sibling(const char *path, const char *ext)
+{
+    size_t n = strlen(path);
+    if (n >= 3 && !strcmp(path + n - 3, ".h5"))
+        n -= 3;
+    char *s = util_alloc(n + strlen(ext) + 1, 1);
+    memcpy(s, path, n);
+    strcpy(s + n, ext);
+    return s;
+}
+
+int cli_claim_output(const cli *c, const char *const *exts, int next)
+{
+    int taken = 0;
+    for (int k = 0; k < next; k++) {
+        char *p = cli_sibling(c->output, exts[k]);
+        struct stat st;
+        if (stat(p, &st) == 0) {
+            if (c->force) {
+                if (remove(p) != 0) {
+                    fprintf(stderr, "eshelby %s: cannot remove '%s'\n", c->cmd, p);
+                    taken = 1;
+                }
+            } else {
+                fprintf(stderr, "eshelby %s: '%s' exists; --force replaces it%s\n", c->cmd, p,
+                        exts[k][1] == 'c' || !strcmp(c->cmd, "biaxial") ? ", --resume continues the run" : "");
+                taken = 1;
+            }
+        }
+        util_free(p);
+    }
+    return taken ? 2 : 0;
+}
+
+void cli_progress_init(cli_progress *p, const cli *c)
+{
+    p->tty = isatty(STDERR_FILENO);
+    p->quiet = c->quiet;
+    p->interval = c->cfg.output.progress_interval;
+    p->start = p->last = util_now();
+    p->shown = 0;
+    p->f0 = -1.0;
+}
+
+static void format_eta(char *buf, size_t len, double s)
+{
+    if (!(s >= 0.0) || s > 1e8)
+        snprintf(buf, len, "?");
+    else if (s < 60)
+        snprintf(buf, len, "%.0fs", s);
+    else if (s < 3600)
+        snprintf(buf, len, "%dm%02ds", (int)(s / 60), (int)s % 60);
+    else
+        snprintf(buf, len, "%dh%02dm", (int)(s / 3600), (int)(s / 60) % 60);
+}
+
+void cli_progress_show(cli_progress *p, double fraction, const char *what, int force)
+{
+    if (p->f0 < 0.0)
+        p->f0 = fraction;
+    if (p->quiet)
+        return;
+    double now = util_now();
+    double every = p->tty ? 0.5 : p->interval;
+    if (!force && now - p->last < every)
+        return;
+    p->last = now;
+    double el = now - p->start;
+    char eta[32];
+    format_eta(eta, sizeof eta, fraction > p->f0 ? el * (1.0 - fraction) / (fraction - p->f0) : -1.0);
+    if (p->tty) {
+        fprintf(stderr, "\r\033[K%5.1f%% %s ETA %s", 100.0 * fraction, what, eta);
+        p->shown = 1;
+    } else {
+        fprintf(stderr, "%5.1f%% %s ETA %s\n", 100.0 * fraction, what, eta);
+    }
+    fflush(stderr);
+}
+
+void cli_progress_end(cli_progress *p)
+{
+    if (p->tty && p->shown && !p->quiet)
+        fputc('\n', stderr);
+    p->shown = 0;
+}
+
+/* The one piece of mutable global state: a signal handler can reach nothing else. */
+static volatile sig_atomic_t stop_flag;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_flag = 1;
+}
+
+void cli_catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+int cli_stop_requested(void) { return stop_flag != 0; }

@@ -1,0 +1,64 @@
+/* cli.h: what the run commands (prepare, biaxial) share: options, the
+ * configuration, provenance, the output's neighbours, progress lines. */
+#ifndef ESH_CLI_H
+#define ESH_CLI_H
+
+#include <stdio.h>
+
+#include "config.h"
+#include "h5out.h"
+
+typedef struct {
+    const char *cmd;          /* "prepare", "biaxial" */
+    const char *config_path;  /* -c FILE, or NULL */
+    char **sets;              /* --set section.key=value, in order */
+    int nsets;
+    const char *output;       /* -o FILE */
+    const char *from;         /* --from FILE (biaxial) */
+    int force, resume, quiet;
+    config cfg;               /* loaded and checked */
+    char *config_text;        /* cfg as INI text (config_write) */
+    char *command_line;
+} cli;
+
+/* Parses argv (argv[0] is the command's name). `allowed` lists the options
+ * this command takes beyond -c/--set/-o/--force/--quiet/--help, among
+ * "--from" and "--resume". Loads the configuration and reports every problem
+ * at once. Returns 0 to go on, or the exit status: 0 after --help, 2 on bad
+ * usage or configuration (nothing has been written). */
+int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume);
+void cli_free(cli *c);
+
+/* Provenance for h5out_create. */
+h5out_meta cli_meta(const cli *c);
+
+/* PATH with its ".h5" suffix replaced by `ext` (or ext appended); caller frees. */
+char *cli_sibling(const char *path, const char *ext);
+
+/* Makes room for a new output: status 0 when neither it nor its sidecars
+ * exist, or --force was given (they are then removed); else prints why and
+ * returns 2. */
+int cli_claim_output(const cli *c, const char *const *exts, int next);
+
+/* A live progress line on a terminal (stderr), else a plain line every
+ * `interval` seconds; nothing with --quiet. */
+typedef struct {
+    int tty, quiet;
+    double interval, start, last;
+    double f0;     /* fraction at the first call: ETA counts from there */
+    int shown;
+} cli_progress;
+
+void cli_progress_init(cli_progress *p, const cli *c);
+/* fraction done in [0, 1]; `what` is the rest of the line. Prints when due
+ * (or always when force). */
+void cli_progress_show(cli_progress *p, double fraction, const char *what, int force);
+/* Ends a live line. */
+void cli_progress_end(cli_progress *p);
+
+/* Signals: SIGINT and SIGTERM set a flag the step loop polls, so that a run
+ * finishes its step, checkpoints and exits cleanly. */
+void cli_catch_signals(void);
+int cli_stop_requested(void);
+
+#endif

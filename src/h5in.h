@@ -1,0 +1,23 @@
+/* h5in.h: reading a state back from an output file (h5out.h layout). */
+#ifndef ESH_H5IN_H
+#define ESH_H5IN_H
+
+/* One frame of an output, by grain id. */
+typedef struct {
+    int n;
+    long frames;        /* frames in the file */
+    long step;
+    double time;        /* [T0] */
+    double walls[4];    /* left, bottom, right, top [L0] */
+    double *radius;     /* n */
+    double *pos, *vel;  /* 2n */
+    double *omega;      /* n */
+    char *config;       /* the /parameters config text */
+} h5in_state;
+
+/* Reads frame `frame` (-1: the last) of the file at path. Returns 0, or -1
+ * with a message in err. Opens files left by a killed writer too. */
+int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen);
+void h5in_free(h5in_state *st);
+
+#endif
