@@ -431,11 +431,12 @@ int biaxial_main(int argc, char **argv)
         timestep_run(&s, cf->biaxial.record_every);
         strain_measure(&e, &s.g, cf->biaxial.ref_increment);
         record_row(out, &s, &e, &eps_yy, &syy);
-        int snap = eps_yy >= bs.next_snapshot * dsnap;
+        int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap;
         if (snap) {
             write_frame(out, &s, &fb);
             bs.last_frame_step = s.step;
-            bs.next_snapshot = (long)floor(eps_yy / dsnap) + 1;
+            if (dsnap > 0.0)
+                bs.next_snapshot = (long)floor(eps_yy / dsnap) + 1;
         }
         double now = util_now();
         char what[200];

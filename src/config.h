@@ -35,7 +35,8 @@ typedef struct {
         double ref_increment;    /* strain increment that renews the reference state (SPEC 5);
                                     default 1e-5, range [1e-9, 1e-2] */
         long record_every;       /* steps between time-series rows; default 500, range [1, 1e9] */
-        double snapshot_strain;  /* d eps_yy between full snapshots; default 1e-4, range [1e-7, 1] */
+        double snapshot_strain;  /* d eps_yy between full snapshots; default 1e-4, range [0, 1],
+                                    0: a snapshot with every time-series row */
         double checkpoint_interval; /* wall-clock seconds between checkpoints; default 600,
                                        range [0, 1e6], 0: at every snapshot */
     } biaxial;

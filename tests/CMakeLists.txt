@@ -13,6 +13,7 @@ set(ESHELBY_TESTS
   test_symmetry
   test_simd
   test_scan
+  test_strain
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)
@@ -26,3 +27,7 @@ endforeach()
 include(config.cmake)
 # HDF5 output (h5out.c).
 include(output.cmake)
+# The commands end to end (prepare, biaxial, output, checkpoints, bad input).
+add_test(NAME test_biaxial_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_biaxial.py $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 600)

@@ -1,0 +1,259 @@
+"""The prepare and biaxial commands end to end (SPEC 3, 5), on N = 1024 grains.
+
+Run by ctest as: test_biaxial.py ESHELBY_BINARY SOURCE_DIR. Each check states
+its tolerance; a failed check is printed and the script exits 1 at the end.
+
+  1. prepare: the wall stresses equal p0 within 1e-3, the kinetic energy per
+     grain and the wall speeds are below the configured thresholds, the
+     packing fraction lies in [0.80, 0.87].
+  2. quasi-static: the Love stress of the prepared packing (sum of per-grain
+     stress times grain area over the box area) equals the wall stresses
+     within 2%, and so does the top-wall stress during loading (mean ratio
+     over the snapshots).
+  3. a fast biaxial run (mu 0.6, 1e-2 H0/T0, to eps_yy = 3%): compaction
+     (eps_v > 0) then dilatancy (eps_v < -0.5% at the end), a peak of
+     sigma_yy before 80% of the run at least 5% above the mean of its last
+     fifth; the right wall holds sigma_xx = p0 within 2%, time-averaged.
+  4. output layout (H5MD groups, provenance, units, contacts with ids i < j,
+     XDMF sidecar) as read by h5py; figures drawn.
+  5. output never changes the trajectory: snapshots and rows at every step,
+     or every 200 steps, give the same state at the same steps, bit for bit.
+  6. a run killed by SIGKILL at a random moment and resumed, and a run stopped
+     by SIGTERM and resumed, end bitwise identical to the uninterrupted run
+     (every dataset); the killed file stays readable up to its last flush.
+  7. bad configurations: each class gets its message and status 2, and
+     nothing is written or overwritten.
+"""
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+
+ESHELBY, SOURCE = sys.argv[1], sys.argv[2]
+FAILURES = []
+N = 1024
+BASE = ["--set", "grains.n=%d" % N]
+FAST = BASE + ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100",
+               "--set", "biaxial.snapshot_strain=1e-3"]
+
+
+def check(cond, what):
+    print(("  ok   " if cond else "  FAIL ") + what)
+    if not cond:
+        FAILURES.append(what)
+
+
+def run(args, **kw):
+    return subprocess.run([ESHELBY] + args, capture_output=True, text=True, **kw)
+
+
+def datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+        f.visititems(visit)
+    return out
+
+
+def same_datasets(a, b, what):
+    da, db = datasets(a), datasets(b)
+    differ = [k for k in da if k not in db or not np.array_equal(da[k], db[k])]
+    check(set(da) == set(db) and not differ,
+          "%s: %d datasets, all equal bit for bit%s" % (what, len(da), (" (differ: %s)" % differ[:5]) if differ else ""))
+
+
+def obs(f, name):
+    return f["observables/%s/value" % name][:]
+
+
+def test_prepare(d):
+    pk = os.path.join(d, "pack.h5")
+    t0 = time.time()
+    r = run(["prepare", "-q", "-o", pk] + BASE)
+    check(r.returncode == 0, "prepare exits 0 (%.1f s): %s" % (time.time() - t0, r.stderr.strip()[-300:]))
+    print(r.stdout)
+    with h5py.File(pk, "r") as f:
+        sxx, syy = obs(f, "sigma_xx")[-1], obs(f, "sigma_yy")[-1]
+        check(abs(sxx - 1) < 1e-3 and abs(syy - 1) < 1e-3, "prepared wall stresses %.5f %.5f = p0 within 1e-3" % (sxx, syy))
+        ke, vr, vt = obs(f, "ke")[-1], obs(f, "v_right")[-1], obs(f, "v_top")[-1]
+        check(ke < 1e-7 and abs(vr) < 1e-5 and abs(vt) < 1e-5,
+              "prepared: ke %.2e < 1e-7 p0 <a>, wall speeds %.1e %.1e < 1e-5 L0/T0" % (ke, vr, vt))
+        phi = obs(f, "phi")[-1]
+        check(0.80 <= phi <= 0.87, "packing fraction %.4f in [0.80, 0.87]" % phi)
+        r_ = f["grains/radius"][:]
+        s = f["grains/stress/value"][-1]
+        w = f["particles/grains/box/walls/value"][-1]
+        love = (s * (np.pi * r_ ** 2)[:, None]).sum(0) / ((w[2] - w[0]) * (w[3] - w[1]))
+        check(abs(love[0] / sxx - 1) < 0.02 and abs(love[1] / syy - 1) < 0.02,
+              "Love stress (%.4f, %.4f) = wall stresses (%.4f, %.4f) within 2%%" % (love[0], love[1], sxx, syy))
+    return pk
+
+
+def test_biaxial(d, pk):
+    out = os.path.join(d, "run.h5")
+    t0 = time.time()
+    r = run(["biaxial", "-q", "--from", pk, "-o", out, "--set", "biaxial.target_strain=0.03"] + FAST)
+    check(r.returncode == 0, "biaxial exits 0 (%.1f s): %s" % (time.time() - t0, r.stderr.strip()[-300:]))
+    with h5py.File(out, "r") as f:
+        eyy, ev, syy, sxx = obs(f, "eps_yy"), obs(f, "eps_v"), obs(f, "sigma_yy"), obs(f, "sigma_xx")
+        early = eyy < 0.005
+        check(ev[early].max() > 0, "compaction: max eps_v %.2e > 0 before eps_yy = 0.5%%" % ev[early].max())
+        check(ev[-1] < -0.005, "dilatancy: final eps_v %.2e < -0.5%%" % ev[-1])
+        k = int(np.argmax(syy))
+        tail = syy[eyy >= 0.8 * eyy[-1]].mean()
+        check(eyy[k] < 0.8 * eyy[-1] and syy[k] > 1.05 * tail,
+              "peak sigma_yy %.3f p0 at eps_yy %.4f, above 1.05 x the final mean %.3f" % (syy[k], eyy[k], tail))
+        late = eyy > 0.1 * eyy[-1]
+        check(abs(sxx[late].mean() - 1) < 0.02, "right wall: mean sigma_xx %.4f = p0 within 2%%" % sxx[late].mean())
+        # Love stress against the top wall in the snapshots after the first.
+        r_ = f["grains/radius"][:]
+        st, walls = f["grains/stress/value"], f["particles/grains/box/walls/value"][:]
+        fsteps, osteps = f["particles/grains/position/step"][:], f["observables/step"][:]
+        ratios = []
+        for fr in range(1, st.shape[0]):
+            w = walls[fr]
+            love_yy = (st[fr][:, 1] * np.pi * r_ ** 2).sum() / ((w[2] - w[0]) * (w[3] - w[1]))
+            ratios.append(love_yy / syy[np.searchsorted(osteps, fsteps[fr])])
+        check(abs(np.mean(ratios) - 1) < 0.02, "loading: Love sigma_yy / top-wall sigma_yy = %.4f (mean of %d snapshots), 1 within 2%%"
+              % (np.mean(ratios), len(ratios)))
+        # Layout.
+        check(list(f["h5md"].attrs["version"]) == [1, 1], "h5md version [1, 1]")
+        check(f["h5md/creator"].attrs["name"] in ("eshelby", b"eshelby"), "h5md creator eshelby")
+        p = f["parameters"].attrs
+        for key in ("config", "version", "git", "compiler", "flags", "threads", "seed", "command"):
+            check(key in p, "provenance attribute %s" % key)
+        cfg = p["config"] if isinstance(p["config"], str) else p["config"].decode()
+        check("[contact]" in cfg and "target_strain = 0.03" in cfg, "the complete configuration is stored")
+        check(f["particles/grains/position/value"].attrs["unit"] in ("L0", b"L0"), "units on datasets")
+        nf = f["particles/grains/position/value"].shape[0]
+        check(nf >= 30, "%d snapshots for 3%% strain at 1e-3" % nf)
+        i, j = f["contacts/i"][:], f["contacts/j"][:]
+        off = f["contacts/offset"][:]
+        check(len(off) == nf + 1 and off[-1] == len(i) and (i < j).all(), "contacts: offsets per frame, ids i < j")
+    root = ET.parse(out[:-3] + ".xdmf").getroot()
+    check(len(root.findall(".//Grid[@GridType='Uniform']")) == nf, "XDMF sidecar lists every snapshot")
+    prefix = os.path.join(d, "fig")
+    r = subprocess.run([sys.executable, os.path.join(SOURCE, "scripts", "plot_biaxial.py"), out, "-o", prefix],
+                       capture_output=True, text=True)
+    for s in ("-stress.png", "-volume.png"):
+        ok = os.path.exists(prefix + s) and open(prefix + s, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+        check(r.returncode == 0 and ok, "figure %s drawn" % (prefix + s))
+
+
+def test_output_invariance(d, pk):
+    every = os.path.join(d, "every.h5")
+    rare = os.path.join(d, "rare.h5")
+    common = ["biaxial", "-q", "--from", pk] + BASE + ["--set", "biaxial.rate=1e-2"]
+    r1 = run(common + ["-o", every, "--set", "biaxial.record_every=1", "--set", "biaxial.snapshot_strain=0",
+                       "--set", "biaxial.target_strain=2e-4"])
+    r2 = run(common + ["-o", rare, "--set", "biaxial.record_every=200", "--set", "biaxial.snapshot_strain=5e-5",
+                       "--set", "biaxial.target_strain=1.5e-4"])
+    check(r1.returncode == 0 and r2.returncode == 0, "runs with snapshots at every step and without")
+    with h5py.File(every, "r") as a, h5py.File(rare, "r") as b:
+        fa, fb = a["particles/grains/position/step"][:], b["particles/grains/position/step"][:]
+        check(len(fa) > 100, "%d snapshots in the run with a snapshot at every step" % len(fa))
+        common_steps = [s for s in fb if s in set(fa)]
+        check(len(common_steps) == len(fb) and len(fb) >= 3, "every snapshot of the second run at a step of the first: %s" % common_steps)
+        same = True
+        for s in common_steps:
+            ka, kb = int(np.where(fa == s)[0][0]), int(np.where(fb == s)[0][0])
+            for ds in ("particles/grains/position/value", "particles/grains/velocity/value", "grains/omega/value",
+                       "grains/stress/value"):
+                same &= np.array_equal(a[ds][ka], b[ds][kb])
+        check(same, "positions, velocities, spins and stresses equal bit for bit at steps %s" % common_steps)
+        sa, sb = a["observables/step"][:], b["observables/step"][:]
+        rows = np.searchsorted(sa, sb)
+        for name in ("sigma_xx", "sigma_yy", "wall_right", "ke_trans", "contacts"):
+            check(np.array_equal(a["observables/%s/value" % name][:][rows], b["observables/%s/value" % name][:]),
+                  "observable %s equal at every common step" % name)
+
+
+def test_kill_resume(d, pk):
+    args = ["biaxial", "-q", "--from", pk, "--set", "biaxial.target_strain=0.01",
+            "--set", "biaxial.checkpoint_interval=0"] + FAST
+    ref = os.path.join(d, "ref.h5")
+    check(run(args + ["-o", ref]).returncode == 0, "uninterrupted reference run")
+    rng = random.Random(12345)
+    for sig in (signal.SIGKILL, signal.SIGTERM):
+        out = os.path.join(d, "killed-%d.h5" % sig)
+        ckpt = out[:-3] + ".ckpt"
+        p = subprocess.Popen([ESHELBY] + args + ["-o", out], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        while not os.path.exists(ckpt) and p.poll() is None:
+            time.sleep(0.01)
+        time.sleep(rng.uniform(0.05, 0.6))
+        p.send_signal(sig)
+        p.wait()
+        code = -p.returncode if p.returncode < 0 else p.returncode
+        check(code in (signal.SIGKILL, 128 + signal.SIGTERM, 0),
+              "signal %d: exit status %d (SIGKILL: 9; SIGTERM: 143 after a checkpoint)" % (sig, p.returncode))
+        if sig == signal.SIGTERM:
+            check(p.returncode == 128 + signal.SIGTERM, "SIGTERM: status 143, checkpoint written")
+            with h5py.File(out, "r") as f:  # closed cleanly: opens without SWMR
+                check(f["observables/step"].shape[0] > 0, "SIGTERM: output closed cleanly")
+        else:
+            with h5py.File(out, "r", swmr=True) as f:
+                rows = f["observables/step"].shape[0]
+                check(rows > 0 and f["particles/grains/position/value"].shape[0] >= 1,
+                      "SIGKILL: output readable with %d rows up to its last flush" % rows)
+        r = run(args + ["-o", out, "--resume"], env=dict(os.environ, OMP_NUM_THREADS="1"))
+        check(r.returncode == 0, "resume after signal %d exits 0: %s" % (sig, r.stderr.strip()[-300:]))
+        same_datasets(ref, out, "signal %d, resumed on 1 thread, against the uninterrupted run" % sig)
+        r = run(args + ["-o", out, "--resume"])
+        check(r.returncode == 0 and "already complete" in r.stdout, "resuming a finished run does nothing")
+
+
+def test_bad_config(d, pk):
+    ini = os.path.join(d, "bad.ini")
+    with open(ini, "w") as f:
+        f.write("[grains]\nn = 1024\nbogus = 1\n[contact]\nmu = abc\ne_n = 1.5\n[nosuch]\nx = 1\n")
+    out = os.path.join(d, "never.h5")
+    r = run(["biaxial", "--from", pk, "-c", ini, "-o", out])
+    check(r.returncode == 2, "bad file: status %d == 2" % r.returncode)
+    for frag in ("bad.ini:3", "bogus", "bad.ini:5", "mu", "bad.ini:6", "e_n", "(0, 1]", "bad.ini:7", "nosuch"):
+        check(frag in r.stderr, "bad file: message names %r" % frag)
+    check(not os.path.exists(out), "bad file: nothing written")
+    cases = [
+        (["--set", "numerics.c_dt=0.5"], "c_dt"),
+        (["--set", "contact.mu"], "--set"),
+        (["--set", "biaxial.target_strain=-1"], "target_strain"),
+        (["-c", os.path.join(d, "missing.ini")], "missing.ini"),
+        (["--set", "grains.n=2048"], "grains.n"),
+        (["--bogus-option"], "bogus-option"),
+    ]
+    for extra, frag in cases:
+        r = run(["biaxial", "--from", pk, "-o", out] + BASE + extra)
+        check(r.returncode == 2 and frag in r.stderr and not os.path.exists(out),
+              "%s: status %d == 2, message names %r, nothing written" % (" ".join(extra), r.returncode, frag))
+    r = run(["biaxial", "-o", out, "--resume"] + BASE)
+    check(r.returncode == 2 and not os.path.exists(out), "--resume without a checkpoint: status 2")
+    before = open(pk, "rb").read()
+    r = run(["prepare", "-o", pk] + BASE)
+    check(r.returncode == 2 and "--force" in r.stderr and open(pk, "rb").read() == before,
+          "an existing output is not overwritten without --force")
+
+
+def main():
+    with tempfile.TemporaryDirectory() as d:
+        t = time.time()
+        pk = test_prepare(d)
+        for test in (test_biaxial, test_output_invariance, test_kill_resume, test_bad_config):
+            t1 = time.time()
+            test(d, pk)
+            print("  (%s: %.1f s)" % (test.__name__, time.time() - t1))
+        print("total %.1f s" % (time.time() - t))
+    if FAILURES:
+        print("test_biaxial: %d check(s) failed" % len(FAILURES))
+        sys.exit(1)
+    print("test_biaxial: all checks passed")
+
+
+main()
