@@ -130,7 +130,7 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
  * drift x += dt v, with the largest squared displacement since the last list
  * build left in my->d2max. The kicks and the drift are the same operations
  * as in separate passes, so the bits are the same. */
-static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt)
+static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt, double ext)
 {
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
@@ -165,6 +165,10 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
                 else
                     fxi += walls_sign(k) * f;
             }
+        }
+        if (g->ex) { /* an inclusion's forces, ramped (SPEC 6) */
+            fxi += ext * g->ex[i];
+            fyi += ext * g->ey[i];
         }
         for (int sl = start[i]; sl < start[i + 1]; sl++) {
             fxi -= pfx[sl];
@@ -214,6 +218,8 @@ static double compute(sim *s, int mode, double h)
     int nth = omp_get_max_threads();
     wall_acc *acc = util_alloc((size_t)nth, sizeof(wall_acc));
     const int np = s->nl.npairs;
+    /* The forces of this pass act at the end of the step being taken. */
+    const double ext = s->g.ex ? sim_ext_scale(s, s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt)) : 0.0;
 
 #pragma omp parallel
     {
@@ -226,7 +232,7 @@ static double compute(sim *s, int mode, double h)
         for (int k = 0; k < WALL_COUNT; k++)
             rsum_zero(&my->f[k]);
         my->d2max = 0.0;
-        grain_sums(s, my, mode, h, s->m.dt);
+        grain_sums(s, my, mode, h, s->m.dt, ext);
     }
 
     for (int k = 0; k < WALL_COUNT; k++) {

@@ -29,6 +29,8 @@ void grains_destroy(grains *g)
     GRAINS_DOUBLE_FIELDS(FREE)
 #undef FREE
     util_free(g->id);
+    util_free(g->ex);
+    util_free(g->ey);
     memset(g, 0, sizeof *g);
 }
 
@@ -82,6 +84,10 @@ void grains_permute(grains *g, const int *perm)
         tmp = a;                                                                                   \
     }
     GRAINS_DOUBLE_FIELDS(PERMUTE)
+    if (g->ex) {
+        PERMUTE(ex)
+        PERMUTE(ey)
+    }
 #undef PERMUTE
     util_free(tmp);
     int *itmp = util_alloc((size_t)n, sizeof(int));
@@ -90,6 +96,16 @@ void grains_permute(grains *g, const int *perm)
         itmp[k] = g->id[perm[k]];
     util_free(g->id);
     g->id = itmp;
+}
+
+void grains_set_external(grains *g)
+{
+    if (g->ex)
+        return;
+    g->ex = util_alloc((size_t)g->n, sizeof(double));
+    g->ey = util_alloc((size_t)g->n, sizeof(double));
+    memset(g->ex, 0, (size_t)g->n * sizeof(double));
+    memset(g->ey, 0, (size_t)g->n * sizeof(double));
 }
 
 void grains_copy(grains *dst, const grains *src)

@@ -21,6 +21,8 @@ typedef struct {
     double *ii;       /* inverse moment of inertia 2/(m r^2) [1/(M0 L0^2)] */
     double *x0, *y0;  /* position at the last neighbour-list build [L0] */
     int *id;          /* permanent identity */
+    double *ex, *ey;  /* external force at full strength (inclusion, SPEC 6) [p0 L0];
+                         NULL unless grains_set_external allocated them */
 } grains;
 
 void grains_init(grains *g, int n);
@@ -53,6 +55,11 @@ static inline double grains_kick_drift(grains *g, int i, double fx, double fy, d
     double ex = xi - g->x0[i], ey = yi - g->y0[i];
     return ex * ex + ey * ey;
 }
+
+/* Allocates ex, ey (zero) if absent. They move with the grains in
+ * grains_permute; forces_compute adds them, scaled by the ramp, to the
+ * contact forces. */
+void grains_set_external(grains *g);
 
 /* Copies grain state (all arrays) from src into dst, which must have the same n. */
 void grains_copy(grains *dst, const grains *src);

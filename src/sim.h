@@ -15,6 +15,8 @@ typedef struct {
     cells c;                  /* cell grid of the last neighbour build */
     neigh nl;                 /* half Verlet list with spring history */
     wall walls[WALL_COUNT];   /* left, bottom, right, top */
+    double ext_t0;            /* time the external forces (g.ex, g.ey) start to ramp up [T0] */
+    double ext_ramp;          /* ramp duration [T0]: scale (1 - cos(pi (t - t0) / ramp)) / 2 */
     long step;                /* steps taken */
     double t;                 /* time [T0] */
 } sim;
@@ -42,6 +44,10 @@ void sim_rebuild(sim *s);
  * history already in s->nl (h_start, h_partner, h_xix, h_xiy: a checkpoint's)
  * instead of saving the current list's. */
 void sim_rebuild_from_history(sim *s);
+
+/* Scale of the external forces at time t: 0 before ext_t0, then the ramp
+ * (1 - cos(pi (t - ext_t0) / ext_ramp)) / 2, then 1 (SPEC 6). */
+double sim_ext_scale(const sim *s, double t);
 
 /* Height between the bottom and top walls, width between left and right [L0]. */
 static inline double sim_height(const sim *s) { return s->walls[WALL_TOP].pos - s->walls[WALL_BOTTOM].pos; }
