@@ -154,3 +154,74 @@ void h5in_free(h5in_state *st)
     util_free(st->config);
     memset(st, 0, sizeof *st);
 }
+
+static hid_t open_any(const char *path)
+{
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file < 0)
+        file = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+    return file;
+}
+
+void *h5in_read_range(const char *path, const char *dset, int type, long start, long count,
+                      long *got, char *err, int errlen)
+{
+    H5E_auto2_t func;
+    void *data;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    void *buf = NULL;
+    *got = 0;
+    hid_t file = open_any(path), d = -1, fs = -1, ms = -1;
+    if (file < 0) {
+        snprintf(err, (size_t)errlen, "'%s' cannot be opened as an HDF5 file", path);
+        goto out;
+    }
+    d = H5Dopen2(file, dset, H5P_DEFAULT);
+    if (d < 0) {
+        snprintf(err, (size_t)errlen, "'%s' has no dataset %s", path, dset);
+        goto out;
+    }
+    fs = H5Dget_space(d);
+    hsize_t dims[1] = {0};
+    if (H5Sget_simple_extent_ndims(fs) != 1) {
+        snprintf(err, (size_t)errlen, "'%s': %s is not one-dimensional", path, dset);
+        goto out;
+    }
+    H5Sget_simple_extent_dims(fs, dims, NULL);
+    long len = (long)dims[0];
+    if (count < 0)
+        count = len - start;
+    if (start < 0 || count < 0 || start + count > len) {
+        snprintf(err, (size_t)errlen, "'%s': %s has %ld elements; [%ld, %ld) asked", path, dset,
+                 len, start, start + count);
+        goto out;
+    }
+    hid_t mt = type == H5IN_INT ? H5T_NATIVE_INT : type == H5IN_LONG ? H5T_NATIVE_LONG
+                                                                       : H5T_NATIVE_DOUBLE;
+    size_t sz = type == H5IN_INT ? sizeof(int) : type == H5IN_LONG ? sizeof(long) : sizeof(double);
+    buf = util_alloc((size_t)count + 1, sz);
+    if (count > 0) {
+        hsize_t st[1] = {(hsize_t)start}, ct[1] = {(hsize_t)count};
+        H5Sselect_hyperslab(fs, H5S_SELECT_SET, st, NULL, ct, NULL);
+        ms = H5Screate_simple(1, ct, NULL);
+        if (H5Dread(d, mt, ms, fs, H5P_DEFAULT, buf) < 0) {
+            snprintf(err, (size_t)errlen, "'%s': %s cannot be read", path, dset);
+            util_free(buf);
+            buf = NULL;
+            goto out;
+        }
+    }
+    *got = count;
+out:
+    if (ms >= 0)
+        H5Sclose(ms);
+    if (fs >= 0)
+        H5Sclose(fs);
+    if (d >= 0)
+        H5Dclose(d);
+    if (file >= 0)
+        H5Fclose(file);
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+    return buf;
+}

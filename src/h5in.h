@@ -20,4 +20,13 @@ typedef struct {
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen);
 void h5in_free(h5in_state *st);
 
+/* Element types of h5in_read_range. */
+enum { H5IN_INT, H5IN_LONG, H5IN_DOUBLE };
+
+/* Reads elements [start, start + count) of the 1-D dataset dset (count < 0:
+ * to the end) as int, long or double; *got receives how many. Returns a
+ * buffer the caller frees, or NULL with a message in err. */
+void *h5in_read_range(const char *path, const char *dset, int type, long start, long count,
+                      long *got, char *err, int errlen);
+
 #endif
