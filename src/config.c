@@ -99,6 +99,31 @@ static const cfg_key cfg_keys[] = {
      "increment of eps_yy between full snapshots; 0: a snapshot at every time-series row"},
     {"biaxial", "checkpoint_interval", CFG_REAL, C(biaxial.checkpoint_interval), "s", 600, 0, 1e6,
      0, 0, "wall-clock seconds between checkpoints; 0: at every snapshot"},
+    {"inclusion", "alpha", CFG_REAL, C(inclusion.alpha), "", 1e-2, -1, 1, 0, 0,
+     "strength alpha* of the imposed stress sigma* = alpha* p0 (sxx, sxy; sxy, syy)"},
+    {"inclusion", "sxx", CFG_REAL, C(inclusion.sxx), "alpha* p0", 1, -10, 10, 0, 0,
+     "xx component of sigma*"},
+    {"inclusion", "syy", CFG_REAL, C(inclusion.syy), "alpha* p0", -1, -10, 10, 0, 0,
+     "yy component of sigma*"},
+    {"inclusion", "sxy", CFG_REAL, C(inclusion.sxy), "alpha* p0", 0, -10, 10, 0, 0,
+     "xy component of sigma*"},
+    {"inclusion", "radius", CFG_REAL, C(inclusion.radius), "mean radii", 5.7, 1, 100, 0, 0,
+     "radius R of the region V, centred on the packing"},
+    {"inclusion", "dx", CFG_REAL, C(inclusion.dx), "L0", 0, -0.5, 0.5, 0, 0,
+     "offset of the centre of V from the centre of the packing, along x"},
+    {"inclusion", "dy", CFG_REAL, C(inclusion.dy), "L0", 0, -0.5, 0.5, 0, 0,
+     "offset of the centre of V from the centre of the packing, along y"},
+    {"inclusion", "gap", CFG_REAL, C(inclusion.gap), "mean radii", 0.5, 0, 10, 0, 0,
+     "pairs across the circle closer than this surface gap form the set C"},
+    {"inclusion", "t_ramp", CFG_REAL, C(inclusion.t_ramp), "T0", 0.2, 0, 1e3, 1, 0,
+     "time over which sigma* is turned on, (1 - cos(pi t / t_ramp)) / 2"},
+    {"inclusion", "t_hold", CFG_REAL, C(inclusion.t_hold), "T0", 0.2, 0, 1e3, 0, 0,
+     "time sigma* is held before the stresses are compared"},
+    {"inclusion", "rate_factor", CFG_REAL, C(inclusion.rate_factor), "", 1, 1, 1e9, 0, 0,
+     "the twin runs load at biaxial.rate / rate_factor (the paper: 100 late in loading)"},
+    {"inclusion", "quiet_window", CFG_INT, C(inclusion.quiet_window), "snapshots", 10, 1, 100000,
+     0, 0, "--quiet picks the snapshot nearest the strain whose kinetic energy is at most the "
+           "median of this many snapshots around it"},
     {"output", "compression", CFG_INT, C(output.compression), "", 4, 0, 9, 0, 0,
      "gzip level of the HDF5 datasets"},
     {"output", "progress_interval", CFG_REAL, C(output.progress_interval), "s", 10, 0.1, 1e6, 0, 0,
@@ -111,8 +136,8 @@ static const cfg_key cfg_keys[] = {
 #define CFG_NKEYS (sizeof cfg_keys / sizeof cfg_keys[0])
 
 /* In table order; config_write and config_doc group keys by these. */
-static const char *const cfg_sections[] = {"grains",  "contact", "walls",  "numerics",
-                                           "prepare", "biaxial", "output"};
+static const char *const cfg_sections[] = {"grains",  "contact", "walls",     "numerics",
+                                           "prepare", "biaxial", "inclusion", "output"};
 #define CFG_NSECTIONS (sizeof cfg_sections / sizeof cfg_sections[0])
 
 typedef union {

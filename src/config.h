@@ -41,6 +41,21 @@ typedef struct {
                                        range [0, 1e6], 0: at every snapshot */
     } biaxial;
     struct {
+        double alpha;            /* strength alpha* of sigma*; default 1e-2, range [-1, 1] */
+        double sxx, syy, sxy;    /* sigma* / (alpha* p0); defaults 1, -1, 0, range [-10, 10] */
+        double radius;           /* radius R of V [mean radii]; default 5.7, range [1, 100] */
+        double dx, dy;           /* offset of the centre of V from the packing's centre [L0];
+                                    defaults 0, range [-0.5, 0.5] */
+        double gap;              /* surface gap of the pairs of C [mean radii]; default 0.5,
+                                    range [0, 10] */
+        double t_ramp;           /* ramp time [T0]; default 0.2, range (0, 1e3] */
+        double t_hold;           /* hold time [T0]; default 0.2, range [0, 1e3] */
+        double rate_factor;      /* twin runs load at biaxial.rate / rate_factor; default 1,
+                                    range [1, 1e9] */
+        int quiet_window;        /* snapshots around the strain for --quiet; default 10,
+                                    range [1, 100000] */
+    } inclusion;
+    struct {
         int compression;         /* gzip level of HDF5 datasets; default 4, range [0, 9] */
         double progress_interval;/* seconds between progress lines when not on a terminal;
                                     default 10, range [0.1, 1e6] */
