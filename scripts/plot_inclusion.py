@@ -1,0 +1,288 @@
+#!/usr/bin/python3
+"""Figures of an inclusion's response, like the paper's Figs. 5 to 9.
+
+  /usr/bin/python3 scripts/plot_inclusion.py map RESPONSE.h5 [-o OUT.png] [--cmap grey|diverging]
+  /usr/bin/python3 scripts/plot_inclusion.py collapse SUMMARY.json [-o OUT.png]
+  /usr/bin/python3 scripts/plot_inclusion.py harmonics SUMMARY.json [SUMMARY2.json ...]
+                                             [-o OUT.png] [--label L ...] [--signed]
+  /usr/bin/python3 scripts/plot_inclusion.py theory [--exx E ...] [--eyy E ...] [-o OUT.png]
+
+map        every grain as a disk of its true radius about the inclusion centre,
+           shaded by dsigma_yy - dsigma_xx (p0, compression positive; Fig. 6):
+           greyscale by default, dark = increase, white = decrease, symmetric
+           limits at the 98th percentile of |value| outside V; --cmap diverging
+           uses RdBu_r with a colour bar. Grains inside V are pale red, the
+           circle of radius R a thin red line. Default OUT: RESPONSE-map.png.
+collapse   f(theta) per radial class from the summary of `eshelby analyze`
+           (Fig. 7), with the fitted 8-harmonic series as a thick line.
+           Default OUT: SUMMARY-collapse.png.
+harmonics  c_k = sqrt(a_k^2 + b_k^2), k = 1..8, of one or more summaries side by
+           side (Fig. 9); --signed draws a_k and b_k instead. Default OUT:
+           SUMMARY-harmonics.png (the first summary).
+theory     polar plot of f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos 4theta
+           (Fig. 5): |f| as radius, positive part solid red, negative part
+           dashed blue; one panel per (exx, eyy) pair, default the paper's
+           (0.3, -0.7) and (0.7, -0.3). Default OUT: eshelby-theory.png.
+Every PNG is written at 150 dpi; the paths written are printed. Needs h5py,
+numpy and matplotlib (Debian's /usr/bin/python3 has them).
+"""
+import argparse
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.colors import Normalize  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+import numpy as np  # noqa: E402
+
+DPI = 150
+KMAX = 8
+
+
+def stem(path, ext):
+    return path[: -len(ext)] if path.endswith(ext) else path
+
+
+def fmt(v, spec="%g"):
+    return "?" if v is None or (isinstance(v, float) and not np.isfinite(v)) else spec % v
+
+
+def open_h5(path):
+    """The file for reading; a file left by a killed SWMR writer only opens
+    for a SWMR reader."""
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        return h5py.File(path, "r", swmr=True)
+
+
+def read_response(path):
+    with open_h5(path) as f:
+        if "response" not in f:
+            raise SystemExit("%s: no /response group (not an 'eshelby inclusion' file)" % path)
+        g = f["response"]
+        for k in ("x", "y", "radius", "dstress", "inside"):
+            if k not in g:
+                raise SystemExit("%s: no dataset /response/%s" % (path, k))
+        d = {k: np.asarray(g[k][()]) for k in ("x", "y", "radius", "dstress", "inside")}
+        attrs = {}
+        for k in ("R", "alpha", "mu", "eps_yy", "p0"):
+            attrs[k] = float(np.asarray(g.attrs[k]).ravel()[0]) if k in g.attrs else None
+    return d, attrs
+
+
+def load_summary(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise SystemExit("%s: %s" % (path, e))
+
+
+def series(theta_deg, a0, a, b):
+    t = np.radians(theta_deg)
+    f = np.full_like(t, a0, dtype=float)
+    for k in range(1, len(a) + 1):
+        f += a[k - 1] * np.sin(k * t) + b[k - 1] * np.cos(k * t)
+    return f
+
+
+def nan_list(v):
+    return np.array([np.nan if x is None else x for x in v], dtype=float)
+
+
+def theory_f(theta_deg, exx, eyy):
+    t = np.radians(theta_deg)
+    return -(exx + eyy) * np.cos(2 * t) - (exx - eyy) * np.cos(4 * t)
+
+
+def cmd_map(args):
+    d, at = read_response(args.response)
+    ds = d["dstress"]
+    if ds.ndim != 2 or ds.shape[1] != 3:
+        raise SystemExit("%s: /response/dstress should be [N, 3]" % args.response)
+    value = ds[:, 1] - ds[:, 0]
+    inside = d["inside"].astype(bool)
+    outside = value[~inside]
+    lim = float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
+    if not lim > 0:
+        lim = 1.0
+    diverging = args.cmap == "diverging"
+    cmap = plt.get_cmap("RdBu_r" if diverging else "Greys")
+    norm = Normalize(vmin=-lim, vmax=lim)
+    fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
+    circles = [Circle((x, y), r) for x, y, r in zip(d["x"][~inside], d["y"][~inside], d["radius"][~inside])]
+    pc = PatchCollection(circles, cmap=cmap, norm=norm, linewidths=0)
+    pc.set_array(outside)
+    ax.add_collection(pc)
+    if inside.any():
+        ins = [Circle((x, y), r) for x, y, r in zip(d["x"][inside], d["y"][inside], d["radius"][inside])]
+        ax.add_collection(PatchCollection(ins, facecolor="#f4b0b0", linewidths=0))
+    if at["R"]:
+        ax.add_patch(Circle((0.0, 0.0), at["R"], fill=False, edgecolor="red", linewidth=0.8))
+    pad = float(d["radius"].max()) if d["radius"].size else 0.0
+    ax.set_xlim(float(d["x"].min()) - pad, float(d["x"].max()) + pad)
+    ax.set_ylim(float(d["y"].min()) - pad, float(d["y"].max()) + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
+                  "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
+    ax.set_ylabel(r"$y - y_c$ [$L_0$]")
+    eps = at["eps_yy"]
+    ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  $\mu_m$ = %s,  $\varepsilon_{yy}$ = %s%%,"
+                 r"  $\alpha^*$ = %s" % (fmt(at["mu"]), fmt(None if eps is None else 100 * eps, "%.3g"),
+                                         fmt(at["alpha"])))
+    if diverging:
+        cb = fig.colorbar(pc, ax=ax, shrink=0.85)
+        cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
+    fig.tight_layout()
+    out = args.out or stem(args.response, ".h5") + "-map.png"
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return [out]
+
+
+def cmd_collapse(args):
+    s = load_summary(args.summary)
+    try:
+        col = s["collapse"]
+        edges, centres = col["class_edges"], np.array(col["bin_centres_deg"], dtype=float)
+        profiles = [nan_list(p) for p in col["profiles"]]
+        fo = s["fourier"]
+    except (KeyError, TypeError) as e:
+        raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (args.summary, e))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    cm = plt.get_cmap("viridis")
+    n = len(profiles)
+    for k, p in enumerate(profiles):
+        ax.plot(centres, p, "o-", ms=2.5, lw=0.9, color=cm(k / max(1, n - 1)),
+                label=r"$%.2f \leq r < %.2f$" % (edges[k], edges[k + 1]))
+    if s.get("fit_ok") and fo["a0"] is not None:
+        t = np.linspace(0.0, 360.0, 721)
+        opt = s.get("options", {})
+        ax.plot(t, series(t, fo["a0"], nan_list(fo["a"]), nan_list(fo["b"])), "k-", lw=2.5,
+                label="fit, %s < r < %s" % (fmt(opt.get("rmin")), fmt(opt.get("rmax"))))
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlim(0, 360)
+    ax.set_xticks(np.arange(0, 361, 45))
+    ax.set_xlabel(r"$\theta$ [deg]")
+    ax.set_ylabel(r"$(\Delta\sigma_{yy} - \Delta\sigma_{xx})\, r^2 / (R^2 \alpha^* p_0)$")
+    ax.set_title(r"collapse ($r$ in $L_0$): $\mu_m$ = %s, $\varepsilon_{yy}$ = %s"
+                 % (fmt(s.get("mu")), fmt(s.get("eps_yy"))))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    out = args.out or stem(args.summary, ".json") + "-collapse.png"
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return [out]
+
+
+def cmd_harmonics(args):
+    if args.label and len(args.label) != len(args.summaries):
+        raise SystemExit("%d labels for %d summaries" % (len(args.label), len(args.summaries)))
+    runs = []
+    for i, path in enumerate(args.summaries):
+        s = load_summary(path)
+        try:
+            fo, c = s["fourier"], nan_list(s["harmonics"])
+        except (KeyError, TypeError) as e:
+            raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (path, e))
+        label = args.label[i] if args.label else (
+            r"$\mu_m$ = %s, $\varepsilon_{yy}$ = %s" % (fmt(s.get("mu")), fmt(s.get("eps_yy")))
+            if s.get("mu") is not None else os.path.basename(stem(path, ".json")))
+        runs.append((label, c, nan_list(fo["a"]), nan_list(fo["b"])))
+    k = np.arange(1, KMAX + 1)
+    w = 0.8 / len(runs)
+    panels = [("$c_k$", 1)] if not args.signed else [("$a_k$ (sin)", 2), ("$b_k$ (cos)", 3)]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.6 * len(panels)), squeeze=False)
+    for ax, (name, col) in zip(axes[:, 0], panels):
+        for i, run in enumerate(runs):
+            ax.bar(k - 0.4 + w * (i + 0.5), run[col], width=w, label=run[0])
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_xticks(k)
+        ax.set_xlabel("harmonic $k$")
+        ax.set_ylabel(name)
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0, 0].set_title("harmonics of the fit (per $\\alpha^* p_0$)")
+    fig.tight_layout()
+    out = args.out or stem(args.summaries[0], ".json") + "-harmonics.png"
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return [out]
+
+
+def cmd_theory(args):
+    exx = args.exx or [0.3, 0.7]
+    eyy = args.eyy or [-0.7, -0.3]
+    if len(exx) != len(eyy):
+        raise SystemExit("give as many --eyy as --exx (%d, %d)" % (len(exx), len(eyy)))
+    n = len(exx)
+    fig, axes = plt.subplots(1, n, figsize=(4.5 * n, 5.2), subplot_kw={"projection": "polar"},
+                             squeeze=False)
+    t = np.linspace(0.0, 360.0, 1441)
+    for ax, ex, ey in zip(axes[0], exx, eyy):
+        f = theory_f(t, ex, ey)
+        pos, neg = np.where(f >= 0, f, np.nan), np.where(f < 0, -f, np.nan)
+        ax.plot(np.radians(t), pos, "-", color="red", lw=1.8, label="f > 0")
+        ax.plot(np.radians(t), neg, "--", color="blue", lw=1.4, label="f < 0 (|f|)")
+        c = (ex + ey) / (4.0 * (ey - ex)) if ey != ex else np.nan
+        te = 0.5 * np.degrees(np.arccos(c)) if abs(c) <= 1 else np.nan
+        if np.isfinite(te):
+            rmax = float(np.nanmax(np.abs(f)))
+            for q in (te, 180 - te, 180 + te, 360 - te):
+                ax.plot([0, np.radians(q)], [0, rmax], color="0.5", lw=0.6)
+        ax.set_title(r"$e^*_{xx}$ = %g, $e^*_{yy}$ = %g" "\n" r"$\theta_E$ = %s deg"
+                     % (ex, ey, fmt(te, "%.2f")), fontsize=10, pad=14)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8)
+    fig.subplots_adjust(left=0.06, right=0.94, top=0.8, bottom=0.1, wspace=0.35)
+    out = args.out or "eshelby-theory.png"
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return [out]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog="\n".join(__doc__.split("\n")[2:]))
+    sub = ap.add_subparsers(dest="cmd", metavar="COMMAND")
+    sub.required = True
+    p = sub.add_parser("map", help="grains shaded by dsigma_yy - dsigma_xx (Fig. 6)")
+    p.add_argument("response", metavar="RESPONSE.h5")
+    p.add_argument("-o", "--out", metavar="OUT.png")
+    p.add_argument("--cmap", choices=("grey", "diverging"), default="grey")
+    p.set_defaults(func=cmd_map)
+    p = sub.add_parser("collapse", help="f(theta) per radial class and the fit (Fig. 7)")
+    p.add_argument("summary", metavar="SUMMARY.json")
+    p.add_argument("-o", "--out", metavar="OUT.png")
+    p.set_defaults(func=cmd_collapse)
+    p = sub.add_parser("harmonics", help="harmonic amplitudes of the fits (Fig. 9)")
+    p.add_argument("summaries", nargs="+", metavar="SUMMARY.json")
+    p.add_argument("-o", "--out", metavar="OUT.png")
+    p.add_argument("--label", nargs="+", action="extend", default=[], metavar="L")
+    p.add_argument("--signed", action="store_true", help="a_k and b_k instead of c_k")
+    p.set_defaults(func=cmd_harmonics)
+    p = sub.add_parser("theory", help="polar plot of the theory's f(theta) (Fig. 5)")
+    p.add_argument("--exx", type=float, nargs="+", action="extend", metavar="E",
+                   help="e*_xx of each panel (default 0.3 0.7)")
+    p.add_argument("--eyy", type=float, nargs="+", action="extend", metavar="E",
+                   help="e*_yy of each panel (default -0.7 -0.3)")
+    p.add_argument("-o", "--out", metavar="OUT.png")
+    p.set_defaults(func=cmd_theory)
+    args = ap.parse_args(argv)
+    for path in args.func(args):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

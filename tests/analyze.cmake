@@ -1,0 +1,13 @@
+# Analysis (analyze.c): the fits, band angles, theory and synthetic responses
+# in C; the eshelby theory command; and the Python test that runs
+# `eshelby analyze` and every subcommand of scripts/plot_inclusion.py on
+# test_analyze's synthetic files (ESHELBY_PYTHON, from output.cmake).
+add_executable(test_analyze test_analyze.c)
+target_link_libraries(test_analyze PRIVATE eshelby_core)
+add_test(NAME test_analyze COMMAND test_analyze)
+add_test(NAME test_theory_cli COMMAND eshelby theory --exx 0.3 --eyy -0.7)
+set_tests_properties(test_theory_cli PROPERTIES PASS_REGULAR_EXPRESSION "theta_E 42\\.13")
+add_test(NAME test_plot_inclusion_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_inclusion.py
+          $<TARGET_FILE:test_analyze> $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
+set_tests_properties(test_analyze test_theory_cli test_plot_inclusion_py PROPERTIES LABELS fast TIMEOUT 300)
