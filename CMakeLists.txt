@@ -42,6 +42,7 @@ if(NOT ESHELBY_GIT)
 endif()
 
 add_library(eshelby_core STATIC
+  src/analyze.c
   src/biaxial.c
   src/cells.c
   src/checkpoint.c
@@ -52,6 +53,7 @@ add_library(eshelby_core STATIC
   src/grains.c
   src/h5in.c
   src/h5out.c
+  src/inclusion.c
   src/neigh.c
   src/packing.c
   src/params.c

@@ -2,9 +2,11 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "analyze.h"
 #include "bench.h"
 #include "biaxial.h"
 #include "config.h"
+#include "inclusion.h"
 
 #ifndef ESH_VERSION
 #define ESH_VERSION "unknown"
@@ -16,6 +18,9 @@ static void usage(FILE *f)
           "commands:\n"
           "  prepare   a packing at pressure p0 from a random gas (HDF5)\n"
           "  biaxial   load a packing biaxially, with snapshots and checkpoints (HDF5)\n"
+          "  inclusion twin runs with and without an active inclusion; per-grain response\n"
+          "  analyze   band angles, harmonics and radial collapse of a response (JSON)\n"
+          "  theory    the 2-D Eshelby far field: theta_E, f(theta), anisotropic harmonics\n"
           "  config    print the configuration: --defaults (INI) or --doc (Markdown)\n"
           "  bench     time the step loop on a dense frictional packing (JSON line)\n"
           "  version   print the version\n"
@@ -34,6 +39,12 @@ int main(int argc, char **argv)
         return biaxial_prepare_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "biaxial"))
         return biaxial_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "inclusion"))
+        return inclusion_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "analyze"))
+        return analyze_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "theory"))
+        return analyze_theory_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "config")) {
         if (argc == 3 && !strcmp(argv[2], "--doc")) {
             config_doc(stdout);

@@ -31,3 +31,4 @@ include(output.cmake)
 add_test(NAME test_biaxial_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_biaxial.py $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
 set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 600)
+include(analyze.cmake)
