@@ -819,7 +819,7 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
 /* ---- commands ------------------------------------------------------------ */
 
 static const char ANALYZE_USAGE[] =
-    "usage: eshelby analyze RESPONSE.h5 [-o SUMMARY.json] [--force] [--quiet]\n"
+    "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [--quiet]\n"
     "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
     "         [--collapse-rmax 0.35] [--fit-at-centres]\n"
@@ -827,7 +827,42 @@ static const char ANALYZE_USAGE[] =
     "the 8-harmonic fit over rmin < r < rmax [L0], and the radial collapse. Writes the JSON\n"
     "summary (default: RESPONSE with .h5 replaced by .json; --force replaces an existing one)\n"
     "and prints a short one. --fit-at-centres fits the series at the bin centres (the paper's\n"
-    "literal recipe) instead of on each bin's grain-averaged basis.\n";
+    "literal recipe) instead of on each bin's grain-averaged basis. Several responses (other\n"
+    "centres, seeds or strains) are pooled: every grain's g = (dsyy - dsxx) r^2 / (R^2 alpha*\n"
+    "p0) with its own file's R and alpha*, all grains in one fit; -o is then required.\n";
+
+/* Appends the grains of b to a, rescaled so that a's R and alpha* normalise
+ * them as b's own would; D and n_C become averages over the pooled files. */
+static int pool_response(analyze_response *a, int na, const analyze_response *b, char *err, int errlen)
+{
+    if (!(a->alpha != 0.0 && b->alpha != 0.0 && a->R > 0.0 && b->R > 0.0)) {
+        snprintf(err, (size_t)errlen, "pooling needs alpha* != 0 and R > 0 in every file");
+        return -1;
+    }
+    double k = (b->R * b->R) / (a->R * a->R) * (a->alpha / b->alpha);
+    int n = a->n + b->n;
+    a->x = util_realloc(a->x, (size_t)a->n, (size_t)n, sizeof(double));
+    a->y = util_realloc(a->y, (size_t)a->n, (size_t)n, sizeof(double));
+    a->radius = util_realloc(a->radius, (size_t)a->n, (size_t)n, sizeof(double));
+    a->dstress = util_realloc(a->dstress, 3 * (size_t)a->n, 3 * (size_t)n, sizeof(double));
+    a->inside = util_realloc(a->inside, (size_t)a->n, (size_t)n, 1);
+    for (int i = 0; i < b->n; i++) {
+        int j = a->n + i;
+        a->x[j] = b->x[i];
+        a->y[j] = b->y[i];
+        a->radius[j] = b->radius[i];
+        for (int c = 0; c < 3; c++)
+            a->dstress[3 * j + c] = k * b->dstress[3 * i + c];
+        a->inside[j] = b->inside ? b->inside[i] : 0;
+    }
+    a->n = n;
+    /* D and n_C per file, averaged, in a's units (D scales with R^2 alpha*). */
+    double kd = (a->R * a->R * a->alpha) / (b->R * b->R * b->alpha);
+    for (int c = 0; c < 4; c++)
+        a->D[c] = (a->D[c] * na + b->D[c] * kd) / (na + 1);
+    a->n_c = (int)lround(((double)a->n_c * na + b->n_c) / (na + 1));
+    return 0;
+}
 
 static int parse_double(const char *s, double *v)
 {
@@ -883,6 +918,8 @@ int analyze_main(int argc, char **argv)
 {
     analyze_opts o = analyze_opts_default();
     const char *in = NULL, *out = NULL;
+    const char **more = util_alloc((size_t)argc + 1, sizeof(char *));
+    int nmore = 0;
     int force = 0, quiet = 0, problems = 0;
     struct {
         const char *name;
@@ -935,14 +972,17 @@ int analyze_main(int argc, char **argv)
             fprintf(stderr, "eshelby analyze: unknown option '%s'\n", a);
             problems++;
         } else if (in) {
-            fprintf(stderr, "eshelby analyze: one response file only ('%s', '%s')\n", in, a);
-            problems++;
+            more[nmore++] = a;
         } else {
             in = a;
         }
     }
     if (!in && !problems) {
         fputs("eshelby analyze: no response file given\n", stderr);
+        problems++;
+    }
+    if (nmore && !out && !problems) {
+        fputs("eshelby analyze: several responses are pooled into one summary: give -o\n", stderr);
         problems++;
     }
     /* Options that make no analysis, caught before reading anything. */
@@ -957,6 +997,7 @@ int analyze_main(int argc, char **argv)
         analyze_result_free(&probe);
     if (problems) {
         fputs(ANALYZE_USAGE, stderr);
+        util_free(more);
         return 2;
     }
     char *json = NULL;
@@ -975,14 +1016,39 @@ int analyze_main(int argc, char **argv)
     if (!force && stat(json, &st) == 0) {
         fprintf(stderr, "eshelby analyze: '%s' exists; --force replaces it\n", json);
         util_free(json);
+        util_free(more);
         return 2;
     }
     analyze_response r;
     if (analyze_read(in, &r, err, sizeof err) != 0) {
         fprintf(stderr, "eshelby analyze: %s\n", err);
         util_free(json);
+        util_free(more);
         return 2;
     }
+    /* The inputs' names, for the summary. */
+    size_t len = strlen(in) + 1;
+    for (int k = 0; k < nmore; k++)
+        len += strlen(more[k]) + 1;
+    char *names = util_alloc(len, 1);
+    strcpy(names, in);
+    for (int k = 0; k < nmore; k++) {
+        analyze_response b;
+        if (analyze_read(more[k], &b, err, sizeof err) != 0 ||
+            pool_response(&r, k + 1, &b, err, sizeof err) != 0) {
+            fprintf(stderr, "eshelby analyze: '%s': %s\n", more[k], err);
+            analyze_response_free(&b);
+            analyze_response_free(&r);
+            util_free(names);
+            util_free(json);
+            util_free(more);
+            return 2;
+        }
+        analyze_response_free(&b);
+        strcat(names, " ");
+        strcat(names, more[k]);
+    }
+    util_free(more);
     analyze_result res;
     int rc = 2;
     if (analyze_run(&r, &o, &res, err, sizeof err) != 0) {
@@ -996,7 +1062,7 @@ int analyze_main(int argc, char **argv)
     if (!f) {
         fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
     } else {
-        analyze_write_json(f, &r, &res, in);
+        analyze_write_json(f, &r, &res, names);
         int bad = ferror(f);
         bad |= fclose(f) != 0;
         if (bad || rename(tmp, json) != 0) {
@@ -1005,7 +1071,7 @@ int analyze_main(int argc, char **argv)
         } else {
             rc = res.fit_ok ? 0 : 1;
             if (!quiet)
-                print_summary(in, json, &r, &res);
+                print_summary(names, json, &r, &res);
             if (!res.fit_ok)
                 fprintf(stderr,
                         "eshelby analyze: '%s': the band fit failed (too few filled bins)\n", in);
@@ -1015,6 +1081,7 @@ int analyze_main(int argc, char **argv)
     analyze_result_free(&res);
 done_resp:
     analyze_response_free(&r);
+    util_free(names);
     util_free(json);
     return rc;
 }

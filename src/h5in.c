@@ -61,6 +61,7 @@ static char *read_string_attr(hid_t file, const char *obj, const char *name)
     if (H5Tis_variable_str(t) > 0) {
         hid_t mt = H5Tcopy(H5T_C_S1);
         H5Tset_size(mt, H5T_VARIABLE);
+        H5Tset_cset(mt, H5Tget_cset(t)); /* conversion between character sets fails */
         char *s = NULL;
         if (H5Aread(a, mt, &s) >= 0 && s) {
             out = util_alloc(strlen(s) + 1, 1);

@@ -479,7 +479,8 @@ typedef struct {
     const inclusion *inc;
     const saved_state *sv;
     const cli *c;
-    const sim *s0;          /* twin 0 at the end */
+    const sim *s0;          /* a twin, for n, radii and constants */
+    const double *pos0;     /* positions of twin 0 at the end, by id, 2 n [L0] */
     const double *st0, *st1; /* per-grain stresses by id, 3 n */
     double alpha, phi, t_ramp, t_hold;
     long steps;
@@ -509,8 +510,8 @@ static int response_write(const char *path, const response *rp, char *err, int e
     for (int i = 0; i < n; i++) {
         int k = g->id[i];
         id[k] = k;
-        x[k] = g->x[i] - inc->cx;
-        y[k] = g->y[i] - inc->cy;
+        x[k] = rp->pos0[2 * k] - inc->cx;
+        y[k] = rp->pos0[2 * k + 1] - inc->cy;
         rad[k] = g->r[i];
         in[k] = x[k] * x[k] + y[k] * y[k] < inc->R * inc->R;
     }
@@ -520,6 +521,7 @@ static int response_write(const char *path, const response *rp, char *err, int e
     put_data(file, "/response/x", H5T_NATIVE_DOUBLE, n, 1, x, "L0", &bad);
     put_data(file, "/response/y", H5T_NATIVE_DOUBLE, n, 1, y, "L0", &bad);
     put_data(file, "/response/radius", H5T_NATIVE_DOUBLE, n, 1, rad, "L0", &bad);
+    put_data(file, "/response/position", H5T_NATIVE_DOUBLE, n, 2, rp->pos0, "L0", &bad);
     put_data(file, "/response/stress0", H5T_NATIVE_DOUBLE, n, 3, rp->st0, "p0", &bad);
     put_data(file, "/response/stress1", H5T_NATIVE_DOUBLE, n, 3, rp->st1, "p0", &bad);
     put_data(file, "/response/dstress", H5T_NATIVE_DOUBLE, n, 3, ds, "p0", &bad);
@@ -558,6 +560,7 @@ static int response_write(const char *path, const response *rp, char *err, int e
     put_attr(gr, "step", H5T_NATIVE_LONG, 0, NULL, &rp->sv->st.step, &bad);
     put_attr(gr, "steps", H5T_NATIVE_LONG, 0, NULL, &rp->steps, &bad);
     put_text(gr, "source", rp->source, &bad);
+    put_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
     H5Gclose(gr);
     hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     h5out_meta meta = cli_meta(rp->c);
@@ -583,15 +586,139 @@ static int response_write(const char *path, const response *rp, char *err, int e
     return 0;
 }
 
+/* ---- reusing the unperturbed twin --------------------------------------- */
+
+/* The configuration text without the keys that shape the perturbation: two
+ * runs whose texts agree so have the same unperturbed twin. */
+static char *strip_perturbation_keys(const char *text)
+{
+    static const char *const keys[] = {"alpha", "sxx", "syy", "sxy", "radius", "dx", "dy", "gap"};
+    char *out = util_alloc(strlen(text) + 1, 1);
+    size_t o = 0;
+    int in_inclusion = 0;
+    for (const char *l = text; *l;) {
+        const char *e = strchr(l, '\n');
+        size_t len = e ? (size_t)(e - l) + 1 : strlen(l);
+        if (l[0] == '[')
+            in_inclusion = !strncmp(l, "[inclusion]", 11);
+        int drop = 0;
+        for (size_t k = 0; in_inclusion && k < sizeof keys / sizeof keys[0]; k++) {
+            size_t kl = strlen(keys[k]);
+            if (!strncmp(l, keys[k], kl) && (l[kl] == ' ' || l[kl] == '='))
+                drop = 1;
+        }
+        if (!drop) {
+            memcpy(out + o, l, len);
+            o += len;
+        }
+        l += len;
+    }
+    out[o] = 0;
+    return out;
+}
+
+static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
+{
+    hid_t d = H5Dopen2(file, path, H5P_DEFAULT);
+    int rc = d < 0 || H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0;
+    if (d >= 0)
+        H5Dclose(d);
+    return rc;
+}
+
+static char *read_text_attr(hid_t obj, const char *name)
+{
+    if (H5Aexists(obj, name) <= 0)
+        return NULL;
+    hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8); /* as written: conversion between character sets fails */
+    char *s = NULL, *out = NULL;
+    if (H5Aread(a, t, &s) >= 0 && s) {
+        out = util_alloc(strlen(s) + 1, 1);
+        strcpy(out, s);
+        H5free_memory(s);
+    }
+    H5Tclose(t);
+    H5Aclose(a);
+    return out;
+}
+
+/* Takes twin 0's final stresses and positions from an earlier response of
+ * the same snapshot, duration and physics. Returns 0, or -1 with a message. */
+static int reuse_unperturbed(const char *path, const cli *c, const saved_state *sv, long steps,
+                             double *st0, double *pos0, char *err, int errlen)
+{
+    H5E_auto2_t func;
+    void *data;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    int rc = -1, n = sv->st.n;
+    char *src = NULL, *cfg = NULL, *mine = NULL, *theirs = NULL;
+    if (file < 0) {
+        snprintf(err, (size_t)errlen, "--unperturbed: '%s' cannot be opened as an HDF5 file", path);
+        goto out;
+    }
+    hid_t gr = H5Gopen2(file, "/response", H5P_DEFAULT), pg = H5Gopen2(file, "/parameters", H5P_DEFAULT);
+    long frame = -1, st = -1, nst = -1;
+    int nn = -1;
+    if (gr >= 0) {
+        hid_t a;
+        if ((a = H5Aopen(gr, "frame", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &frame); H5Aclose(a); }
+        if ((a = H5Aopen(gr, "step", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &st); H5Aclose(a); }
+        if ((a = H5Aopen(gr, "steps", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &nst); H5Aclose(a); }
+        if ((a = H5Aopen(gr, "n", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_INT, &nn); H5Aclose(a); }
+        src = read_text_attr(gr, "source");
+        H5Gclose(gr);
+    }
+    if (pg >= 0) {
+        cfg = read_text_attr(pg, "config");
+        H5Gclose(pg);
+    }
+    if (!src || !cfg || nn != n) {
+        snprintf(err, (size_t)errlen, "--unperturbed: '%s' is not a response of %d grains", path, n);
+        goto out;
+    }
+    mine = strip_perturbation_keys(c->config_text);
+    theirs = strip_perturbation_keys(cfg);
+    if (strcmp(src, c->from) || frame != sv->frame || st != sv->st.step || nst != steps || strcmp(mine, theirs)) {
+        snprintf(err, (size_t)errlen,
+                 "--unperturbed: '%s' comes from another run (source '%s' snapshot %ld, %ld steps, "
+                 "or other settings than those of [inclusion] alpha, sxx, syy, sxy, radius, dx, dy, gap)",
+                 path, src, frame, nst);
+        goto out;
+    }
+    if (read_whole(file, "/response/stress0", H5T_NATIVE_DOUBLE, st0) ||
+        read_whole(file, "/response/position", H5T_NATIVE_DOUBLE, pos0)) {
+        snprintf(err, (size_t)errlen, "--unperturbed: '%s': the response cannot be read", path);
+        goto out;
+    }
+    rc = 0;
+out:
+    util_free(src);
+    util_free(cfg);
+    util_free(mine);
+    util_free(theirs);
+    if (file >= 0)
+        H5Fclose(file);
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+    return rc;
+}
+
 /* ---- the command ---------------------------------------------------------- */
 
 static const char INC_USAGE[] =
     "usage: eshelby inclusion [-c FILE.ini] [--set section.key=value ...] --from RUN.h5\n"
     "                         (--strain EPS [--quiet-time] | --frame K) -o RESPONSE.h5 [--force] [-q]\n"
+    "                         [--unperturbed EARLIER_RESPONSE.h5]\n"
     "Restores the snapshot of a biaxial run nearest eps_yy = EPS (with --quiet-time, the\n"
     "nearest without a kinetic-energy peak; or snapshot K), then runs the twins: loading\n"
     "continued without and with the inclusion of [inclusion] (docs/CONFIG.md), and\n"
-    "writes the per-grain stresses of both and their difference.\n";
+    "writes the per-grain stresses of both and their difference. --unperturbed takes the\n"
+    "unperturbed twin from an earlier response of the same snapshot and settings (only\n"
+    "alpha, sxx, syy, sxy, radius, dx, dy, gap may differ) instead of running it again.\n";
 
 /* Runs a twin for `steps` steps with a progress line; returns per-grain stress by id. */
 static double *twin_run(sim *s, long steps, cli_progress *pr, int which, long done0, long total)
@@ -616,6 +743,7 @@ int inclusion_main(int argc, char **argv)
     /* Our own options first; the rest goes to cli_parse. */
     char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
     int nrest = 0, quiet_time = 0, have_eps = 0;
+    const char *reuse = NULL;
     long frame = -1;
     double eps = 0.0;
     for (int a = 0; a < argc; a++) {
@@ -635,6 +763,8 @@ int inclusion_main(int argc, char **argv)
                 util_free(rest);
                 return 2;
             }
+        } else if (a > 0 && !strcmp(argv[a], "--unperturbed") && a + 1 < argc) {
+            reuse = argv[++a];
         } else if (a > 0 && !strcmp(argv[a], "--quiet-time")) {
             quiet_time = 1;
         } else {
@@ -707,11 +837,30 @@ int inclusion_main(int argc, char **argv)
                 sv.frame, sv.st.step, sv.eps_yy, c.from, R, inc.nc, alpha != 0.0 ? dn : 0.0, steps);
     cli_progress pr;
     cli_progress_init(&pr, &c);
-    double *st0 = twin_run(&s0, steps, &pr, 0, 0, 2 * steps);
-    double *st1 = twin_run(&s1, steps, &pr, 1, steps, 2 * steps);
+    double *st0, *pos0 = util_alloc(2 * (size_t)s0.g.n, sizeof(double));
+    if (reuse) {
+        st0 = util_alloc(3 * (size_t)s0.g.n, sizeof(double));
+        if (reuse_unperturbed(reuse, &c, &sv, steps, st0, pos0, err, sizeof err)) {
+            fprintf(stderr, "eshelby inclusion: %s\n", err);
+            util_free(st0);
+            util_free(pos0);
+            rc = 2;
+            goto done;
+        }
+    } else {
+        st0 = twin_run(&s0, steps, &pr, 0, 0, 2 * steps);
+        for (int i = 0; i < s0.g.n; i++) {
+            pos0[2 * s0.g.id[i]] = s0.g.x[i];
+            pos0[2 * s0.g.id[i] + 1] = s0.g.y[i];
+        }
+    }
+    double *st1 = twin_run(&s1, steps, &pr, 1, reuse ? 0 : steps, reuse ? steps : 2 * steps);
     cli_progress_end(&pr);
-    response rp = {.inc = &inc, .sv = &sv, .c = &c, .s0 = &s0, .st0 = st0, .st1 = st1,
-                   .alpha = alpha, .phi = 1.0 / (sim_width(&s0) * sim_height(&s0)),
+    /* Packing fraction of the state the twins started from. */
+    double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
+                        (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    response rp = {.inc = &inc, .sv = &sv, .c = &c, .s0 = &s0, .pos0 = pos0, .st0 = st0, .st1 = st1,
+                   .alpha = alpha, .phi = phi,
                    .t_ramp = cf->inclusion.t_ramp, .t_hold = cf->inclusion.t_hold, .steps = steps,
                    .source = c.from};
     if (response_write(c.output, &rp, err, sizeof err)) {
@@ -726,6 +875,7 @@ int inclusion_main(int argc, char **argv)
     }
     util_free(st0);
     util_free(st1);
+    util_free(pos0);
 done:
     inclusion_destroy(&inc);
     sim_destroy(&s0);
