@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Builds the project and runs its tests.
-#   scripts/test.sh             Release build in build/, every test
+#   scripts/test.sh             Release build in build/, every test but the
+#                               inclusion validation (label "validation")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
+#   scripts/test.sh --validation  Release build, the inclusion validation at
+#                               N = 16384 (about 20 minutes on two cores)
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests
 set -euo pipefail
@@ -11,8 +14,9 @@ mode=all
 case "${1:-}" in
   "") ;;
   --fast) mode=fast ;;
+  --validation) mode=validation ;;
   --sanitize) mode=sanitize ;;
-  *) echo "usage: scripts/test.sh [--fast | --sanitize]" >&2; exit 2 ;;
+  *) echo "usage: scripts/test.sh [--fast | --sanitize | --validation]" >&2; exit 2 ;;
 esac
 
 bash scripts/install-deps.sh
@@ -27,9 +31,9 @@ if [ "$mode" = sanitize ]; then
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
-  if [ "$mode" = fast ]; then
-    ctest --test-dir build -L fast --output-on-failure
-  else
-    ctest --test-dir build --output-on-failure
-  fi
+  case "$mode" in
+    fast) ctest --test-dir build -L fast --output-on-failure ;;
+    validation) ctest --test-dir build -L validation --output-on-failure ;;
+    *) ctest --test-dir build -LE validation --output-on-failure ;;
+  esac
 fi

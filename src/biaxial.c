@@ -470,7 +470,7 @@ int biaxial_main(int argc, char **argv)
     } else {
         fprintf(stderr, "eshelby biaxial: stopped by a signal at step %ld, eps_yy = %.6g; "
                         "checkpoint written, continue with --resume\n", s.step, eps_yy);
-        rc = 128 + SIGTERM;
+        rc = 128 + stopped;
     }
     frame_buf_free(&fb);
     h5out_close(out);

@@ -205,11 +205,7 @@ void cli_progress_end(cli_progress *p)
 /* The one piece of mutable global state: a signal handler can reach nothing else. */
 static volatile sig_atomic_t stop_flag;
 
-static void on_signal(int sig)
-{
-    (void)sig;
-    stop_flag = 1;
-}
+static void on_signal(int sig) { stop_flag = sig; }
 
 void cli_catch_signals(void)
 {
@@ -221,4 +217,4 @@ void cli_catch_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
-int cli_stop_requested(void) { return stop_flag != 0; }
+int cli_stop_requested(void) { return stop_flag; }

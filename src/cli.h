@@ -59,6 +59,7 @@ void cli_progress_end(cli_progress *p);
 /* Signals: SIGINT and SIGTERM set a flag the step loop polls, so that a run
  * finishes its step, checkpoints and exits cleanly. */
 void cli_catch_signals(void);
+/* The signal that arrived (SIGINT or SIGTERM), or 0. */
 int cli_stop_requested(void);
 
 #endif
