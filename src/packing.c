@@ -153,8 +153,7 @@ void packing_jammed(sim *s, long nsteps)
     forces_compute(s);
 }
 
-/* Scales grain positions and the top and right walls by f about the origin. */
-static void scale_box(sim *s, double f)
+void packing_scale_box(sim *s, double f)
 {
     grains *g = &s->g;
 #pragma omp parallel for schedule(static)
@@ -177,7 +176,7 @@ double packing_at_pressure(sim *s, double ptol, double ftol, long maxit)
     double slope = -3.0 * kn;
     for (int it = 0; it < 12 && fabs(P - p0) > ptol * p0; it++) {
         double e = fmax(-0.01, fmin(0.01, (p0 - P) / slope));
-        scale_box(s, 1.0 + e);
+        packing_scale_box(s, 1.0 + e);
         packing_fire(s, ftol, maxit);
         double P_new = diag_measure(s).pressure;
         double m = (P_new - P) / e;

@@ -39,6 +39,11 @@ long packing_fire(sim *s, double ftol, long maxit);
  * packing_fire(ftol, maxit). Returns the final pressure [p0]. */
 double packing_at_pressure(sim *s, double ptol, double ftol, long maxit);
 
+/* Scales grain positions and the top and right walls by f about the origin,
+ * where the fixed bottom and left walls meet: an affine compression (f < 1)
+ * or expansion of the box and its contents. */
+void packing_scale_box(sim *s, double f);
+
 /* The whole recipe: packing_jammed(500); packing_at_pressure (within 10%)
  * with FIRE to
  * ftol times the typical contact force at p0 (p0 2 r_mean), at most maxit

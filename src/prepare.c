@@ -6,6 +6,7 @@
 
 #include "diag.h"
 #include "forces.h"
+#include "packing.h"
 #include "rng.h"
 #include "timestep.h"
 #include "util.h"
@@ -88,20 +89,6 @@ static prepare_status status_of(const sim *s, const char *stage)
     return st;
 }
 
-/* Scales positions and the top and right walls by f about the origin, where
- * the fixed bottom and left walls meet. */
-static void scale_about_origin(sim *s, double f)
-{
-    grains *g = &s->g;
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < g->n; i++) {
-        g->x[i] *= f;
-        g->y[i] *= f;
-    }
-    s->walls[WALL_RIGHT].pos *= f;
-    s->walls[WALL_TOP].pos *= f;
-}
-
 int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepare_status *st)
 {
     const double p0 = s->p.pressure, dt = s->m.dt;
@@ -125,7 +112,7 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
         if (st->p_love >= 0.1 * p0)
             break;
         double rate = c->prepare.rate * (1.0 - st->p_love / (0.1 * p0));
-        scale_about_origin(s, exp(-rate * chunk * dt));
+        packing_scale_box(s, exp(-rate * chunk * dt));
         timestep_run(s, chunk);
         if (obs && ++calls % 20 == 0) {
             st->progress = 0.5 * fmin(1.0, log(st->phi / phi0) / log(0.84 / phi0));
