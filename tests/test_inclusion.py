@@ -1,10 +1,11 @@
 """Validation of the active inclusion (SPEC 6-8) on a fixed-seed packing of
 N = 16384 grains, mu 0.6, at the beginning of loading (eps_yy about 1e-5).
 
-Run by ctest as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--report]. The
-packing, the biaxial run and every response stay in WORK_DIR, so a rerun
-reuses what exists. With --report the measured values are printed and no check
-fails the run.
+Run by ctest as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--reuse] [--report].
+The packing, the biaxial run and every response are written to WORK_DIR, which
+is emptied first unless --reuse is given (then what exists is kept: only for
+reanalysing the same build's outputs). With --report the measured values are
+printed and no check fails the run.
 
 One realisation at this size carries an alpha-independent noise floor (the
 perturbation, however small, shifts the timing of the packing's own small
@@ -30,6 +31,7 @@ Checks (issue 4, point 6), each with its tolerance:
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -39,6 +41,7 @@ import numpy as np
 
 ESHELBY, WORK = sys.argv[1], sys.argv[2]
 REPORT = "--report" in sys.argv[3:]
+REUSE = "--reuse" in sys.argv[3:]
 N = 16384
 BASE = ["--set", "grains.n=%d" % N, "--set", "contact.mu=0.6", "-q"]
 # A deeper relaxation than the default lowers the noise floor of the twins.
@@ -107,6 +110,8 @@ def rel_l2(p, q):
 
 
 def main():
+    if not REUSE and os.path.isdir(WORK):
+        shutil.rmtree(WORK)
     os.makedirs(WORK, exist_ok=True)
     t0 = time.time()
     print("prepare: %.0f s" % make("packing.h5", ["prepare"] + BASE + PREP), flush=True)
