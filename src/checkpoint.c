@@ -139,15 +139,8 @@ int checkpoint_read(const char *path, sim *s, strain *e, void *extra, size_t ext
     int nh = o.ok ? nl->h_start[n] : 0;
     if (nh < 0 || nh > 64 * n)
         o.ok = 0;
-    if (o.ok && nh > nl->h_cap) {
-        util_free(nl->h_partner);
-        util_free(nl->h_xix);
-        util_free(nl->h_xiy);
-        nl->h_partner = util_alloc((size_t)nh + 1, sizeof(int));
-        nl->h_xix = util_alloc((size_t)nh + 1, sizeof(double));
-        nl->h_xiy = util_alloc((size_t)nh + 1, sizeof(double));
-        nl->h_cap = nh + 1;
-    }
+    if (o.ok)
+        neigh_reserve_history(nl, nh);
     get(&o, nl->h_partner, sizeof(int), (size_t)nh);
     get(&o, nl->h_xix, sizeof(double), (size_t)nh);
     get(&o, nl->h_xiy, sizeof(double), (size_t)nh);

@@ -51,6 +51,20 @@ static void reserve(neigh *nl, int need)
     nl->cap = cap;
 }
 
+void neigh_reserve_history(neigh *nl, int count)
+{
+    if (count <= nl->h_cap)
+        return;
+    int cap = count + count / 4 + 64;
+    util_free(nl->h_partner);
+    util_free(nl->h_xix);
+    util_free(nl->h_xiy);
+    nl->h_partner = util_alloc((size_t)cap, sizeof(int));
+    nl->h_xix = util_alloc((size_t)cap, sizeof(double));
+    nl->h_xiy = util_alloc((size_t)cap, sizeof(double));
+    nl->h_cap = cap;
+}
+
 void neigh_save_history(neigh *nl, const grains *g)
 {
     int n = nl->n;
@@ -68,16 +82,7 @@ void neigh_save_history(neigh *nl, const grains *g)
     }
     util_scan(hs, n);
     int total = hs[n];
-    if (total > nl->h_cap) {
-        int cap = total + total / 4 + 64;
-        util_free(nl->h_partner);
-        util_free(nl->h_xix);
-        util_free(nl->h_xiy);
-        nl->h_partner = util_alloc((size_t)cap, sizeof(int));
-        nl->h_xix = util_alloc((size_t)cap, sizeof(double));
-        nl->h_xiy = util_alloc((size_t)cap, sizeof(double));
-        nl->h_cap = cap;
-    }
+    neigh_reserve_history(nl, total);
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++) {
         int h = hs[g->id[i]];

@@ -37,6 +37,10 @@ typedef struct {
 void neigh_init(neigh *nl, int n);
 void neigh_destroy(neigh *nl);
 
+/* Makes room for `count` saved springs (contents not kept); for filling the
+ * history from elsewhere (a checkpoint, a snapshot) before neigh_build. */
+void neigh_reserve_history(neigh *nl, int count);
+
 /* Saves the springs of the current list by id; call before grains move in
  * memory (reorder) and before neigh_build. */
 void neigh_save_history(neigh *nl, const grains *g);
