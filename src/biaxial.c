@@ -92,6 +92,20 @@ static void write_frame(h5out *o, const sim *s, frame_buf *b)
     h5out_frame_write(o, &f);
 }
 
+/* Creates the run's output with its provenance and the radii by id. */
+static h5out *create_output(const cli *c, const sim *s, int nobs, const char *const *names,
+                            const char *const *units, char *err, int errlen)
+{
+    h5out_meta meta = cli_meta(c);
+    double *radius = util_alloc((size_t)s->g.n, sizeof(double));
+    for (int i = 0; i < s->g.n; i++)
+        radius[s->g.id[i]] = s->g.r[i];
+    h5out *out = h5out_create(c->output, s->g.n, radius, nobs, names, units, &meta,
+                              c->cfg.output.compression, err, errlen);
+    util_free(radius);
+    return out;
+}
+
 /* Sets up a sim from the configuration; returns 0 or prints why and returns 2. */
 static int make_sim(sim *s, const cli *c, int n)
 {
@@ -170,13 +184,7 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return 2;
     }
-    h5out_meta meta = cli_meta(&c);
-    double *radius = util_alloc((size_t)s.g.n, sizeof(double));
-    for (int i = 0; i < s.g.n; i++)
-        radius[s.g.id[i]] = s.g.r[i];
-    h5out *out = h5out_create(c.output, s.g.n, radius, PREP_NOBS, PREP_OBS, PREP_UNITS, &meta,
-                              c.cfg.output.compression, msg, sizeof msg);
-    util_free(radius);
+    h5out *out = create_output(&c, &s, PREP_NOBS, PREP_OBS, PREP_UNITS, msg, sizeof msg);
     if (!out) {
         fprintf(stderr, "eshelby prepare: %s\n", msg);
         sim_destroy(&s);
@@ -286,15 +294,7 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
         return rc;
     }
     grains *g = &s->g;
-    for (int k = 0; k < pk.n; k++) { /* ids are storage indices on a fresh sim */
-        g->r[k] = pk.radius[k];
-        g->x[k] = pk.pos[2 * k];
-        g->y[k] = pk.pos[2 * k + 1];
-        g->vx[k] = pk.vel[2 * k];
-        g->vy[k] = pk.vel[2 * k + 1];
-        g->w[k] = pk.omega[k];
-    }
-    grains_set_mass(g);
+    h5in_to_grains(&pk, g);
     if (sim_derive(s, err, sizeof err)) {
         fprintf(stderr, "eshelby biaxial: %s\n", err);
         h5in_free(&pk);
@@ -398,13 +398,7 @@ int biaxial_main(int argc, char **argv)
             strain_destroy(&e);
             goto done_cli;
         }
-        h5out_meta meta = cli_meta(&c);
-        double *radius = util_alloc((size_t)s.g.n, sizeof(double));
-        for (int i = 0; i < s.g.n; i++)
-            radius[s.g.id[i]] = s.g.r[i];
-        out = h5out_create(c.output, s.g.n, radius, BX_NOBS, BX_OBS, BX_UNITS, &meta,
-                           cf->output.compression, err, sizeof err);
-        util_free(radius);
+        out = create_output(&c, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
             rc = 1;

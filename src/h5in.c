@@ -51,11 +51,11 @@ static long dim0(hid_t file, const char *path, hsize_t *dims)
     return (long)dd[0];
 }
 
-static char *read_string_attr(hid_t file, const char *obj, const char *name)
+char *h5in_attr_text(hid_t obj, const char *name)
 {
-    if (H5Aexists_by_name(file, obj, name, H5P_DEFAULT) <= 0)
+    if (H5Aexists(obj, name) <= 0)
         return NULL;
-    hid_t a = H5Aopen_by_name(file, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
     hid_t t = H5Aget_type(a);
     char *out = NULL;
     if (H5Tis_variable_str(t) > 0) {
@@ -135,7 +135,11 @@ int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errle
         snprintf(err, (size_t)errlen, "'%s': frame %ld cannot be read", path, f);
         goto out;
     }
-    st->config = read_string_attr(file, "/parameters", "config");
+    hid_t pg = H5Gopen2(file, "/parameters", H5P_DEFAULT);
+    if (pg >= 0) {
+        st->config = h5in_attr_text(pg, "config");
+        H5Gclose(pg);
+    }
     rc = 0;
 out:
     if (file >= 0)
@@ -144,6 +148,19 @@ out:
     if (rc)
         h5in_free(st);
     return rc;
+}
+
+void h5in_to_grains(const h5in_state *st, grains *g)
+{
+    for (int k = 0; k < st->n; k++) {
+        g->r[k] = st->radius[k];
+        g->x[k] = st->pos[2 * k];
+        g->y[k] = st->pos[2 * k + 1];
+        g->vx[k] = st->vel[2 * k];
+        g->vy[k] = st->vel[2 * k + 1];
+        g->w[k] = st->omega[k];
+    }
+    grains_set_mass(g);
 }
 
 void h5in_free(h5in_state *st)

@@ -2,6 +2,8 @@
 #ifndef ESH_H5IN_H
 #define ESH_H5IN_H
 
+#include <hdf5.h>
+
 /* One frame of an output, by grain id. */
 typedef struct {
     int n;
@@ -19,6 +21,17 @@ typedef struct {
  * with a message in err. Opens files left by a killed writer too. */
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen);
 void h5in_free(h5in_state *st);
+
+#include "grains.h"
+
+/* Puts the state's radii, positions, velocities and spins into grains whose
+ * ids are still their storage indices (a fresh grains_init), and sets their
+ * masses. */
+void h5in_to_grains(const h5in_state *st, grains *g);
+
+/* The text of a string attribute of an open object (variable or fixed
+ * length), or NULL when it has none; caller frees. */
+char *h5in_attr_text(hid_t obj, const char *name);
 
 /* Element types of h5in_read_range. */
 enum { H5IN_INT, H5IN_LONG, H5IN_DOUBLE };

@@ -350,15 +350,7 @@ static void springs_to_history(sim *s, const saved_state *sv)
         nl->h_start[sv->ci[k] + 1]++;
     util_scan(nl->h_start, n);
     long nh = sv->nc;
-    if (nh > nl->h_cap) {
-        util_free(nl->h_partner);
-        util_free(nl->h_xix);
-        util_free(nl->h_xiy);
-        nl->h_partner = util_alloc((size_t)nh + 1, sizeof(int));
-        nl->h_xix = util_alloc((size_t)nh + 1, sizeof(double));
-        nl->h_xiy = util_alloc((size_t)nh + 1, sizeof(double));
-        nl->h_cap = (int)nh + 1;
-    }
+    neigh_reserve_history(nl, (int)nh);
     /* Contacts are sorted by (i, j): each owner's partners come in id order. */
     for (long k = 0; k < nh; k++) {
         int i = sv->ci[k], j = sv->cj[k];
@@ -381,16 +373,7 @@ static int twin_make(sim *s, const cli *c, const saved_state *sv, double top_spe
     p.top_speed = top_speed;
     p.damp_global = 0.0;
     sim_init(s, &p);
-    grains *g = &s->g;
-    for (int k = 0; k < p.n; k++) {
-        g->r[k] = sv->st.radius[k];
-        g->x[k] = sv->st.pos[2 * k];
-        g->y[k] = sv->st.pos[2 * k + 1];
-        g->vx[k] = sv->st.vel[2 * k];
-        g->vy[k] = sv->st.vel[2 * k + 1];
-        g->w[k] = sv->st.omega[k];
-    }
-    grains_set_mass(g);
+    h5in_to_grains(&sv->st, &s->g);
     char msg[256];
     if (sim_derive(s, msg, sizeof msg)) {
         fprintf(stderr, "eshelby inclusion: %s\n", msg);
@@ -626,25 +609,6 @@ static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
     return rc;
 }
 
-static char *read_text_attr(hid_t obj, const char *name)
-{
-    if (H5Aexists(obj, name) <= 0)
-        return NULL;
-    hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8); /* as written: conversion between character sets fails */
-    char *s = NULL, *out = NULL;
-    if (H5Aread(a, t, &s) >= 0 && s) {
-        out = util_alloc(strlen(s) + 1, 1);
-        strcpy(out, s);
-        H5free_memory(s);
-    }
-    H5Tclose(t);
-    H5Aclose(a);
-    return out;
-}
-
 /* Takes twin 0's final stresses and positions from an earlier response of
  * the same snapshot, duration and physics. Returns 0, or -1 with a message. */
 static int reuse_unperturbed(const char *path, const cli *c, const saved_state *sv, long steps,
@@ -670,11 +634,11 @@ static int reuse_unperturbed(const char *path, const cli *c, const saved_state *
         if ((a = H5Aopen(gr, "step", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &st); H5Aclose(a); }
         if ((a = H5Aopen(gr, "steps", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &nst); H5Aclose(a); }
         if ((a = H5Aopen(gr, "n", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_INT, &nn); H5Aclose(a); }
-        src = read_text_attr(gr, "source");
+        src = h5in_attr_text(gr, "source");
         H5Gclose(gr);
     }
     if (pg >= 0) {
-        cfg = read_text_attr(pg, "config");
+        cfg = h5in_attr_text(pg, "config");
         H5Gclose(pg);
     }
     if (!src || !cfg || nn != n) {
