@@ -72,8 +72,12 @@ target_compile_definitions(eshelby_core PUBLIC
   ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}"
   ESH_FLAGS="${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math")
 
-add_executable(eshelby src/main.c src/bench.c)
+add_executable(eshelby src/main.c src/bench.c src/run.c)
 target_link_libraries(eshelby PRIVATE eshelby_core)
+set(ESHELBY_PYTHON "/usr/bin/python3" CACHE FILEPATH
+  "Python with numpy, h5py and matplotlib, for eshelby run and the Python tests")
+target_compile_definitions(eshelby PRIVATE ESH_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
+  ESH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" ESH_PYTHON="${ESHELBY_PYTHON}")
 
 enable_testing()
 add_subdirectory(tests)

@@ -103,21 +103,17 @@ def theory_f(theta_deg, exx, eyy):
     return -(exx + eyy) * np.cos(2 * t) - (exx - eyy) * np.cos(4 * t)
 
 
-def cmd_map(args):
-    d, at = read_response(args.response)
-    ds = d["dstress"]
-    if ds.ndim != 2 or ds.shape[1] != 3:
-        raise SystemExit("%s: /response/dstress should be [N, 3]" % args.response)
-    value = ds[:, 1] - ds[:, 0]
+def draw_map(ax, d, at, diverging=False):
+    """Every grain of a response as a disk shaded by dsigma_yy - dsigma_xx on ax;
+    returns the collection (for a colour bar) and the symmetric limit."""
+    value = d["dstress"][:, 1] - d["dstress"][:, 0]
     inside = d["inside"].astype(bool)
     outside = value[~inside]
     lim = float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
     if not lim > 0:
         lim = 1.0
-    diverging = args.cmap == "diverging"
     cmap = plt.get_cmap("RdBu_r" if diverging else "Greys")
     norm = Normalize(vmin=-lim, vmax=lim)
-    fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
     circles = [Circle((x, y), r) for x, y, r in zip(d["x"][~inside], d["y"][~inside], d["radius"][~inside])]
     pc = PatchCollection(circles, cmap=cmap, norm=norm, linewidths=0)
     pc.set_array(outside)
@@ -131,6 +127,17 @@ def cmd_map(args):
     ax.set_xlim(float(d["x"].min()) - pad, float(d["x"].max()) + pad)
     ax.set_ylim(float(d["y"].min()) - pad, float(d["y"].max()) + pad)
     ax.set_aspect("equal")
+    return pc, lim
+
+
+def cmd_map(args):
+    d, at = read_response(args.response)
+    ds = d["dstress"]
+    if ds.ndim != 2 or ds.shape[1] != 3:
+        raise SystemExit("%s: /response/dstress should be [N, 3]" % args.response)
+    diverging = args.cmap == "diverging"
+    fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
+    pc, lim = draw_map(ax, d, at, diverging)
     ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
                   "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
     ax.set_ylabel(r"$y - y_c$ [$L_0$]")

@@ -234,6 +234,7 @@ typedef struct {
     long step0;          /* step at the start of loading */
     long rows, frames;   /* output rows and frames at the checkpoint */
     long next_snapshot;  /* the next snapshot comes at eps_yy = next_snapshot * snapshot_strain */
+    long next_fine;      /* ... or, below fine_until, at eps_yy = next_fine * snapshot_fine */
     long last_frame_step;
     int done;            /* the target strain was reached */
 } bx_state;
@@ -310,7 +311,7 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
     h5in_free(&pk);
     sim_start(s);
     strain_reset(e, g);
-    *bs = (bx_state){.h0 = h0, .w0 = sim_width(s), .step0 = 0, .next_snapshot = 1,
+    *bs = (bx_state){.h0 = h0, .w0 = sim_width(s), .step0 = 0, .next_snapshot = 1, .next_fine = 1,
                      .last_frame_step = -1};
     return 0;
 }
@@ -412,6 +413,7 @@ int biaxial_main(int argc, char **argv)
     cli_progress prog;
     cli_progress_init(&prog, &c);
     const double target = cf->biaxial.target_strain, dsnap = cf->biaxial.snapshot_strain;
+    const double dfine = cf->biaxial.snapshot_fine, fine_until = cf->biaxial.fine_until;
     double eps_yy = strain_yy(&e), syy = s.walls[WALL_TOP].force / sim_width(&s);
     if (h5out_rows(out) == 0) { /* the initial state */
         record_row(out, &s, &e, &eps_yy, &syy);
@@ -425,12 +427,14 @@ int biaxial_main(int argc, char **argv)
         timestep_run(&s, cf->biaxial.record_every);
         strain_measure(&e, &s.g, cf->biaxial.ref_increment);
         record_row(out, &s, &e, &eps_yy, &syy);
-        int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap;
+        int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap ||
+                   (eps_yy < fine_until && eps_yy >= bs.next_fine * dfine);
         if (snap) {
             write_frame(out, &s, &fb);
             bs.last_frame_step = s.step;
             if (dsnap > 0.0)
                 bs.next_snapshot = (long)floor(eps_yy / dsnap) + 1;
+            bs.next_fine = (long)floor(eps_yy / dfine) + 1;
         }
         double now = util_now();
         char what[200];

@@ -97,6 +97,10 @@ static const cfg_key cfg_keys[] = {
      "steps between time-series rows"},
     {"biaxial", "snapshot_strain", CFG_REAL, C(biaxial.snapshot_strain), "", 1e-4, 0, 1, 0, 0,
      "increment of eps_yy between full snapshots; 0: a snapshot at every time-series row"},
+    {"biaxial", "snapshot_fine", CFG_REAL, C(biaxial.snapshot_fine), "", 1e-5, 1e-9, 1, 0, 0,
+     "increment of eps_yy between extra snapshots while eps_yy < fine_until"},
+    {"biaxial", "fine_until", CFG_REAL, C(biaxial.fine_until), "", 0, 0, 1, 0, 0,
+     "eps_yy below which snapshots also come every snapshot_fine (early inclusions)"},
     {"biaxial", "checkpoint_interval", CFG_REAL, C(biaxial.checkpoint_interval), "s", 600, 0, 1e6,
      0, 0, "wall-clock seconds between checkpoints; 0: at every snapshot"},
     {"inclusion", "alpha", CFG_REAL, C(inclusion.alpha), "", 1e-2, -1, 1, 0, 0,
@@ -651,6 +655,10 @@ static void section_line(cfg_load *st, const char *s)
     strip_copy(sec, sizeof sec, s + 1, (size_t)(p - s - 1));
     if (find_section(sec) >= 0) {
         st->skip_section = 0;
+        return;
+    }
+    if (strcmp(sec, "experiment") == 0) {
+        st->skip_section = 1; /* an experiment file's own: read and checked by eshelby run */
         return;
     }
     report_unknown_section(st, sec);

@@ -37,6 +37,10 @@ typedef struct {
         long record_every;       /* steps between time-series rows; default 500, range [1, 1e9] */
         double snapshot_strain;  /* d eps_yy between full snapshots; default 1e-4, range [0, 1],
                                     0: a snapshot with every time-series row */
+        double snapshot_fine;    /* d eps_yy between extra snapshots below fine_until;
+                                    default 1e-5, range [1e-9, 1] */
+        double fine_until;       /* eps_yy below which the extra snapshots come; default 0
+                                    (none), range [0, 1] */
         double checkpoint_interval; /* wall-clock seconds between checkpoints; default 600,
                                        range [0, 1e6], 0: at every snapshot */
     } biaxial;

@@ -1,5 +1,6 @@
 /* main.c: the eshelby command and its subcommands. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "analyze.h"
@@ -7,10 +8,54 @@
 #include "biaxial.h"
 #include "config.h"
 #include "inclusion.h"
+#include "run.h"
 
 #ifndef ESH_VERSION
 #define ESH_VERSION "unknown"
 #endif
+
+static const char CONFIG_USAGE[] =
+    "usage: eshelby config --defaults | --doc\n"
+    "       eshelby config [-c FILE.ini] [--set section.key=value ...]\n"
+    "--defaults prints every key at its default (INI), --doc the key table (Markdown).\n"
+    "Otherwise the file and overrides are checked, every problem reported with file:line\n"
+    "(exit status 2), and the effective configuration printed.\n";
+
+static int config_main(int argc, char **argv)
+{
+    if (argc == 2 && !strcmp(argv[1], "--doc")) {
+        config_doc(stdout);
+        return 0;
+    }
+    if (argc == 2 && !strcmp(argv[1], "--defaults")) {
+        config c = config_default();
+        config_write(stdout, &c);
+        return 0;
+    }
+    const char *path = NULL;
+    char **sets = malloc(sizeof *sets * (size_t)argc);
+    int nset = 0, bad = argc < 2 || !sets;
+    for (int i = 1; i < argc && !bad; i++) {
+        if (!strcmp(argv[i], "-c") && i + 1 < argc && !path)
+            path = argv[++i];
+        else if (!strcmp(argv[i], "--set") && i + 1 < argc)
+            sets[nset++] = argv[++i];
+        else
+            bad = 1;
+    }
+    if (bad) {
+        free(sets);
+        fputs(CONFIG_USAGE, stderr);
+        return 2;
+    }
+    config c = config_default();
+    int problems = config_load(&c, path, nset, sets, stderr);
+    free(sets);
+    if (problems)
+        return 2;
+    config_write(stdout, &c);
+    return 0;
+}
 
 static void usage(FILE *f)
 {
@@ -21,7 +66,8 @@ static void usage(FILE *f)
           "  inclusion twin runs with and without an active inclusion; per-grain response\n"
           "  analyze   band angles, harmonics and radial collapse of a response (JSON)\n"
           "  theory    the 2-D Eshelby far field: theta_E, f(theta), anisotropic harmonics\n"
-          "  config    print the configuration: --defaults (INI) or --doc (Markdown)\n"
+          "  run       a whole study from an experiment file: every stage, figures, report\n"
+          "  config    check a configuration, or print the defaults (INI) or key table\n"
           "  bench     time the step loop on a dense frictional packing (JSON line)\n"
           "  version   print the version\n"
           "Run 'eshelby <command> --help' for a command's options.\n",
@@ -45,19 +91,10 @@ int main(int argc, char **argv)
         return analyze_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "theory"))
         return analyze_theory_main(argc - 1, argv + 1);
-    if (!strcmp(cmd, "config")) {
-        if (argc == 3 && !strcmp(argv[2], "--doc")) {
-            config_doc(stdout);
-            return 0;
-        }
-        if (argc == 3 && !strcmp(argv[2], "--defaults")) {
-            config c = config_default();
-            config_write(stdout, &c);
-            return 0;
-        }
-        fputs("usage: eshelby config --defaults | --doc\n", stderr);
-        return 2;
-    }
+    if (!strcmp(cmd, "config"))
+        return config_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "run"))
+        return run_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "bench"))
         return bench_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {

@@ -39,3 +39,14 @@ add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
 set_tests_properties(test_inclusion_py PROPERTIES LABELS validation TIMEOUT 2700)
+add_test(NAME test_run_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
+          ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
+set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 300)
+# eshelby run end to end (issue 5): the quick experiment from nothing to its
+# report, reruns, Slurm through a stand-in sbatch; about 5 minutes on two
+# cores, label "validation"; written anew to build/campaign.
+add_test(NAME test_campaign_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.py $<TARGET_FILE:eshelby>
+          ${CMAKE_BINARY_DIR}/campaign)
+set_tests_properties(test_campaign_py PROPERTIES LABELS validation TIMEOUT 1800)

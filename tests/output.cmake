@@ -1,8 +1,7 @@
 # HDF5 output (h5out.c): the C round-trip and reopen test, and the Python test
 # that kills a writer (h5out_crash) with SIGKILL and reads what it left, then
 # runs scripts/plot_biaxial.py on test_h5out's synthetic file. The Python must
-# have h5py, numpy and matplotlib (Debian's /usr/bin/python3 has them).
-set(ESHELBY_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py, numpy and matplotlib, for test_h5out_py")
+# have h5py, numpy and matplotlib: ESHELBY_PYTHON, set in the top CMakeLists.txt.
 add_executable(test_h5out test_h5out.c)
 target_link_libraries(test_h5out PRIVATE eshelby_core)
 add_executable(h5out_crash h5out_crash.c)

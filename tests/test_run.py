@@ -1,0 +1,149 @@
+#!/usr/bin/python3
+"""eshelby run, the fast part: what needs no simulation.
+
+  /usr/bin/python3 tests/test_run.py ESHELBY SOURCE_DIR WORKDIR
+
+1. docs/CAMPAIGNS.md holds the [experiment] key table that campaign.py prints.
+2. `eshelby config -c` accepts an experiment file's [experiment] section, still
+   refuses any other unknown section, and reports bad keys with file:line.
+3. The states of a synthetic biaxial time series: the maximum density at the
+   maximum of eps_v, the maximum stress where the smoothed sigma_yy first comes
+   within 1% of its peak (on a plateau, its start), the series evenly spaced
+   between the beginning and the maximum stress, each with its nearest snapshot.
+4. `--list` names every stage of the quick study, all to run, and writes no
+   simulation output; `--slurm` writes job scripts that bash accepts, with one
+   array task per friction, per inclusion and per analysis.
+5. Bad experiment files: every problem at once with file:line, exit status 2,
+   no output folder.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+FAILS = []
+
+
+def check(ok, what):
+    print("%s  %s" % ("ok  " if ok else "FAIL", what), flush=True)
+    if not ok:
+        FAILS.append(what)
+
+
+def run(cmd, **kw):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+    return p.returncode, p.stdout
+
+
+def synthetic_run(path):
+    """A biaxial-like file: sigma_yy rises to a plateau of 2.0 from eps_yy
+    0.004 on (with a larger wiggle later), eps_v peaks at eps_yy 0.001."""
+    e = np.linspace(0.0, 0.01, 1001)
+    syy = 1 + np.minimum(e / 0.004, 1.0) + 0.004 * np.sin(e * 3000) * (e > 0.006)
+    ev = 4e-4 - 4e-4 * ((e - 0.001) / 0.001) ** 2
+    steps = np.arange(1001) * 100
+    with h5py.File(path, "w") as f:
+        for name, v in (("eps_yy", e), ("eps_v", ev), ("sigma_yy", syy),
+                        ("sliding_fraction", 0.1 * e / 0.01), ("coordination", 4 - 50 * e)):
+            g = f.create_group("observables/" + name)
+            g["value"] = v
+            g["step"] = steps
+        f["particles/grains/position/step"] = steps[::20]  # a snapshot every 2e-4
+
+
+def main():
+    if len(sys.argv) != 4:
+        print(__doc__, file=sys.stderr)
+        return 2
+    esh, src, work = (os.path.abspath(a) for a in sys.argv[1:])
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    campaign = os.path.join(src, "scripts", "campaign.py")
+
+    # 1. the documented keys
+    rc, keys = run([sys.executable, campaign, "--keys"])
+    doc = open(os.path.join(src, "docs", "CAMPAIGNS.md")).read()
+    check(rc == 0 and keys in doc, "docs/CAMPAIGNS.md holds the key table of campaign.py --keys")
+
+    # 2. eshelby config and the [experiment] section
+    quick = os.path.join(src, "data", "experiments", "quick.ini")
+    rc, out = run([esh, "config", "-c", quick])
+    check(rc == 0 and "n = 4096" in out and "[experiment]" not in out,
+          "eshelby config -c quick.ini: accepted, [experiment] left to eshelby run")
+    bad = os.path.join(work, "bad.ini")
+    with open(bad, "w") as f:
+        f.write("[experiment]\nanything = 1\n[experimental]\nx = 1\n[grains]\nn = 0\n")
+    rc, out = run([esh, "config", "-c", bad])
+    check(rc == 2 and "bad.ini:3:" in out and "bad.ini:6:" in out and "bad.ini:2:" not in out,
+          "an unknown section and a bad key are still reported with file:line")
+
+    # 3. states
+    syn = os.path.join(work, "run.h5")
+    synthetic_run(syn)
+    sj = os.path.join(work, "states.json")
+    rc, out = run([sys.executable, campaign, "--states", syn, "1e-5", "3", sj])
+    st = json.load(open(sj)) if rc == 0 else {"picks": {}}
+    p = st["picks"]
+    check(rc == 0 and abs(p["max_density"]["strain"] - 0.001) < 1.5e-5,
+          "maximum density at the maximum of eps_v: %s" % p.get("max_density", {}).get("strain"))
+    # the smoothed curve is within 1% of 2.0 from eps_yy = 0.004 (1 - 0.02) = 0.00392
+    check(rc == 0 and 0.0038 <= p["max_stress"]["strain"] <= 0.004,
+          "maximum stress at the start of the plateau, not at its largest wiggle: %s"
+          % p.get("max_stress", {}).get("strain"))
+    top = p.get("max_stress", {}).get("strain", 0)
+    ser = [p.get("s%d" % k, {}).get("strain") for k in (1, 2, 3)]
+    want = [1e-5 + (top - 1e-5) * k / 4 for k in (1, 2, 3)]
+    check(rc == 0 and np.allclose(ser, want, rtol=1e-12), "series evenly spaced: %s" % ser)
+    check(rc == 0 and p["max_stress"]["nearest_snapshot"] == 20 and
+          abs(p["max_stress"]["snapshot_eps_yy"] - 0.004) < 1e-12,
+          "nearest snapshot of the maximum stress: %s" % p.get("max_stress", {}).get("nearest_snapshot"))
+    check(rc == 0 and abs(st["peak_sigma_yy"] - 2.0) < 0.01, "peak stress %.4f" % st.get("peak_sigma_yy", 0))
+
+    # 4. --list and --slurm
+    out_dir = os.path.join(work, "quick")
+    rc, out = run([esh, "run", "quick", "--output", out_dir, "--list"])
+    lines = out.strip().splitlines()
+    check(rc == 0 and len(lines) == 1 + 3 * (2 + 2 * 5) + 1 and all(l.endswith("to run") for l in lines),
+          "--list: %d stages of the quick study, all to run" % len(lines))
+    check(not os.path.exists(os.path.join(out_dir, "packing.h5")), "--list writes no simulation output")
+    slurm = os.path.join(work, "slurm")
+    rc, out = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
+    scripts = sorted(os.listdir(slurm)) if os.path.isdir(slurm) else []
+    check(rc == 0 and scripts == ["analyze.sbatch", "biaxial.sbatch", "inclusion.sbatch",
+                                  "prepare.sbatch", "report.sbatch", "submit.sh"],
+          "--slurm writes %s" % scripts)
+    syntax = [run(["bash", "-n", os.path.join(slurm, s)])[0] for s in scripts]
+    check(all(r == 0 for r in syntax), "bash -n accepts every script")
+    arrays = {s: open(os.path.join(slurm, s)).read() for s in scripts}
+    check("#SBATCH --array=0-2" in arrays.get("biaxial.sbatch", "") and
+          "#SBATCH --array=0-14" in arrays.get("inclusion.sbatch", "") and
+          "#SBATCH --array=0-14" in arrays.get("analyze.sbatch", "") and
+          "--array" not in arrays.get("prepare.sbatch", "--array"),
+          "array tasks: 3 biaxial tests, 15 inclusions, 15 analyses, one preparation")
+
+    # 5. bad experiment files
+    with open(bad, "w") as f:
+        f.write("[experiment]\nfrictions = 0.2, 0.6, 0.2\n")
+    rc, out = run([esh, "run", bad, "--output", os.path.join(work, "b1")])
+    check(rc == 2 and "each friction once" in out and not os.path.exists(os.path.join(work, "b1")),
+          "a friction twice is refused")
+    with open(bad, "w") as f:
+        f.write("[experiment]\nseries = -1\ncores = x\nlate_quiet_time = maybe\nfoo = 1\n")
+    rc, out = run([esh, "run", bad, "--output", os.path.join(work, "b2")])
+    check(rc == 2 and all("bad.ini:%d:" % k in out for k in (2, 3, 4, 5)) and
+          "[0, 100]" in out and not os.path.exists(os.path.join(work, "b2")),
+          "four bad keys, four file:line messages with the range, exit 2")
+    rc, out = run([esh, "run", os.path.join(work, "none.ini")])
+    check(rc == 2 and "quick" in out and "paper" in out,
+          "a missing experiment is refused, naming the shipped ones")
+
+    print("test_run: %d failures" % len(FAILS))
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
