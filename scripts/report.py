@@ -95,7 +95,7 @@ def fig_maps(out, runs, study, path):
                  r"N = %d, $\alpha^*$ = %g" % (study["n"], runs[0]["inc"]["beginning"]["alpha"]),
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=100)  # nine maps of every grain: a lighter file
     plt.close(fig)
 
 

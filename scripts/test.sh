@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Builds the project and runs its tests.
 #   scripts/test.sh             Release build in build/, every test but the
-#                               inclusion validation (label "validation")
+#                               long validations (label "validation")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
-#   scripts/test.sh --validation  Release build, the inclusion validation at
-#                               N = 16384 (about 20 minutes on two cores)
+#   scripts/test.sh --validation  Release build, the long validations: the
+#                               inclusion at N = 16384 and the quick study end
+#                               to end (about 25 minutes on two cores)
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests
 set -euo pipefail
