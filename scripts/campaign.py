@@ -473,6 +473,7 @@ class Runner:
                      % (s.exp["name"], len(s.stages), s.path("report.html")))
             return 0
         speed, dt = probe(s)
+        self.speed = speed
         if speed:
             s.estimate(dt)
             est = plan_wall_time(s, todo, speed, s.cores)
@@ -497,9 +498,13 @@ class Runner:
 
     def schedule(self, todo, done, est):
         s, t0 = self.s, time.time()
+
+        def on_term(signum, frame):
+            raise KeyboardInterrupt  # a batch system's SIGTERM: stop as for Ctrl-C
+        signal.signal(signal.SIGTERM, on_term)
+        signal.signal(signal.SIGINT, on_term)  # even where the shell started us ignoring it
         left = [s.stages[i] for i in todo]
-        total_cost = sum(x.cost for x in left) or 1.0
-        done_cost, failed = 0.0, []
+        failed = []
         try:
             while left or self.procs:
                 # the longest first: the biaxial tests are the critical path
@@ -528,11 +533,11 @@ class Runner:
                         s.write_stamp(x, self.hasher, took, th)
                         self.hasher.save()
                         done.add(sid)
-                        done_cost += x.cost
                         el = time.time() - t0
                         eta = ""
-                        if est and done_cost > 0:
-                            eta = ", ETA %s" % fmt_time(max(0.0, el / done_cost * (total_cost - done_cost)))
+                        if self.speed:
+                            rest = [i for i in todo if i not in done]
+                            eta = ", ETA %s" % fmt_time(plan_wall_time(s, rest, self.speed, s.cores))
                         self.say("done %-30s %8s on %d thread%s   [%d/%d, elapsed %s%s]"
                                  % (sid, fmt_time(took), th, "" if th == 1 else "s",
                                     len(done), len(s.stages), fmt_time(el), eta))
@@ -551,7 +556,8 @@ class Runner:
                                 left.remove(y)
         except KeyboardInterrupt:
             self.stop_all()
-            self.say("interrupted: rerun the same command to continue")
+            self.say("interrupted: the running stages stopped (a biaxial test at its "
+                     "checkpoint); rerun the same command to continue")
             return 130
         el = time.time() - t0
         if failed:

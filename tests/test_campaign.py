@@ -3,9 +3,11 @@
 
   /usr/bin/python3 tests/test_campaign.py ESHELBY [WORKDIR] [--reuse]
 
-1. `eshelby run quick` (4096 grains, frictions 0.2, 0.6 and 2) runs every stage
-   and writes the report, with all seven figures embedded in report.html and
-   linked from report.md.
+1. `eshelby run quick` (4096 grains, frictions 0.2, 0.6 and 2), stopped by
+   SIGTERM 20 s into its biaxial tests, exits 130 with their checkpoints; the
+   same command again keeps the packing, resumes those tests and writes the
+   report, with all seven figures embedded in report.html and linked from
+   report.md. (A resumed run is bitwise the uninterrupted one: test_biaxial.)
 2. Its numbers: at the beginning, each friction's b4 is negative, its mean band
    angle within 45 +- 20 degrees, and the three frictions' average within
    45 +- 12. At 4096 grains one packing's angles at the beginning scatter by
@@ -32,6 +34,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -98,11 +101,30 @@ def main():
     os.makedirs(work, exist_ok=True)
     t0 = time.time()
 
-    # 1. the whole study
+    # 1. the whole study, stopped by SIGTERM during the biaxial tests and rerun
+    first = os.path.join(work, "first.log")
+    with open(first, "w") as f:
+        p = subprocess.Popen([esh, "run", "quick", "--output", out], stdout=f, stderr=subprocess.STDOUT)
+    stop_at = None
+    while p.poll() is None:
+        time.sleep(0.5)
+        if stop_at is None and "start biaxial/" in open(first).read():
+            stop_at = time.time() + 20
+        if stop_at and time.time() > stop_at:
+            p.send_signal(signal.SIGTERM)
+            break
+    rc = p.wait()
+    log = open(first).read()
+    print(log)
+    ckpts = [m for m in ("mu0.2", "mu0.6", "mu2") if os.path.exists(os.path.join(out, m, "biaxial.ckpt"))]
+    check(rc == 130 and "interrupted" in log and len(ckpts) >= 2,
+          "SIGTERM 20 s into the biaxial tests: exit %d, checkpoints of %s" % (rc, ckpts))
+    check(re.search(r"estimated \d", log) is not None, "an estimated time is printed before the run")
     rc, log, took = run([esh, "run", "quick", "--output", out])
     print(log)
-    check(rc == 0, "eshelby run quick exits 0 (%.0f s)" % took)
-    check(re.search(r"estimated \d", log) is not None, "an estimated time is printed before the run")
+    check(rc == 0, "the rerun finishes the study (%.0f s)" % took)
+    check(log.count("(resumed from its checkpoint)") == len(ckpts) and "start prepare" not in log,
+          "the rerun keeps the packing and resumes the %d biaxial tests" % len(ckpts))
     with open(os.path.join(out, "summary.json")) as f:
         summ = json.load(f)
     html = open(os.path.join(out, "report.html")).read()
