@@ -10,6 +10,7 @@
 
 #include "diag.h"
 #include "forces.h"
+#include "h5in.h"
 #include "packing.h"
 #include "timestep.h"
 #include "util.h"
@@ -76,7 +77,7 @@ static void cache_save(const sim *s, const char *path)
 static void usage(FILE *f)
 {
     fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--skin S]\n"
-          "                    [--no-reorder] [--cache FILE]\n"
+          "                    [--no-reorder] [--cache FILE | --from PACKING.h5]\n"
           "  --n N        grains (default 65536, range [64, 67108864])\n"
           "  --steps S    timed steps (default 2000)\n"
           "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
@@ -87,6 +88,9 @@ static void usage(FILE *f)
           "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
           "               else prepare it and save it there (remove the file when the\n"
           "               preparation code changes: it is not part of the key)\n"
+          "  --from FILE  time the last snapshot of an HDF5 packing or run instead\n"
+          "               (eshelby prepare's output: the packing other codes are given\n"
+          "               by bench/lammps.sh); --n, --seed and --relax are then unused\n"
           "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
           f);
 }
@@ -123,7 +127,7 @@ int bench_main(int argc, char **argv)
     params p = params_default();
     long steps = 2000, relax = 2000;
     double mu = 0.6;
-    const char *cache = NULL;
+    const char *cache = NULL, *from = NULL;
     for (int a = 1; a < argc; a++) {
         const char *o = argv[a], *v = a + 1 < argc ? argv[a + 1] : NULL;
         if (!strcmp(o, "--n")) {
@@ -151,6 +155,13 @@ int bench_main(int argc, char **argv)
             }
             cache = v;
             a++;
+        } else if (!strcmp(o, "--from")) {
+            if (!v) {
+                fprintf(stderr, "eshelby bench: --from needs a file name\n");
+                return 2;
+            }
+            from = v;
+            a++;
         } else if (!strcmp(o, "--no-reorder")) {
             p.reorder = 0;
         } else if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
@@ -168,13 +179,29 @@ int bench_main(int argc, char **argv)
 
     double t0 = util_now();
     sim s;
+    char msg[512];
+    h5in_state pk;
+    if (from) {
+        if (h5in_read(from, -1, &pk, msg, sizeof msg)) {
+            fprintf(stderr, "eshelby bench: %s\n", msg);
+            return 2;
+        }
+        p.n = pk.n;
+    }
     sim_init(&s, &p);
-    char msg[256];
+    if (from)
+        h5in_to_grains(&pk, &s.g);
     if (sim_derive(&s, msg, sizeof msg) != 0) {
         fprintf(stderr, "eshelby bench: %s\n", msg);
         return 2;
     }
-    if (!cache || !cache_load(&s, cache)) {
+    if (from) {
+        sim_setup_walls(&s);
+        for (int k = 0; k < WALL_COUNT; k++)
+            s.walls[k].pos = pk.walls[k];
+        h5in_free(&pk);
+        sim_start(&s);
+    } else if (!cache || !cache_load(&s, cache)) {
         fprintf(stderr, "bench: preparing a packing of %d grains...\n", p.n);
         packing_make(&s, 3e-2, 1500, relax);
         if (cache)
