@@ -41,19 +41,9 @@ import time
 
 import numpy as np
 
-FAILS = []
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-
-def check(ok, what):
-    print("%s  %s" % ("ok  " if ok else "FAIL", what), flush=True)
-    if not ok:
-        FAILS.append(what)
-
-
-def run(cmd, **kw):
-    t = time.time()
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
-    return p.returncode, p.stdout, time.time() - t
+from checklist import FAILS, check, run  # noqa: E402
 
 
 FAKE_SBATCH = r"""#!/bin/bash

@@ -19,24 +19,14 @@
 import json
 import os
 import shutil
-import subprocess
 import sys
 
 import h5py
 import numpy as np
 
-FAILS = []
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-
-def check(ok, what):
-    print("%s  %s" % ("ok  " if ok else "FAIL", what), flush=True)
-    if not ok:
-        FAILS.append(what)
-
-
-def run(cmd, **kw):
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
-    return p.returncode, p.stdout
+from checklist import FAILS, check, run  # noqa: E402
 
 
 def synthetic_run(path):
@@ -65,19 +55,19 @@ def main():
     campaign = os.path.join(src, "scripts", "campaign.py")
 
     # 1. the documented keys
-    rc, keys = run([sys.executable, campaign, "--keys"])
+    rc, keys, _ = run([sys.executable, campaign, "--keys"])
     doc = open(os.path.join(src, "docs", "CAMPAIGNS.md")).read()
     check(rc == 0 and keys in doc, "docs/CAMPAIGNS.md holds the key table of campaign.py --keys")
 
     # 2. eshelby config and the [experiment] section
     quick = os.path.join(src, "data", "experiments", "quick.ini")
-    rc, out = run([esh, "config", "-c", quick])
+    rc, out, _ = run([esh, "config", "-c", quick])
     check(rc == 0 and "n = 4096" in out and "[experiment]" not in out,
           "eshelby config -c quick.ini: accepted, [experiment] left to eshelby run")
     bad = os.path.join(work, "bad.ini")
     with open(bad, "w") as f:
         f.write("[experiment]\nanything = 1\n[experimental]\nx = 1\n[grains]\nn = 0\n")
-    rc, out = run([esh, "config", "-c", bad])
+    rc, out, _ = run([esh, "config", "-c", bad])
     check(rc == 2 and "bad.ini:3:" in out and "bad.ini:6:" in out and "bad.ini:2:" not in out,
           "an unknown section and a bad key are still reported with file:line")
 
@@ -85,7 +75,7 @@ def main():
     syn = os.path.join(work, "run.h5")
     synthetic_run(syn)
     sj = os.path.join(work, "states.json")
-    rc, out = run([sys.executable, campaign, "--states", syn, "1e-5", "3", sj])
+    rc, out, _ = run([sys.executable, campaign, "--states", syn, "1e-5", "3", sj])
     st = json.load(open(sj)) if rc == 0 else {"picks": {}}
     p = st["picks"]
     check(rc == 0 and abs(p["max_density"]["strain"] - 0.001) < 1.5e-5,
@@ -105,13 +95,13 @@ def main():
 
     # 4. --list and --slurm
     out_dir = os.path.join(work, "quick")
-    rc, out = run([esh, "run", "quick", "--output", out_dir, "--list"])
+    rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--list"])
     lines = out.strip().splitlines()
     check(rc == 0 and len(lines) == 1 + 3 * (2 + 2 * 5) + 1 and all(l.endswith("to run") for l in lines),
           "--list: %d stages of the quick study, all to run" % len(lines))
     check(not os.path.exists(os.path.join(out_dir, "packing.h5")), "--list writes no simulation output")
     slurm = os.path.join(work, "slurm")
-    rc, out = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
+    rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
     scripts = sorted(os.listdir(slurm)) if os.path.isdir(slurm) else []
     check(rc == 0 and scripts == ["analyze.sbatch", "biaxial.sbatch", "inclusion.sbatch",
                                   "prepare.sbatch", "report.sbatch", "submit.sh"],
@@ -128,16 +118,16 @@ def main():
     # 5. bad experiment files
     with open(bad, "w") as f:
         f.write("[experiment]\nfrictions = 0.2, 0.6, 0.2\n")
-    rc, out = run([esh, "run", bad, "--output", os.path.join(work, "b1")])
+    rc, out, _ = run([esh, "run", bad, "--output", os.path.join(work, "b1")])
     check(rc == 2 and "each friction once" in out and not os.path.exists(os.path.join(work, "b1")),
           "a friction twice is refused")
     with open(bad, "w") as f:
         f.write("[experiment]\nseries = -1\ncores = x\nlate_quiet_time = maybe\nfoo = 1\n")
-    rc, out = run([esh, "run", bad, "--output", os.path.join(work, "b2")])
+    rc, out, _ = run([esh, "run", bad, "--output", os.path.join(work, "b2")])
     check(rc == 2 and all("bad.ini:%d:" % k in out for k in (2, 3, 4, 5)) and
           "[0, 100]" in out and not os.path.exists(os.path.join(work, "b2")),
           "four bad keys, four file:line messages with the range, exit 2")
-    rc, out = run([esh, "run", os.path.join(work, "none.ini")])
+    rc, out, _ = run([esh, "run", os.path.join(work, "none.ini")])
     check(rc == 2 and "quick" in out and "paper" in out,
           "a missing experiment is refused, naming the shipped ones")
 
