@@ -155,8 +155,12 @@ def figures(out, study, runs):
     return figs
 
 
-def numbers(study, runs):
-    res = {"name": study["name"], "n": study["n"], "frictions": []}
+def numbers(out, study, runs):
+    first = runs[0]["inc"]["beginning"]
+    with open(os.path.join(out, "config.ini")) as f:
+        config = f.read()
+    res = {"name": study["name"], "n": study["n"], "eshelby_version": first.get("eshelby_version"),
+           "git": first.get("git"), "config": config, "frictions": []}
     for run in runs:
         st = run["states"]
         rows = []
@@ -217,9 +221,11 @@ def write(out, study, figs, res):
     when = time.strftime("%Y-%m-%d %H:%M")
     intro = ("Study **%s**: N = %d grains, frictions %s; the inclusion at the three states "
              "of each biaxial test and at %d more strains for the band-angle curve. "
-             "Written by `eshelby run` on %s from the JSON summaries in this folder." % (
+             "Written by `eshelby run` (eshelby %s, git %s) on %s from the JSON summaries in "
+             "this folder; the configuration of every stage is config.ini, and summary.json "
+             "holds it with every number below." % (
                  study["name"], study["n"], ", ".join("%g" % m for m in study["frictions"]),
-                 len(study["labels"]) - 3, when))
+                 len(study["labels"]) - 3, res["eshelby_version"], res["git"], when))
     md = ["# %s" % study["name"], "", intro, ""]
     for title, t in tables(res):
         md += ["## " + title, ""] + t + [""]
@@ -258,7 +264,7 @@ def main(argv=None):
     out = argv[0]
     study, runs = load(out)
     figs = figures(out, study, runs)
-    write(out, study, figs, numbers(study, runs))
+    write(out, study, figs, numbers(out, study, runs))
     print(os.path.join(out, "report.html"))
     return 0
 
