@@ -427,9 +427,20 @@ def plan_wall_time(study, todo, speed, cores):
     return t
 
 
+def last_line(path):
+    """The last progress line a stage wrote to its log."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, os.path.getsize(path) - 4096))
+            lines = [l.strip() for l in f.read().decode(errors="replace").splitlines() if l.strip()]
+        return lines[-1] if lines else "(no output yet)"
+    except OSError:
+        return "(no log)"
+
+
 class Runner:
-    def __init__(self, study, quiet):
-        self.s, self.quiet = study, quiet
+    def __init__(self, study, quiet, news_every=60.0):
+        self.s, self.quiet, self.news_every = study, quiet, news_every
         os.makedirs(study.path(".stamps"), exist_ok=True)
         os.makedirs(study.path("logs"), exist_ok=True)
         self.hasher = Hasher(study.path(".stamps", "hashes.json"))
@@ -504,7 +515,7 @@ class Runner:
         signal.signal(signal.SIGTERM, on_term)
         signal.signal(signal.SIGINT, on_term)  # even where the shell started us ignoring it
         left = [s.stages[i] for i in todo]
-        failed = []
+        failed, last_news = [], time.time()
         try:
             while left or self.procs:
                 # the longest first: the biaxial tests are the critical path
@@ -521,6 +532,11 @@ class Runner:
                 if not self.procs:
                     break
                 time.sleep(0.2)
+                if time.time() - last_news >= self.news_every:
+                    last_news = time.time()
+                    for sid, (_, started, _, log) in self.procs.items():
+                        self.say("  %-30s %s: %s" % (sid, fmt_time(time.time() - started),
+                                                     last_line(log.name)))
                 for sid in list(self.procs):
                     p, started, th, log = self.procs[sid]
                     if p.poll() is None:
@@ -743,6 +759,8 @@ def main(argv=None):
     ap.add_argument("--slurm", metavar="DIR", help="write Slurm job scripts and submit.sh to DIR, and stop")
     ap.add_argument("--slurm-cpus", type=int, default=16, metavar="K",
                     help="cores per Slurm task for the simulations (default 16)")
+    ap.add_argument("--news", type=float, default=60.0, metavar="S",
+                    help="seconds between the progress lines of the running stages (default 60)")
     ap.add_argument("-q", "--quiet", action="store_true")
     a = ap.parse_args(argv)
     try:
@@ -750,7 +768,7 @@ def main(argv=None):
         if a.slurm:
             print(write_slurm(study, a.slurm, a.slurm_cpus))
             return 0
-        r = Runner(study, a.quiet)
+        r = Runner(study, a.quiet, max(1.0, a.news))
         if a.list:
             r.setup()
             done = set()
