@@ -272,7 +272,7 @@ class Study:
         return {x.id: x for x in st}
 
     # the command of a stage, once its inputs exist
-    def command(self, x, threads, resume=False):
+    def command(self, x, resume=False):
         e, cfg = self.eshelby, ["-c", self.path("config.ini")]
         if x.kind == "prepare":
             return [e, "prepare"] + cfg + ["-o", x.outputs[0], "--force"]
@@ -324,7 +324,7 @@ class Study:
     def key(self, x, hasher):
         """What a stage's result depends on: its command (threads and --force
         aside), the configuration and the contents of its inputs."""
-        cmd = self.command(x, 1)
+        cmd = self.command(x)
         cmd = [a for a in cmd if a not in ("--force", "-q", "--quiet")]
         cmd = [a.replace(self.out, "OUT", 1) if a.startswith(self.out) else a for a in cmd]
         cmd[0] = os.path.basename(cmd[0])
@@ -588,7 +588,7 @@ class Runner:
     def launch(self, x, th):
         s = self.s
         resume = x.kind == "biaxial" and self.resumable(x)
-        cmd = s.command(x, th, resume)
+        cmd = s.command(x, resume)
         log = open(s.path("logs", x.id.replace("/", "_") + ".log"), "w")
         log.write("$ OMP_NUM_THREADS=%d %s\n" % (th, " ".join(shlex.quote(a) for a in cmd)))
         log.flush()
