@@ -17,6 +17,7 @@
 
 #include <hdf5.h>
 
+#include "h5in.h"
 #include "params.h"
 #include "util.h"
 
@@ -555,9 +556,7 @@ int analyze_read(const char *path, analyze_response *r, char *err, int errlen)
     void *data;
     H5Eget_auto2(H5E_DEFAULT, &func, &data);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* our messages, not the library's stack */
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file < 0) /* left by a killed SWMR writer */
-        file = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+    hid_t file = h5in_open(path);
     hid_t g = -1;
     int rc = -1;
     char why[256] = "";

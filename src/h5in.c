@@ -83,6 +83,14 @@ char *h5in_attr_text(hid_t obj, const char *name)
     return out;
 }
 
+hid_t h5in_open(const char *path)
+{
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file < 0) /* left by a killed writer: SWMR reading still works */
+        file = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+    return file;
+}
+
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen)
 {
     memset(st, 0, sizeof *st);
@@ -90,9 +98,7 @@ int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errle
     void *data;
     H5Eget_auto2(H5E_DEFAULT, &func, &data);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file < 0) /* left by a killed writer: SWMR reading still works */
-        file = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+    hid_t file = h5in_open(path);
     int rc = -1;
     if (file < 0) {
         snprintf(err, (size_t)errlen, "'%s' cannot be opened as an HDF5 file", path);
@@ -173,14 +179,6 @@ void h5in_free(h5in_state *st)
     memset(st, 0, sizeof *st);
 }
 
-static hid_t open_any(const char *path)
-{
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (file < 0)
-        file = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
-    return file;
-}
-
 void *h5in_read_range(const char *path, const char *dset, int type, long start, long count,
                       long *got, char *err, int errlen)
 {
@@ -190,7 +188,7 @@ void *h5in_read_range(const char *path, const char *dset, int type, long start, 
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     void *buf = NULL;
     *got = 0;
-    hid_t file = open_any(path), d = -1, fs = -1, ms = -1;
+    hid_t file = h5in_open(path), d = -1, fs = -1, ms = -1;
     if (file < 0) {
         snprintf(err, (size_t)errlen, "'%s' cannot be opened as an HDF5 file", path);
         goto out;

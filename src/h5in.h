@@ -17,6 +17,10 @@ typedef struct {
     char *config;       /* the /parameters config text */
 } h5in_state;
 
+/* Opens an HDF5 file for reading, also one left by a killed SWMR writer
+ * (with its mark still set); a negative id when it cannot. */
+hid_t h5in_open(const char *path);
+
 /* Reads frame `frame` (-1: the last) of the file at path. Returns 0, or -1
  * with a message in err. Opens files left by a killed writer too. */
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen);

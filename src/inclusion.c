@@ -618,7 +618,7 @@ static int reuse_unperturbed(const char *path, const cli *c, const saved_state *
     void *data;
     H5Eget_auto2(H5E_DEFAULT, &func, &data);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t file = h5in_open(path);
     int rc = -1, n = sv->st.n;
     char *src = NULL, *cfg = NULL, *mine = NULL, *theirs = NULL;
     if (file < 0) {
