@@ -64,13 +64,23 @@ add_library(eshelby_core STATIC
   src/timestep.c
   src/util.c
 )
+# GCC's generic tuning builds the contact kernel's gathers of grain data from
+# scalar loads and inserts; the AVX-512 gather instruction is 19% faster on
+# the reference machine (PERFORMANCE.md). It loads the same values: no bit
+# of any result changes.
+include(CheckCCompilerFlag)
+check_c_compiler_flag(-mtune-ctrl=use_gather ESHELBY_HAS_USE_GATHER)
+if(ESHELBY_HAS_USE_GATHER)
+  set_source_files_properties(src/forces.c PROPERTIES COMPILE_OPTIONS -mtune-ctrl=use_gather)
+  set(ESHELBY_FILE_FLAGS " (forces.c: -mtune-ctrl=use_gather)")
+endif()
 target_include_directories(eshelby_core PUBLIC src)
 target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES} m)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" ESHELBY_BT)
 target_compile_definitions(eshelby_core PUBLIC
   ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}"
-  ESH_FLAGS="${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math")
+  ESH_FLAGS="${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math${ESHELBY_FILE_FLAGS}")
 
 add_executable(eshelby src/main.c src/bench.c src/run.c)
 target_link_libraries(eshelby PRIVATE eshelby_core)
