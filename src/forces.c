@@ -51,7 +51,7 @@ static inline double wall_push(const wall *wl, int w, double q, double v, double
 
 /* Constants of the contact law, shared by every pair. */
 typedef struct {
-    double kn, kt, gn, gt, mu, dt, croll;
+    double kn, kt, gn, gt, mu, dt, croll, ikt; /* ikt = 1 / kt */
 } contact_law;
 
 /* Pass 1, over list slots s0..s1-1: each pair's force on its partner (pfx,
@@ -65,14 +65,15 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 static void pairs_kernel(const double *restrict x, const double *restrict y,
                          const double *restrict vx, const double *restrict vy,
                          const double *restrict w, const double *restrict r,
-                         const double *restrict im, const int *restrict own,
+                         const double *restrict meffs, const double *restrict reff2s,
+                         const int *restrict own,
                          const int *restrict nb,
                          double *restrict xix, double *restrict xiy, double *restrict pfx,
                          double *restrict pfy, double *restrict pto, double *restrict ptp,
                          contact_law law, int s0, int s1)
 {
     const double kn = law.kn, kt = law.kt, gn = law.gn, gt = law.gt;
-    const double mu = law.mu, dt = law.dt, croll = law.croll;
+    const double mu = law.mu, dt = law.dt, croll = law.croll, ikt = law.ikt;
     for (int sl = s0; sl < s1; sl++) {
         const int i = own[sl], j = nb[sl];
         const double ri = r[i], rj = r[j];
@@ -83,7 +84,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         const double d = sqrt(d2), inv = 1.0 / d;
         const double nx = dx * inv, ny = dy * inv; /* normal from i to j */
         const double delta = rs - d;
-        const double meff = 1.0 / (im[i] + im[j]);
+        const double meff = meffs[sl];
         const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
         const double vn = dvx * nx + dvy * ny; /* > 0: separating */
         /* Tangent t = (-ny, nx); sliding speed of j's contact point past i's. */
@@ -94,7 +95,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         double xi_t = (xiy[sl] * nx - xix[sl] * ny) + vt * dt;
         double ft = -kt * xi_t - gt * meff * vt;
         /* Coulomb: when sliding, the spring alone sits at the limit. */
-        const double flim = mu * fn, ft_lim = copysign(flim, ft), xi_lim = -ft_lim / kt;
+        const double flim = mu * fn, ft_lim = copysign(flim, ft), xi_lim = -ft_lim * ikt;
         const int sliding = fabs(ft) > flim;
         xi_t = sliding ? xi_lim : xi_t;
         ft = sliding ? ft_lim : ft;
@@ -105,8 +106,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         xix[sl] = -xi_t * ny;
         xiy[sl] = xi_t * nx;
         /* Force on j; rolling resistance on the relative rotation. */
-        const double reff = ri * rj / rs;
-        const double roll = croll * meff * reff * reff * (w[i] - w[j]);
+        const double roll = croll * meff * reff2s[sl] * (w[i] - w[j]);
         const double troll = touching ? roll : 0.0;
         pfx[sl] = fn * nx - ft * ny;
         pfy[sl] = fn * ny + ft * nx;
@@ -119,8 +119,8 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
 {
     if (s1 <= s0)
         return;
-    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, g->im, nl->own, nl->nb, nl->xix,
-                 nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
+    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff2, nl->own, nl->nb,
+                 nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
 }
 
 /* Pass 2, per grain: gravity, extra damping and walls, then minus the forces
@@ -203,7 +203,8 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
 
 static contact_law law_of(const sim *s)
 {
-    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn};
+    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn,
+                         1.0 / s->m.kt};
 }
 
 void forces_pairs(sim *s, int s0, int s1)

@@ -20,6 +20,8 @@ void neigh_destroy(neigh *nl)
     util_free(nl->own);
     util_free(nl->xix);
     util_free(nl->xiy);
+    util_free(nl->meff);
+    util_free(nl->reff2);
     util_free(nl->pfx);
     util_free(nl->pfy);
     util_free(nl->pto);
@@ -44,6 +46,8 @@ static void reserve(neigh *nl, int need)
     nl->in_slot = util_realloc(nl->in_slot, 0, (size_t)cap, sizeof(int));
     nl->xix = util_realloc(nl->xix, old, (size_t)cap, sizeof(double));
     nl->xiy = util_realloc(nl->xiy, old, (size_t)cap, sizeof(double));
+    nl->meff = util_realloc(nl->meff, 0, (size_t)cap, sizeof(double));
+    nl->reff2 = util_realloc(nl->reff2, 0, (size_t)cap, sizeof(double));
     nl->pfx = util_realloc(nl->pfx, 0, (size_t)cap, sizeof(double));
     nl->pfy = util_realloc(nl->pfy, 0, (size_t)cap, sizeof(double));
     nl->pto = util_realloc(nl->pto, 0, (size_t)cap, sizeof(double));
@@ -198,6 +202,11 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
                 nl->xiy[s] = 0.0;
             }
             nl->pfx[s] = nl->pfy[s] = nl->pto[s] = nl->ptp[s] = 0.0;
+            /* The pair's constants, computed here once instead of every step. */
+            int j = nb[s];
+            double reff = g->r[i] * g->r[j] / (g->r[i] + g->r[j]);
+            nl->meff[s] = 1.0 / (g->im[i] + g->im[j]);
+            nl->reff2[s] = reff * reff;
         }
     }
     /* The history has been consumed: an unmatched saved spring belonged to a
