@@ -135,7 +135,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
     const wall *walls = s->walls;
-    const double grav = s->p.gravity, damp = s->p.damp_global;
+    const double grav = s->p.gravity, damp = s->p.damp_global, rmax = s->nl.r_max;
     /* Positions and velocities are also written by grains_kick_drift: plain pointers. */
     const double *x = g->x, *y = g->y, *vx = g->vx, *vy = g->vy, *w = g->w;
     const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
@@ -154,7 +154,13 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
             fyi -= damp * mi * vy[i];
             tqi -= damp * w[i] / ii[i];
         }
-        for (int k = 0; k < WALL_COUNT; k++) {
+        /* A grain farther than the largest radius from every wall touches
+         * none: wall_push would return 0 for each, so skipping it changes no
+         * bit. The same comparisons as in wall_push, without its branches. */
+        int clear = 1;
+        for (int k = 0; k < WALL_COUNT; k++)
+            clear &= walls_sign(k) * ((walls_axis(k) ? y[i] : x[i]) - walls[k].pos) >= rmax;
+        for (int k = 0; k < (clear ? 0 : WALL_COUNT); k++) {
             int ax = walls_axis(k);
             double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], mi);
             if (f > 0.0) {

@@ -162,6 +162,12 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
     if (c->h <= 0.0)
         util_die("cell grid not built");
 
+    double rmax = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : rmax)
+    for (int i = 0; i < n; i++)
+        rmax = g->r[i] > rmax ? g->r[i] : rmax;
+    nl->r_max = rmax;
+
     /* Pass 1: count each row. */
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++) {
