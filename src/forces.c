@@ -10,7 +10,8 @@
  *   2. in a second pass each grain sums, in its own thread: minus the forces
  *      of the pairs it owns, in partner-id order (its row), then the forces of
  *      the pairs where it is the partner, in owner-id order (its incidence
- *      list).
+ *      list). The first NEIGH_ELL of these terms come from a padded table
+ *      (neigh.h), so that this sum too runs across grains in vector lanes.
  * Both orders are fixed by grain ids, so the bits depend neither on the number
  * of threads nor on how the grains are laid out in memory. Wall forces are
  * summed in 128-bit fixed point (rsum.h), which is associative. No atomics,
@@ -123,13 +124,44 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
                  nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
 }
 
-/* Pass 2, per grain: gravity, extra damping and walls, then minus the forces
- * of the pairs it owns (by partner id), plus those of the pairs where it is
- * the partner (by owner id). Then, by mode: nothing; the closing half kick
- * v += h F / m; or that kick, the opening half kick of the next step and its
- * drift x += dt v, with the largest squared displacement since the last list
- * build left in my->d2max. The kicks and the drift are the same operations
- * as in separate passes, so the bits are the same. */
+/* Pass 2a, over grains i0..i1-1: the sum of each grain's first NEIGH_ELL pair
+ * terms (its own row's forces negated, by partner id, then those where it is
+ * the partner, by owner id), read through the padded table ell so that the
+ * loop runs across grains in vector lanes; f - p and f + (-p) are the same
+ * IEEE operation. Clones as for pairs_kernel, with the same bits. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void pair_sums(const int *restrict ell, int n, const double *restrict pfx,
+                      const double *restrict pfy, const double *restrict pto,
+                      const double *restrict ptp, int i0, int i1, double *restrict sfx,
+                      double *restrict sfy, double *restrict stq)
+{
+    for (int i = i0; i < i1; i++) {
+        double fx = 0.0, fy = 0.0, tq = 0.0;
+        for (int q = 0; q < NEIGH_ELL; q++) {
+            const int e = ell[(size_t)q * (size_t)n + (size_t)i];
+            const int mine = e < 0, sl = mine ? ~e : e;
+            const double px = pfx[sl], py = pfy[sl], to = pto[sl], tp = ptp[sl];
+            fx += mine ? -px : px;
+            fy += mine ? -py : py;
+            tq += mine ? to : tp;
+        }
+        sfx[i - i0] = fx;
+        sfy[i - i0] = fy;
+        stq[i - i0] = tq;
+    }
+}
+
+/* Grains per block of pass 2a, whose sums wait in the L1 cache for pass 2b. */
+#define SUM_BLOCK 256
+
+/* Pass 2b, per grain of this thread's share, block by block after pass 2a:
+ * gravity, extra damping and walls, then the sum of its pair terms (pass 2a,
+ * and any terms past NEIGH_ELL, in the same order). Then, by mode: nothing;
+ * the closing half kick v += h F / m; or that kick, the opening half kick of
+ * the next step and its drift x += dt v, with the largest squared
+ * displacement since the last list build left in my->d2max. The kicks and
+ * the drift are the same operations as in separate passes, so the bits are
+ * the same. */
 static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt, double ext)
 {
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
@@ -141,67 +173,79 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
     const int *restrict start = nl->start, *restrict in_start = nl->in_start;
-    const int *restrict in_slot = nl->in_slot;
+    const int *restrict in_slot = nl->in_slot, *restrict ell = nl->ell;
     const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
     const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
     double d2m = 0.0;
-#pragma omp for schedule(static)
-    for (int i = 0; i < g->n; i++) {
-        const double mi = m[i];
-        double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
-        if (damp > 0.0) {
-            fxi -= damp * mi * vx[i];
-            fyi -= damp * mi * vy[i];
-            tqi -= damp * w[i] / ii[i];
-        }
-        /* A grain farther than the largest radius from every wall touches
-         * none: wall_push would return 0 for each, so skipping it changes no
-         * bit. The same comparisons as in wall_push, without its branches. */
-        int clear = 1;
-        for (int k = 0; k < WALL_COUNT; k++)
-            clear &= walls_sign(k) * ((walls_axis(k) ? y[i] : x[i]) - walls[k].pos) >= rmax;
-        for (int k = 0; k < (clear ? 0 : WALL_COUNT); k++) {
-            int ax = walls_axis(k);
-            double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], mi);
-            if (f > 0.0) {
-                rsum_add(&my->f[k], f);
-                my->contacts[k]++;
-                if (ax)
-                    fyi += walls_sign(k) * f;
-                else
-                    fxi += walls_sign(k) * f;
+    double sfx[SUM_BLOCK], sfy[SUM_BLOCK], stq[SUM_BLOCK];
+    const int n = g->n, t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const int a = (int)((long)n * t / nt), b = (int)((long)n * (t + 1) / nt);
+    for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
+        const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b;
+        pair_sums(ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
+        for (int i = i0; i < i1; i++) {
+            const double mi = m[i];
+            double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
+            if (damp > 0.0) {
+                fxi -= damp * mi * vx[i];
+                fyi -= damp * mi * vy[i];
+                tqi -= damp * w[i] / ii[i];
             }
-        }
-        if (g->ex) { /* an inclusion's forces, ramped (SPEC 6) */
-            fxi += ext * g->ex[i];
-            fyi += ext * g->ey[i];
-        }
-        for (int sl = start[i]; sl < start[i + 1]; sl++) {
-            fxi -= pfx[sl];
-            fyi -= pfy[sl];
-            tqi += pto[sl];
-        }
-        for (int e = in_start[i]; e < in_start[i + 1]; e++) {
-            int sl = in_slot[e];
-            fxi += pfx[sl];
-            fyi += pfy[sl];
-            tqi += ptp[sl];
-        }
-        /* Within a run of fused steps the force is used here and nowhere else,
-         * so it is stored only when the run ends (and for FORCES_ONLY). */
-        if (mode != FORCES_KICK_DRIFT) {
-            fx[i] = fxi;
-            fy[i] = fyi;
-            tq[i] = tqi;
-        }
-        if (mode != FORCES_ONLY) { /* closing half kick */
-            g->vx[i] += h * fxi * im[i];
-            g->vy[i] += h * fyi * im[i];
-            g->w[i] += h * tqi * ii[i];
-        }
-        if (mode == FORCES_KICK_DRIFT) {
-            double d2 = grains_kick_drift(g, i, fxi, fyi, tqi, h, dt);
-            d2m = d2 > d2m ? d2 : d2m;
+            /* A grain farther than the largest radius from every wall
+             * touches none: wall_push would return 0 for each, so skipping it
+             * changes no bit. The comparisons of wall_push, without branches. */
+            int clear = 1;
+            for (int k = 0; k < WALL_COUNT; k++)
+                clear &= walls_sign(k) * ((walls_axis(k) ? y[i] : x[i]) - walls[k].pos) >= rmax;
+            for (int k = 0; k < (clear ? 0 : WALL_COUNT); k++) {
+                int ax = walls_axis(k);
+                double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], mi);
+                if (f > 0.0) {
+                    rsum_add(&my->f[k], f);
+                    my->contacts[k]++;
+                    if (ax)
+                        fyi += walls_sign(k) * f;
+                    else
+                        fxi += walls_sign(k) * f;
+                }
+            }
+            if (g->ex) { /* an inclusion's forces, ramped (SPEC 6) */
+                fxi += ext * g->ex[i];
+                fyi += ext * g->ey[i];
+            }
+            double px = sfx[i - i0], py = sfy[i - i0], pt = stq[i - i0];
+            const int nown = start[i + 1] - start[i], cnt = nown + in_start[i + 1] - in_start[i];
+            for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
+                if (q < nown) {
+                    px -= pfx[start[i] + q];
+                    py -= pfy[start[i] + q];
+                    pt += pto[start[i] + q];
+                } else {
+                    int sl = in_slot[in_start[i] + q - nown];
+                    px += pfx[sl];
+                    py += pfy[sl];
+                    pt += ptp[sl];
+                }
+            }
+            fxi += px;
+            fyi += py;
+            tqi += pt;
+            /* Within a run of fused steps the force is used here and nowhere
+             * else, so it is stored only when the run ends (and for FORCES_ONLY). */
+            if (mode != FORCES_KICK_DRIFT) {
+                fx[i] = fxi;
+                fy[i] = fyi;
+                tq[i] = tqi;
+            }
+            if (mode != FORCES_ONLY) { /* closing half kick */
+                g->vx[i] += h * fxi * im[i];
+                g->vy[i] += h * fyi * im[i];
+                g->w[i] += h * tqi * ii[i];
+            }
+            if (mode == FORCES_KICK_DRIFT) {
+                double d2 = grains_kick_drift(g, i, fxi, fyi, tqi, h, dt);
+                d2m = d2 > d2m ? d2 : d2m;
+            }
         }
     }
     my->d2max = d2m;

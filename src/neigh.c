@@ -11,6 +11,7 @@ void neigh_init(neigh *nl, int n)
     nl->start = util_alloc((size_t)n + 1, sizeof(int));
     nl->in_start = util_alloc((size_t)n + 1, sizeof(int));
     nl->h_start = util_alloc((size_t)n + 1, sizeof(int));
+    nl->ell = util_alloc((size_t)n * NEIGH_ELL, sizeof(int));
 }
 
 void neigh_destroy(neigh *nl)
@@ -28,6 +29,7 @@ void neigh_destroy(neigh *nl)
     util_free(nl->ptp);
     util_free(nl->in_start);
     util_free(nl->in_slot);
+    util_free(nl->ell);
     util_free(nl->h_start);
     util_free(nl->h_partner);
     util_free(nl->h_xix);
@@ -178,7 +180,7 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
     start[0] = 0;
     util_scan(start, n);
     nl->npairs = start[n];
-    reserve(nl, nl->npairs);
+    reserve(nl, nl->npairs + 1); /* slot npairs: the zero forces that pad ell */
 
     /* Pass 2: fill, sort by partner id, restore springs from the saved history. */
     int *nb = nl->nb, *own = nl->own;
@@ -241,6 +243,18 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++)
         sort_slots_by_owner_id(nl->in_slot + ins[i], ins[i + 1] - ins[i], own, g->id);
+
+    /* The padded table of each grain's first NEIGH_ELL terms (forces.c). */
+    const int pad = nl->npairs;
+    nl->pfx[pad] = nl->pfy[pad] = nl->pto[pad] = nl->ptp[pad] = 0.0;
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; i++) {
+        int nown = start[i + 1] - start[i], cnt = nown + ins[i + 1] - ins[i];
+        for (int q = 0; q < NEIGH_ELL; q++) {
+            int e = q >= cnt ? pad : q < nown ? ~(start[i] + q) : nl->in_slot[ins[i] + q - nown];
+            nl->ell[(size_t)q * n + i] = e;
+        }
+    }
 
     nl->rebuilds++;
 }

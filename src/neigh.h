@@ -29,6 +29,9 @@ typedef struct {
     double *pto, *ptp;/* torque of the pair on its owner and on its partner [p0 L0^2] */
     int *in_start;    /* n + 1 offsets into in_slot */
     int *in_slot;     /* for each grain, the slots where it is the partner, by owner id */
+    int *ell;         /* NEIGH_ELL x n: entry q of grain i at ell[q n + i], the q-th term of its
+                         pair sum: ~slot for its own row's slots (negative), then the slots of
+                         in_slot; padded with slot npairs, whose forces are zero */
     long rebuilds;    /* number of builds so far */
     /* history saved across a rebuild, keyed by owner id */
     int *h_start;     /* n + 1 */
@@ -36,6 +39,10 @@ typedef struct {
     double *h_xix, *h_xiy;
     int h_cap;
 } neigh;
+
+/* Terms of each grain's pair sum held in the padded table ell; a grain with
+ * more has the rest read from its row and in_slot. */
+#define NEIGH_ELL 8
 
 void neigh_init(neigh *nl, int n);
 void neigh_destroy(neigh *nl);
