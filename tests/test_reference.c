@@ -1,7 +1,9 @@
 /* Test 6g: the threaded force loop equals a naive serial all-pairs reference
  * (forces_reference: O(N^2) pair search, contact law in vector form) within
  * 1e-12 relative, for forces, torques, springs and wall forces, on a shaken
- * frictional packing whose springs are loaded and partly sliding. */
+ * frictional packing whose springs are loaded and partly sliding; then again
+ * with a skin wide enough that many grains have more pair terms than the
+ * padded table of pass 2 holds (NEIGH_ELL), so that its other path is checked. */
 #include <math.h>
 #include <omp.h>
 
@@ -10,15 +12,10 @@
 #include "forces.h"
 #include "timestep.h"
 
-int main(void)
+/* Compares forces_compute with forces_reference on the state of s. */
+static void compare(sim *sp)
 {
-    omp_set_num_threads(2);
-    sim s;
-    check_shaken_run(&s, 900, 13, 4, 0.3, 30.0, 300);
-    diag d = diag_measure(&s);
-    printf("  %d contacts, %d sliding, %d wall contacts\n", d.contacts, d.sliding, d.wall_contacts);
-    CHECK(d.sliding > 10 && d.contacts - d.sliding > 10, "need both sticking and sliding contacts");
-
+    sim s = *sp; /* a shallow copy for brevity: s shares every array with *sp */
     int n = s.g.n, np = s.nl.npairs;
     double *fx = util_alloc((size_t)n, sizeof(double)), *fy = util_alloc((size_t)n, sizeof(double));
     double *tq = util_alloc((size_t)n, sizeof(double));
@@ -57,6 +54,29 @@ int main(void)
     util_free(tq);
     util_free(xx);
     util_free(xy);
+    *sp = s;
+}
+
+int main(void)
+{
+    omp_set_num_threads(2);
+    sim s;
+    check_shaken_run(&s, 900, 13, 4, 0.3, 30.0, 300);
+    diag d = diag_measure(&s);
+    printf("  %d contacts, %d sliding, %d wall contacts\n", d.contacts, d.sliding, d.wall_contacts);
+    CHECK(d.sliding > 10 && d.contacts - d.sliding > 10, "need both sticking and sliding contacts");
+    compare(&s);
+
+    /* A skin of 2.5 mean radii: about 15 list entries per grain. */
+    s.m.skin = 2.5 * s.m.r_mean;
+    sim_rebuild(&s);
+    int over = 0;
+    for (int i = 0; i < s.g.n; i++)
+        over += s.nl.start[i + 1] - s.nl.start[i] + s.nl.in_start[i + 1] - s.nl.in_start[i] > NEIGH_ELL;
+    printf("  skin 2.5: %d pairs in the list, %d of %d grains with more than %d terms\n", s.nl.npairs,
+           over, s.g.n, NEIGH_ELL);
+    CHECK(over > s.g.n / 2, "only %d grains exceed the padded table", over);
+    compare(&s);
     sim_destroy(&s);
     return check_exit("test_reference");
 }
