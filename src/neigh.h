@@ -42,7 +42,7 @@ typedef struct {
 
 /* Terms of each grain's pair sum held in the padded table ell; a grain with
  * more has the rest read from its row and in_slot. */
-#define NEIGH_ELL 8
+#define NEIGH_ELL 7
 
 void neigh_init(neigh *nl, int n);
 void neigh_destroy(neigh *nl);
