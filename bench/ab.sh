@@ -8,8 +8,8 @@
 #   THREADS=2 bench/ab.sh 65536 400 7 /tmp/eshelby-before build/eshelby
 #
 # Prints, per build, the median and the best M particle-steps/s and every run;
-# the bench lines go to bench/results/ab-<host>-<N>-t<THREADS>.jsonl, each with
-# its binary added as "bin".
+# the bench lines go to bench/results/ab-<host>-<N>-t<THREADS>.jsonl (not kept in
+# git: the builds compared are usually scratch ones), each with its binary as "bin".
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ $# -ge 5 ] || { echo "usage: bench/ab.sh N STEPS RUNS BIN_A BIN_B [BIN ...]   (env THREADS, default 1)" >&2; exit 2; }
