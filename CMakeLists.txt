@@ -65,9 +65,9 @@ add_library(eshelby_core STATIC
   src/util.c
 )
 # GCC's generic tuning builds the contact kernel's gathers of grain data from
-# scalar loads and inserts; the AVX-512 gather instruction is 19% faster on
-# the reference machine (PERFORMANCE.md). It loads the same values: no bit
-# of any result changes.
+# scalar loads and inserts; with the AVX-512 gather instruction the step loop
+# is 12-19% faster on the reference machine (PERFORMANCE.md). It loads the
+# same values: no bit of any result changes.
 include(CheckCCompilerFlag)
 check_c_compiler_flag(-mtune-ctrl=use_gather ESHELBY_HAS_USE_GATHER)
 if(ESHELBY_HAS_USE_GATHER)

@@ -263,6 +263,12 @@ void forces_pairs(sim *s, int s0, int s1)
     pairs_range(&law, &s->g, &s->nl, s0, s1);
 }
 
+void forces_pair_sums(const sim *s, int i0, int i1, double *sfx, double *sfy, double *stq)
+{
+    const neigh *nl = &s->nl;
+    pair_sums(nl->ell, s->g.n, nl->pfx, nl->pfy, nl->pto, nl->ptp, i0, i1, sfx, sfy, stq);
+}
+
 static double compute(sim *s, int mode, double h)
 {
     const contact_law law = law_of(s);

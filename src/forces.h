@@ -28,6 +28,11 @@ double forces_step(sim *s, int mode, double h);
  * kernel's scalar remainder, a long range its vector body. */
 void forces_pairs(sim *s, int s0, int s1);
 
+/* Pass 2a alone, on grains i0..i1-1: the sums of their first NEIGH_ELL pair
+ * terms from the forces in the list, into sfx, sfy, stq (from index 0). For
+ * tests, as forces_pairs. */
+void forces_pair_sums(const sim *s, int i0, int i1, double *sfx, double *sfy, double *stq);
+
 /* Force of wall w on the grain at storage index i along the wall's inward
  * normal (>= 0), from the current positions and velocities [p0 L0]. */
 double forces_wall_push(const sim *s, int w, int i);

@@ -1,7 +1,8 @@
 /* The vectorised contact kernel gives the same bits in its vector lanes as in
  * its scalar remainder: the pairs of a shaken frictional packing (sticking and
  * sliding, touching and separated) evaluated in one long range and one slot at
- * a time agree exactly, forces, torques and springs. */
+ * a time agree exactly, forces, torques and springs. So do the vectorised
+ * per-grain pair sums (pass 2a), over all grains at once and one at a time. */
 #include <string.h>
 
 #include "check.h"
@@ -39,6 +40,30 @@ int main(void)
            touching, diff);
     CHECK(touching > np / 2 && touching < np, "need touching and separated slots");
     CHECK(diff == 0, "vector lanes and scalar remainder disagree");
+
+    int n = s.g.n;
+    double *sv[3], *ss[3];
+    for (int a = 0; a < 3; a++) {
+        sv[a] = util_alloc((size_t)n, sizeof(double));
+        ss[a] = util_alloc((size_t)n, sizeof(double));
+    }
+    forces_pair_sums(&s, 0, n, sv[0], sv[1], sv[2]);
+    for (int i = 0; i < n; i++)
+        forces_pair_sums(&s, i, i + 1, ss[0] + i, ss[1] + i, ss[2] + i);
+    int sdiff = 0, nonzero = 0;
+    for (int a = 0; a < 3; a++) {
+        sdiff += memcmp(sv[a], ss[a], (size_t)n * sizeof(double)) != 0;
+        for (int i = 0; i < n; i++)
+            nonzero += sv[a][i] != 0.0;
+    }
+    printf("  pair sums of %d grains: %d of 3 arrays differ between vector and scalar, %d nonzero\n",
+           n, sdiff, nonzero);
+    CHECK(nonzero > 2 * n, "the pair sums are mostly zero");
+    CHECK(sdiff == 0, "pair sums: vector lanes and scalar remainder disagree");
+    for (int a = 0; a < 3; a++) {
+        util_free(sv[a]);
+        util_free(ss[a]);
+    }
     for (int a = 0; a < 6; a++)
         util_free(vec[a]);
     util_free(keep_x);
