@@ -52,7 +52,7 @@ static inline double wall_push(const wall *wl, int w, double q, double v, double
 
 /* Constants of the contact law, shared by every pair. */
 typedef struct {
-    double kn, kt, gn, gt, mu, dt, croll, ikt; /* ikt = 1 / kt */
+    double kn, kt, gn, gt, mu, dt, croll;
 } contact_law;
 
 /* Pass 1, over list slots s0..s1-1: each pair's force on its partner (pfx,
@@ -66,7 +66,7 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 static void pairs_kernel(const double *restrict x, const double *restrict y,
                          const double *restrict vx, const double *restrict vy,
                          const double *restrict w, const double *restrict r,
-                         const double *restrict meffs, const double *restrict reff2s,
+                         const double *restrict meffs, const double *restrict reffs,
                          const int *restrict own,
                          const int *restrict nb,
                          double *restrict xix, double *restrict xiy, double *restrict pfx,
@@ -74,7 +74,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
                          contact_law law, int s0, int s1)
 {
     const double kn = law.kn, kt = law.kt, gn = law.gn, gt = law.gt;
-    const double mu = law.mu, dt = law.dt, croll = law.croll, ikt = law.ikt;
+    const double mu = law.mu, dt = law.dt, croll = law.croll;
     for (int sl = s0; sl < s1; sl++) {
         const int i = own[sl], j = nb[sl];
         const double ri = r[i], rj = r[j];
@@ -96,7 +96,7 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         double xi_t = (xiy[sl] * nx - xix[sl] * ny) + vt * dt;
         double ft = -kt * xi_t - gt * meff * vt;
         /* Coulomb: when sliding, the spring alone sits at the limit. */
-        const double flim = mu * fn, ft_lim = copysign(flim, ft), xi_lim = -ft_lim * ikt;
+        const double flim = mu * fn, ft_lim = copysign(flim, ft), xi_lim = -ft_lim / kt;
         const int sliding = fabs(ft) > flim;
         xi_t = sliding ? xi_lim : xi_t;
         ft = sliding ? ft_lim : ft;
@@ -107,7 +107,8 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         xix[sl] = -xi_t * ny;
         xiy[sl] = xi_t * nx;
         /* Force on j; rolling resistance on the relative rotation. */
-        const double roll = croll * meff * reff2s[sl] * (w[i] - w[j]);
+        const double reff = reffs[sl];
+        const double roll = croll * meff * reff * reff * (w[i] - w[j]);
         const double troll = touching ? roll : 0.0;
         pfx[sl] = fn * nx - ft * ny;
         pfy[sl] = fn * ny + ft * nx;
@@ -120,15 +121,15 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
 {
     if (s1 <= s0)
         return;
-    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff2, nl->own, nl->nb,
+    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own, nl->nb,
                  nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
 }
 
-/* Pass 2a, over grains i0..i1-1: the sum of each grain's first NEIGH_ELL pair
- * terms (its own row's forces negated, by partner id, then those where it is
- * the partner, by owner id), read through the padded table ell so that the
- * loop runs across grains in vector lanes; f - p and f + (-p) are the same
- * IEEE operation. Clones as for pairs_kernel, with the same bits. */
+/* Pass 2a, over grains i0..i1-1: adds to sfx, sfy, stq each grain's first
+ * NEIGH_ELL pair terms (its own row's forces negated, by partner id, then
+ * those where it is the partner, by owner id), read through the padded table
+ * ell so that the loop runs across grains in vector lanes; f - p and f + (-p)
+ * are the same IEEE operation. Clones as for pairs_kernel, with the same bits. */
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 static void pair_sums(const int *restrict ell, int n, const double *restrict pfx,
                       const double *restrict pfy, const double *restrict pto,
@@ -136,7 +137,7 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
                       double *restrict sfy, double *restrict stq)
 {
     for (int i = i0; i < i1; i++) {
-        double fx = 0.0, fy = 0.0, tq = 0.0;
+        double fx = sfx[i - i0], fy = sfy[i - i0], tq = stq[i - i0];
         for (int q = 0; q < NEIGH_ELL; q++) {
             const int e = ell[(size_t)q * (size_t)n + (size_t)i];
             const int mine = e < 0, sl = mine ? ~e : e;
@@ -154,9 +155,9 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
 /* Grains per block of pass 2a, whose sums wait in the L1 cache for pass 2b. */
 #define SUM_BLOCK 256
 
-/* Pass 2b, per grain of this thread's share, block by block after pass 2a:
- * gravity, extra damping and walls, then the sum of its pair terms (pass 2a,
- * and any terms past NEIGH_ELL, in the same order). Then, by mode: nothing;
+/* Pass 2, per grain of this thread's share, block by block: gravity, extra
+ * damping, walls and the inclusion's forces; then its pair terms (pass 2a,
+ * then any past NEIGH_ELL, in the same order). Then, by mode: nothing;
  * the closing half kick v += h F / m; or that kick, the opening half kick of
  * the next step and its drift x += dt v, with the largest squared
  * displacement since the last list build left in my->d2max. The kicks and
@@ -182,7 +183,6 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     const int a = (int)((long)n * t / nt), b = (int)((long)n * (t + 1) / nt);
     for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
         const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b;
-        pair_sums(ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
         for (int i = i0; i < i1; i++) {
             const double mi = m[i];
             double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
@@ -213,23 +213,26 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
                 fxi += ext * g->ex[i];
                 fyi += ext * g->ey[i];
             }
-            double px = sfx[i - i0], py = sfy[i - i0], pt = stq[i - i0];
+            sfx[i - i0] = fxi;
+            sfy[i - i0] = fyi;
+            stq[i - i0] = tqi;
+        }
+        pair_sums(ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
+        for (int i = i0; i < i1; i++) {
+            double fxi = sfx[i - i0], fyi = sfy[i - i0], tqi = stq[i - i0];
             const int nown = start[i + 1] - start[i], cnt = nown + in_start[i + 1] - in_start[i];
             for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
                 if (q < nown) {
-                    px -= pfx[start[i] + q];
-                    py -= pfy[start[i] + q];
-                    pt += pto[start[i] + q];
+                    fxi -= pfx[start[i] + q];
+                    fyi -= pfy[start[i] + q];
+                    tqi += pto[start[i] + q];
                 } else {
                     int sl = in_slot[in_start[i] + q - nown];
-                    px += pfx[sl];
-                    py += pfy[sl];
-                    pt += ptp[sl];
+                    fxi += pfx[sl];
+                    fyi += pfy[sl];
+                    tqi += ptp[sl];
                 }
             }
-            fxi += px;
-            fyi += py;
-            tqi += pt;
             /* Within a run of fused steps the force is used here and nowhere
              * else, so it is stored only when the run ends (and for FORCES_ONLY). */
             if (mode != FORCES_KICK_DRIFT) {
@@ -253,8 +256,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
 
 static contact_law law_of(const sim *s)
 {
-    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn,
-                         1.0 / s->m.kt};
+    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn};
 }
 
 void forces_pairs(sim *s, int s0, int s1)

@@ -28,9 +28,9 @@ double forces_step(sim *s, int mode, double h);
  * kernel's scalar remainder, a long range its vector body. */
 void forces_pairs(sim *s, int s0, int s1);
 
-/* Pass 2a alone, on grains i0..i1-1: the sums of their first NEIGH_ELL pair
- * terms from the forces in the list, into sfx, sfy, stq (from index 0). For
- * tests, as forces_pairs. */
+/* Pass 2a alone, on grains i0..i1-1: adds their first NEIGH_ELL pair terms,
+ * from the forces in the list, to sfx, sfy, stq (from index 0). For tests, as
+ * forces_pairs. */
 void forces_pair_sums(const sim *s, int i0, int i1, double *sfx, double *sfy, double *stq);
 
 /* Force of wall w on the grain at storage index i along the wall's inward

@@ -22,7 +22,7 @@ void neigh_destroy(neigh *nl)
     util_free(nl->xix);
     util_free(nl->xiy);
     util_free(nl->meff);
-    util_free(nl->reff2);
+    util_free(nl->reff);
     util_free(nl->pfx);
     util_free(nl->pfy);
     util_free(nl->pto);
@@ -49,7 +49,7 @@ static void reserve(neigh *nl, int need)
     nl->xix = util_realloc(nl->xix, old, (size_t)cap, sizeof(double));
     nl->xiy = util_realloc(nl->xiy, old, (size_t)cap, sizeof(double));
     nl->meff = util_realloc(nl->meff, 0, (size_t)cap, sizeof(double));
-    nl->reff2 = util_realloc(nl->reff2, 0, (size_t)cap, sizeof(double));
+    nl->reff = util_realloc(nl->reff, 0, (size_t)cap, sizeof(double));
     nl->pfx = util_realloc(nl->pfx, 0, (size_t)cap, sizeof(double));
     nl->pfy = util_realloc(nl->pfy, 0, (size_t)cap, sizeof(double));
     nl->pto = util_realloc(nl->pto, 0, (size_t)cap, sizeof(double));
@@ -212,9 +212,8 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
             nl->pfx[s] = nl->pfy[s] = nl->pto[s] = nl->ptp[s] = 0.0;
             /* The pair's constants, computed here once instead of every step. */
             int j = nb[s];
-            double reff = g->r[i] * g->r[j] / (g->r[i] + g->r[j]);
             nl->meff[s] = 1.0 / (g->im[i] + g->im[j]);
-            nl->reff2[s] = reff * reff;
+            nl->reff[s] = g->r[i] * g->r[j] / (g->r[i] + g->r[j]);
         }
     }
     /* The history has been consumed: an unmatched saved spring belonged to a

@@ -23,7 +23,7 @@ typedef struct {
     int *own;         /* owner storage index of each slot */
     double *xix, *xiy;/* tangential spring of each slot [L0]; zero when not touching */
     double *meff;     /* effective mass m_a m_b / (m_a + m_b) of each slot's pair [M0] */
-    double *reff2;    /* square of its effective radius r_a r_b / (r_a + r_b) [L0^2] */
+    double *reff;     /* its effective radius r_a r_b / (r_a + r_b) [L0] */
     double r_max;     /* largest radius at the build [L0] */
     double *pfx, *pfy;/* force on the partner from the owner, this step [p0 L0] */
     double *pto, *ptp;/* torque of the pair on its owner and on its partner [p0 L0^2] */
