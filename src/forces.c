@@ -152,7 +152,7 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
     }
 }
 
-/* Grains per block of pass 2a, whose sums wait in the L1 cache for pass 2b. */
+/* Grains per block of pass 2, whose partial sums stay in the L1 cache between its loops. */
 #define SUM_BLOCK 256
 
 /* Pass 2, per grain of this thread's share, block by block: gravity, extra
