@@ -13,28 +13,27 @@
 #include "timestep.h"
 
 /* Compares forces_compute with forces_reference on the state of s. */
-static void compare(sim *sp)
+static void compare(sim *s)
 {
-    sim s = *sp; /* a shallow copy for brevity: s shares every array with *sp */
-    int n = s.g.n, np = s.nl.npairs;
+    int n = s->g.n, np = s->nl.npairs;
     double *fx = util_alloc((size_t)n, sizeof(double)), *fy = util_alloc((size_t)n, sizeof(double));
     double *tq = util_alloc((size_t)n, sizeof(double));
     double *xx = util_alloc((size_t)np, sizeof(double)), *xy = util_alloc((size_t)np, sizeof(double));
     double wf[4];
-    int missing = forces_reference(&s, fx, fy, tq, xx, xy, wf);
+    int missing = forces_reference(s, fx, fy, tq, xx, xy, wf);
     CHECK(missing == 0, "%d touching pairs missing from the list", missing);
-    forces_compute(&s);
+    forces_compute(s);
 
     double fscale = 0.0, tscale = 0.0, xscale = 0.0, ef = 0.0, et = 0.0, ex = 0.0;
     for (int i = 0; i < n; i++) {
         fscale = fmax(fscale, hypot(fx[i], fy[i]));
         tscale = fmax(tscale, fabs(tq[i]));
-        ef = fmax(ef, hypot(fx[i] - s.g.fx[i], fy[i] - s.g.fy[i]));
-        et = fmax(et, fabs(tq[i] - s.g.tq[i]));
+        ef = fmax(ef, hypot(fx[i] - s->g.fx[i], fy[i] - s->g.fy[i]));
+        et = fmax(et, fabs(tq[i] - s->g.tq[i]));
     }
     for (int sl = 0; sl < np; sl++) {
         xscale = fmax(xscale, hypot(xx[sl], xy[sl]));
-        ex = fmax(ex, hypot(xx[sl] - s.nl.xix[sl], xy[sl] - s.nl.xiy[sl]));
+        ex = fmax(ex, hypot(xx[sl] - s->nl.xix[sl], xy[sl] - s->nl.xiy[sl]));
     }
     printf("  max force error %.2e of %.2e, torque %.2e of %.2e, spring %.2e of %.2e\n", ef, fscale, et,
            tscale, ex, xscale);
@@ -45,16 +44,15 @@ static void compare(sim *sp)
         char what[64];
         snprintf(what, sizeof what, "force on wall %d", k);
         if (wf[k] > 0.0)
-            CHECK_REL(s.walls[k].force, wf[k], 1e-12, what);
+            CHECK_REL(s->walls[k].force, wf[k], 1e-12, what);
         else
-            CHECK(s.walls[k].force == 0.0, "wall %d: force %g, reference 0", k, s.walls[k].force);
+            CHECK(s->walls[k].force == 0.0, "wall %d: force %g, reference 0", k, s->walls[k].force);
     }
     util_free(fx);
     util_free(fy);
     util_free(tq);
     util_free(xx);
     util_free(xy);
-    *sp = s;
 }
 
 int main(void)
