@@ -174,7 +174,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
     double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
     const int *restrict start = nl->start, *restrict in_start = nl->in_start;
-    const int *restrict in_slot = nl->in_slot, *restrict ell = nl->ell;
+    const int *restrict ell = nl->ell;
     const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
     const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
     double d2m = 0.0;
@@ -220,14 +220,14 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
         pair_sums(ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
         for (int i = i0; i < i1; i++) {
             double fxi = sfx[i - i0], fyi = sfy[i - i0], tqi = stq[i - i0];
-            const int nown = start[i + 1] - start[i], cnt = nown + in_start[i + 1] - in_start[i];
+            const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
             for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
-                if (q < nown) {
-                    fxi -= pfx[start[i] + q];
-                    fyi -= pfy[start[i] + q];
-                    tqi += pto[start[i] + q];
+                const int e = neigh_term(nl, i, q), sl = e < 0 ? ~e : e;
+                if (e < 0) {
+                    fxi -= pfx[sl];
+                    fyi -= pfy[sl];
+                    tqi += pto[sl];
                 } else {
-                    int sl = in_slot[in_start[i] + q - nown];
                     fxi += pfx[sl];
                     fyi += pfy[sl];
                     tqi += ptp[sl];

@@ -248,11 +248,9 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
     nl->pfx[pad] = nl->pfy[pad] = nl->pto[pad] = nl->ptp[pad] = 0.0;
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; i++) {
-        int nown = start[i + 1] - start[i], cnt = nown + ins[i + 1] - ins[i];
-        for (int q = 0; q < NEIGH_ELL; q++) {
-            int e = q >= cnt ? pad : q < nown ? ~(start[i] + q) : nl->in_slot[ins[i] + q - nown];
-            nl->ell[(size_t)q * n + i] = e;
-        }
+        int cnt = start[i + 1] - start[i] + ins[i + 1] - ins[i];
+        for (int q = 0; q < NEIGH_ELL; q++)
+            nl->ell[(size_t)q * n + i] = q < cnt ? neigh_term(nl, i, q) : pad;
     }
 
     nl->rebuilds++;

@@ -59,6 +59,16 @@ void neigh_save_history(neigh *nl, const grains *g);
  * restores saved springs and builds the incidence lists. */
 void neigh_build(neigh *nl, const grains *g, const cells *c, double skin);
 
+/* Term q of grain i's pair sum, 0 <= q < its own row's length plus its
+ * in_slot count, encoded as in ell: ~slot for a slot of its own row (the force
+ * enters negated, with the owner's torque pto), the slot itself for one where it
+ * is the partner (the force as stored, with ptp). */
+static inline int neigh_term(const neigh *nl, int i, int q)
+{
+    int nown = nl->start[i + 1] - nl->start[i];
+    return q < nown ? ~(nl->start[i] + q) : nl->in_slot[nl->in_start[i] + q - nown];
+}
+
 /* Slot of the pair (i, j) by storage indices, or -1 if the list lacks it. */
 int neigh_find(const neigh *nl, const grains *g, int i, int j);
 
