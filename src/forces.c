@@ -155,100 +155,120 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
 /* Grains per block of pass 2, whose partial sums stay in the L1 cache between its loops. */
 #define SUM_BLOCK 256
 
+/* Pass 2, first loop, over grains i0..i1-1: gravity and extra damping into
+ * sfx, sfy, stq (indexed from i0), and in near[] whether the grain may touch a
+ * wall. A grain farther than the largest radius from every wall touches none:
+ * wall_push would return 0 for each, so leaving the walls out for it changes
+ * no bit. Branches only around the loops, so that these run in vector lanes;
+ * clones as for pairs_kernel, with the same bits. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void body_forces(const double *restrict x, const double *restrict y,
+                        const double *restrict vx, const double *restrict vy,
+                        const double *restrict w, const double *restrict m,
+                        const double *restrict ii, const double wpos[WALL_COUNT], double grav,
+                        double damp, double rmax, int i0, int i1, double *restrict sfx,
+                        double *restrict sfy, double *restrict stq, int *restrict near)
+{
+    if (damp > 0.0)
+        for (int i = i0; i < i1; i++) {
+            sfx[i - i0] = 0.0 - damp * m[i] * vx[i];
+            sfy[i - i0] = -grav * m[i] - damp * m[i] * vy[i];
+            stq[i - i0] = 0.0 - damp * w[i] / ii[i];
+        }
+    else
+        for (int i = i0; i < i1; i++) {
+            sfx[i - i0] = 0.0;
+            sfy[i - i0] = -grav * m[i];
+            stq[i - i0] = 0.0;
+        }
+    for (int i = i0; i < i1; i++) {
+        int clear = 1;
+        for (int k = 0; k < WALL_COUNT; k++)
+            clear &= walls_sign(k) * ((walls_axis(k) ? y[i] : x[i]) - wpos[k]) >= rmax;
+        near[i - i0] = !clear;
+    }
+}
+
 /* Pass 2, per grain of this thread's share, block by block: gravity, extra
  * damping, walls and the inclusion's forces; then its pair terms (pass 2a,
  * then any past NEIGH_ELL, in the same order). Then, by mode: nothing;
  * the closing half kick v += h F / m; or that kick, the opening half kick of
  * the next step and its drift x += dt v, with the largest squared
- * displacement since the last list build left in my->d2max. The kicks and
- * the drift are the same operations as in separate passes, so the bits are
- * the same. */
+ * displacement since the last list build left in my->d2max. Each grain's
+ * terms are added in the same order whichever loop adds them, and the kicks
+ * and the drift are the same operations as in separate passes, so the bits
+ * are the same. */
 static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt, double ext)
 {
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
     const wall *walls = s->walls;
     const double grav = s->p.gravity, damp = s->p.damp_global, rmax = s->nl.r_max;
-    /* Positions and velocities are also written by grains_kick_drift: plain pointers. */
-    const double *x = g->x, *y = g->y, *vx = g->vx, *vy = g->vy, *w = g->w;
-    const double *restrict r = g->r, *restrict m = g->m, *restrict im = g->im, *restrict ii = g->ii;
-    double *restrict fx = g->fx, *restrict fy = g->fy, *restrict tq = g->tq;
-    const int *restrict start = nl->start, *restrict in_start = nl->in_start;
-    const int *restrict ell = nl->ell;
-    const double *restrict pfx = nl->pfx, *restrict pfy = nl->pfy;
-    const double *restrict pto = nl->pto, *restrict ptp = nl->ptp;
+    const double *x = g->x, *y = g->y, *vx = g->vx, *vy = g->vy, *r = g->r, *m = g->m;
+    const double *ex = g->ex, *ey = g->ey;
+    const int *start = nl->start, *in_start = nl->in_start;
+    const double *pfx = nl->pfx, *pfy = nl->pfy, *pto = nl->pto, *ptp = nl->ptp;
+    double wpos[WALL_COUNT];
+    for (int k = 0; k < WALL_COUNT; k++)
+        wpos[k] = walls[k].pos;
     double d2m = 0.0;
     double sfx[SUM_BLOCK], sfy[SUM_BLOCK], stq[SUM_BLOCK];
+    int near[SUM_BLOCK];
     const int n = g->n, t = omp_get_thread_num(), nt = omp_get_num_threads();
     const int a = (int)((long)n * t / nt), b = (int)((long)n * (t + 1) / nt);
     for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
-        const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b;
+        const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b, nb = i1 - i0;
+        body_forces(x, y, vx, vy, g->w, m, g->ii, wpos, grav, damp, rmax, i0, i1, sfx, sfy, stq,
+                    near);
         for (int i = i0; i < i1; i++) {
-            const double mi = m[i];
-            double fxi = 0.0, fyi = -grav * mi, tqi = 0.0;
-            if (damp > 0.0) {
-                fxi -= damp * mi * vx[i];
-                fyi -= damp * mi * vy[i];
-                tqi -= damp * w[i] / ii[i];
-            }
-            /* A grain farther than the largest radius from every wall
-             * touches none: wall_push would return 0 for each, so skipping it
-             * changes no bit. The comparisons of wall_push, without branches. */
-            int clear = 1;
-            for (int k = 0; k < WALL_COUNT; k++)
-                clear &= walls_sign(k) * ((walls_axis(k) ? y[i] : x[i]) - walls[k].pos) >= rmax;
-            for (int k = 0; k < (clear ? 0 : WALL_COUNT); k++) {
+            if (!near[i - i0])
+                continue;
+            for (int k = 0; k < WALL_COUNT; k++) {
                 int ax = walls_axis(k);
-                double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], mi);
+                double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], m[i]);
                 if (f > 0.0) {
                     rsum_add(&my->f[k], f);
                     my->contacts[k]++;
                     if (ax)
-                        fyi += walls_sign(k) * f;
+                        sfy[i - i0] += walls_sign(k) * f;
                     else
-                        fxi += walls_sign(k) * f;
+                        sfx[i - i0] += walls_sign(k) * f;
                 }
             }
-            if (g->ex) { /* an inclusion's forces, ramped (SPEC 6) */
-                fxi += ext * g->ex[i];
-                fyi += ext * g->ey[i];
-            }
-            sfx[i - i0] = fxi;
-            sfy[i - i0] = fyi;
-            stq[i - i0] = tqi;
         }
-        pair_sums(ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
+        if (ex) /* an inclusion's forces, ramped (SPEC 6) */
+            for (int k = 0; k < nb; k++) {
+                sfx[k] += ext * ex[i0 + k];
+                sfy[k] += ext * ey[i0 + k];
+            }
+        pair_sums(nl->ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
         for (int i = i0; i < i1; i++) {
-            double fxi = sfx[i - i0], fyi = sfy[i - i0], tqi = stq[i - i0];
             const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
             for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
                 const int e = neigh_term(nl, i, q), sl = e < 0 ? ~e : e;
                 if (e < 0) {
-                    fxi -= pfx[sl];
-                    fyi -= pfy[sl];
-                    tqi += pto[sl];
+                    sfx[i - i0] -= pfx[sl];
+                    sfy[i - i0] -= pfy[sl];
+                    stq[i - i0] += pto[sl];
                 } else {
-                    fxi += pfx[sl];
-                    fyi += pfy[sl];
-                    tqi += ptp[sl];
+                    sfx[i - i0] += pfx[sl];
+                    sfy[i - i0] += pfy[sl];
+                    stq[i - i0] += ptp[sl];
                 }
             }
-            /* Within a run of fused steps the force is used here and nowhere
-             * else, so it is stored only when the run ends (and for FORCES_ONLY). */
-            if (mode != FORCES_KICK_DRIFT) {
-                fx[i] = fxi;
-                fy[i] = fyi;
-                tq[i] = tqi;
-            }
-            if (mode != FORCES_ONLY) { /* closing half kick */
-                g->vx[i] += h * fxi * im[i];
-                g->vy[i] += h * fyi * im[i];
-                g->w[i] += h * tqi * ii[i];
-            }
-            if (mode == FORCES_KICK_DRIFT) {
-                double d2 = grains_kick_drift(g, i, fxi, fyi, tqi, h, dt);
-                d2m = d2 > d2m ? d2 : d2m;
-            }
+        }
+        /* Within a run of fused steps the force is used here and nowhere
+         * else, so it is stored only when the run ends (and for FORCES_ONLY). */
+        if (mode != FORCES_KICK_DRIFT) {
+            memcpy(g->fx + i0, sfx, (size_t)nb * sizeof(double));
+            memcpy(g->fy + i0, sfy, (size_t)nb * sizeof(double));
+            memcpy(g->tq + i0, stq, (size_t)nb * sizeof(double));
+        }
+        if (mode != FORCES_ONLY) /* closing half kick */
+            grains_kick(g, i0, i1, sfx, sfy, stq, h);
+        if (mode == FORCES_KICK_DRIFT) {
+            double d2 = grains_kick_drift(g, i0, i1, sfx, sfy, stq, h, dt);
+            d2m = d2 > d2m ? d2 : d2m;
         }
     }
     my->d2max = d2m;

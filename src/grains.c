@@ -98,6 +98,66 @@ void grains_permute(grains *g, const int *perm)
     g->id = itmp;
 }
 
+/* The kick and the drift run in vector lanes on restrict pointers; each lane
+ * does the scalar code's IEEE operations (no contraction into FMA), so every
+ * clone gives the same bits. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void kick(int n, double *restrict vx, double *restrict vy, double *restrict w,
+                 const double *restrict im, const double *restrict ii, const double *restrict fx,
+                 const double *restrict fy, const double *restrict tq, double h)
+{
+    for (int k = 0; k < n; k++) {
+        vx[k] += h * fx[k] * im[k];
+        vy[k] += h * fy[k] * im[k];
+        w[k] += h * tq[k] * ii[k];
+    }
+}
+
+/* Squared displacements are never negative, and the bits of non-negative
+ * doubles order as their values do: the maximum is taken on those bits, as
+ * integers, which vectorise where a floating-point maximum would not without
+ * -ffinite-math-only. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static double kick_drift(int n, double *restrict x, double *restrict y, double *restrict vx,
+                         double *restrict vy, double *restrict w, const double *restrict im,
+                         const double *restrict ii, const double *restrict x0,
+                         const double *restrict y0, const double *restrict fx,
+                         const double *restrict fy, const double *restrict tq, double h, double dt)
+{
+    int64_t top = 0;
+    for (int k = 0; k < n; k++) {
+        double vxk = vx[k] + h * fx[k] * im[k];
+        double vyk = vy[k] + h * fy[k] * im[k];
+        w[k] += h * tq[k] * ii[k];
+        vx[k] = vxk;
+        vy[k] = vyk;
+        double xk = x[k] + dt * vxk, yk = y[k] + dt * vyk;
+        x[k] = xk;
+        y[k] = yk;
+        double ex = xk - x0[k], ey = yk - y0[k];
+        double d2 = ex * ex + ey * ey;
+        int64_t bits;
+        memcpy(&bits, &d2, sizeof bits);
+        top = bits > top ? bits : top;
+    }
+    double d2max;
+    memcpy(&d2max, &top, sizeof d2max);
+    return d2max;
+}
+
+void grains_kick(grains *g, int i0, int i1, const double *fx, const double *fy, const double *tq,
+                 double h)
+{
+    kick(i1 - i0, g->vx + i0, g->vy + i0, g->w + i0, g->im + i0, g->ii + i0, fx, fy, tq, h);
+}
+
+double grains_kick_drift(grains *g, int i0, int i1, const double *fx, const double *fy,
+                         const double *tq, double h, double dt)
+{
+    return kick_drift(i1 - i0, g->x + i0, g->y + i0, g->vx + i0, g->vy + i0, g->w + i0, g->im + i0,
+                      g->ii + i0, g->x0 + i0, g->y0 + i0, fx, fy, tq, h, dt);
+}
+
 void grains_set_external(grains *g)
 {
     if (g->ex)

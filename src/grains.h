@@ -38,23 +38,17 @@ void grains_set_mass(grains *g);
 /* Reorders every per-grain array so that new slot k holds old slot perm[k]. */
 void grains_permute(grains *g, const int *perm);
 
-/* Opening half kick of grain i with force (fx, fy) and torque tq, then its
- * drift over dt; returns its squared displacement since the last list build.
- * The one place where velocity Verlet's kick-and-drift is written. */
-static inline double grains_kick_drift(grains *g, int i, double fx, double fy, double tq, double h,
-                                       double dt)
-{
-    double vxi = g->vx[i] + h * fx * g->im[i];
-    double vyi = g->vy[i] + h * fy * g->im[i];
-    g->w[i] += h * tq * g->ii[i];
-    g->vx[i] = vxi;
-    g->vy[i] = vyi;
-    double xi = g->x[i] + dt * vxi, yi = g->y[i] + dt * vyi;
-    g->x[i] = xi;
-    g->y[i] = yi;
-    double ex = xi - g->x0[i], ey = yi - g->y0[i];
-    return ex * ex + ey * ey;
-}
+/* Half kick v += h F / m, w += h T / I of grains i0..i1-1, whose forces and
+ * torques are fx[i - i0], fy[i - i0], tq[i - i0]. */
+void grains_kick(grains *g, int i0, int i1, const double *fx, const double *fy, const double *tq,
+                 double h);
+
+/* The same half kick, then the drift x += dt v, of grains i0..i1-1 (forces
+ * indexed as in grains_kick); returns the largest squared displacement since
+ * the last list build. The one place where velocity Verlet's kick-and-drift
+ * is written. */
+double grains_kick_drift(grains *g, int i0, int i1, const double *fx, const double *fy,
+                         const double *tq, double h, double dt);
 
 /* Allocates ex, ey (zero) if absent. They move with the grains in
  * grains_permute; forces_compute adds them, scaled by the ramp, to the

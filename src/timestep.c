@@ -13,6 +13,8 @@
  * half-step velocity, as in LAMMPS's granular pair styles. */
 #include "timestep.h"
 
+#include <omp.h>
+
 #include "forces.h"
 
 /* External load minus grain push on a pressure-controlled wall, as the
@@ -39,10 +41,12 @@ static void walls_kick(sim *s, double h)
 static double kick_drift(grains *g, double h, double dt)
 {
     double d2max = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : d2max)
-    for (int i = 0; i < g->n; i++) {
-        double d2 = grains_kick_drift(g, i, g->fx[i], g->fy[i], g->tq[i], h, dt);
-        d2max = d2 > d2max ? d2 : d2max;
+#pragma omp parallel reduction(max : d2max)
+    {
+        int t = omp_get_thread_num(), nt = omp_get_num_threads();
+        int a = (int)((long)g->n * t / nt), b = (int)((long)g->n * (t + 1) / nt);
+        if (b > a)
+            d2max = grains_kick_drift(g, a, b, g->fx + a, g->fy + a, g->tq + a, h, dt);
     }
     return d2max;
 }
