@@ -129,22 +129,24 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
  * NEIGH_ELL pair terms (its own row's forces negated, by partner id, then
  * those where it is the partner, by owner id), read through the padded table
  * ell so that the loop runs across grains in vector lanes; f - p and f + (-p)
- * are the same IEEE operation. Clones as for pairs_kernel, with the same bits. */
+ * are the same IEEE operation. The torque is pto[sl] or ptp[sl] = pto[cap +
+ * sl]: one gather. Clones as for pairs_kernel, with the same bits. */
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 static void pair_sums(const int *restrict ell, int n, const double *restrict pfx,
-                      const double *restrict pfy, const double *restrict pto,
-                      const double *restrict ptp, int i0, int i1, double *restrict sfx,
-                      double *restrict sfy, double *restrict stq)
+                      const double *restrict pfy, const double *restrict pt, int cap, int i0,
+                      int i1, double *restrict sfx, double *restrict sfy, double *restrict stq)
 {
     for (int i = i0; i < i1; i++) {
         double fx = sfx[i - i0], fy = sfy[i - i0], tq = stq[i - i0];
         for (int q = 0; q < NEIGH_ELL; q++) {
             const int e = ell[(size_t)q * (size_t)n + (size_t)i];
-            const int mine = e < 0, sl = mine ? ~e : e;
-            const double px = pfx[sl], py = pfy[sl], to = pto[sl], tp = ptp[sl];
+            /* Without selects, so that each array is reached by one gather:
+             * m is -1 for the own row (e < 0) and 0 otherwise. */
+            const int mine = e < 0, m = -mine, sl = e ^ m;
+            const double px = pfx[sl], py = pfy[sl], tr = pt[sl + (cap & ~m)];
             fx += mine ? -px : px;
             fy += mine ? -py : py;
-            tq += mine ? to : tp;
+            tq += tr;
         }
         sfx[i - i0] = fx;
         sfy[i - i0] = fy;
@@ -241,7 +243,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
                 sfx[k] += ext * ex[i0 + k];
                 sfy[k] += ext * ey[i0 + k];
             }
-        pair_sums(nl->ell, n, pfx, pfy, pto, ptp, i0, i1, sfx, sfy, stq);
+        pair_sums(nl->ell, n, pfx, pfy, pto, nl->cap, i0, i1, sfx, sfy, stq);
         for (int i = i0; i < i1; i++) {
             const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
             for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
@@ -288,7 +290,7 @@ void forces_pairs(sim *s, int s0, int s1)
 void forces_pair_sums(const sim *s, int i0, int i1, double *sfx, double *sfy, double *stq)
 {
     const neigh *nl = &s->nl;
-    pair_sums(nl->ell, s->g.n, nl->pfx, nl->pfy, nl->pto, nl->ptp, i0, i1, sfx, sfy, stq);
+    pair_sums(nl->ell, s->g.n, nl->pfx, nl->pfy, nl->pto, nl->cap, i0, i1, sfx, sfy, stq);
 }
 
 static double compute(sim *s, int mode, double h)

@@ -1,5 +1,6 @@
 #include "neigh.h"
 
+#include <limits.h>
 #include <string.h>
 
 #include "util.h"
@@ -25,8 +26,7 @@ void neigh_destroy(neigh *nl)
     util_free(nl->reff);
     util_free(nl->pfx);
     util_free(nl->pfy);
-    util_free(nl->pto);
-    util_free(nl->ptp);
+    util_free(nl->pto); /* ptp is its second half */
     util_free(nl->in_start);
     util_free(nl->in_slot);
     util_free(nl->ell);
@@ -41,7 +41,10 @@ static void reserve(neigh *nl, int need)
 {
     if (need <= nl->cap)
         return;
-    int cap = need + need / 4 + 64;
+    long want = need + (long)need / 4 + 64;
+    if (2 * want > INT_MAX) /* pass 2 indexes the torque block (2 cap) with ints */
+        util_die("a neighbour list of %d pairs is more than this build can index", need);
+    int cap = (int)want;
     size_t old = (size_t)nl->cap;
     nl->nb = util_realloc(nl->nb, 0, (size_t)cap, sizeof(int));
     nl->own = util_realloc(nl->own, 0, (size_t)cap, sizeof(int));
@@ -52,8 +55,8 @@ static void reserve(neigh *nl, int need)
     nl->reff = util_realloc(nl->reff, 0, (size_t)cap, sizeof(double));
     nl->pfx = util_realloc(nl->pfx, 0, (size_t)cap, sizeof(double));
     nl->pfy = util_realloc(nl->pfy, 0, (size_t)cap, sizeof(double));
-    nl->pto = util_realloc(nl->pto, 0, (size_t)cap, sizeof(double));
-    nl->ptp = util_realloc(nl->ptp, 0, (size_t)cap, sizeof(double));
+    nl->pto = util_realloc(nl->pto, 0, 2 * (size_t)cap, sizeof(double));
+    nl->ptp = nl->pto + cap;
     nl->cap = cap;
 }
 

@@ -26,7 +26,8 @@ typedef struct {
     double *reff;     /* its effective radius r_a r_b / (r_a + r_b) [L0] */
     double r_max;     /* largest radius at the build [L0] */
     double *pfx, *pfy;/* force on the partner from the owner, this step [p0 L0] */
-    double *pto, *ptp;/* torque of the pair on its owner and on its partner [p0 L0^2] */
+    double *pto, *ptp;/* torque of the pair on its owner and on its partner [p0 L0^2]: the two
+                         halves of one block, ptp = pto + cap, so that one gather reaches either */
     int *in_start;    /* n + 1 offsets into in_slot */
     int *in_slot;     /* for each grain, the slots where it is the partner, by owner id */
     int *ell;         /* NEIGH_ELL x n: entry q of grain i at ell[q n + i], the q-th term of its
