@@ -266,10 +266,10 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
             memcpy(g->fy + i0, sfy, (size_t)nb * sizeof(double));
             memcpy(g->tq + i0, stq, (size_t)nb * sizeof(double));
         }
-        if (mode != FORCES_ONLY) /* closing half kick */
+        if (mode == FORCES_KICK) /* closing half kick */
             grains_kick(g, i0, i1, sfx, sfy, stq, h);
-        if (mode == FORCES_KICK_DRIFT) {
-            double d2 = grains_kick_drift(g, i0, i1, sfx, sfy, stq, h, dt);
+        if (mode == FORCES_KICK_DRIFT) { /* and the next step's opening one, and its drift */
+            double d2 = grains_kick_drift(g, i0, i1, sfx, sfy, stq, h, dt, 2);
             d2m = d2 > d2m ? d2 : d2m;
         }
     }

@@ -122,13 +122,20 @@ static double kick_drift(int n, double *restrict x, double *restrict y, double *
                          double *restrict vy, double *restrict w, const double *restrict im,
                          const double *restrict ii, const double *restrict x0,
                          const double *restrict y0, const double *restrict fx,
-                         const double *restrict fy, const double *restrict tq, double h, double dt)
+                         const double *restrict fy, const double *restrict tq, double h, double dt,
+                         int twice)
 {
     int64_t top = 0;
     for (int k = 0; k < n; k++) {
         double vxk = vx[k] + h * fx[k] * im[k];
         double vyk = vy[k] + h * fy[k] * im[k];
-        w[k] += h * tq[k] * ii[k];
+        double wk = w[k] + h * tq[k] * ii[k];
+        if (twice) {
+            vxk += h * fx[k] * im[k];
+            vyk += h * fy[k] * im[k];
+            wk += h * tq[k] * ii[k];
+        }
+        w[k] = wk;
         vx[k] = vxk;
         vy[k] = vyk;
         double xk = x[k] + dt * vxk, yk = y[k] + dt * vyk;
@@ -152,10 +159,10 @@ void grains_kick(grains *g, int i0, int i1, const double *fx, const double *fy, 
 }
 
 double grains_kick_drift(grains *g, int i0, int i1, const double *fx, const double *fy,
-                         const double *tq, double h, double dt)
+                         const double *tq, double h, double dt, int kicks)
 {
     return kick_drift(i1 - i0, g->x + i0, g->y + i0, g->vx + i0, g->vy + i0, g->w + i0, g->im + i0,
-                      g->ii + i0, g->x0 + i0, g->y0 + i0, fx, fy, tq, h, dt);
+                      g->ii + i0, g->x0 + i0, g->y0 + i0, fx, fy, tq, h, dt, kicks == 2);
 }
 
 void grains_set_external(grains *g)

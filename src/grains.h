@@ -43,12 +43,13 @@ void grains_permute(grains *g, const int *perm);
 void grains_kick(grains *g, int i0, int i1, const double *fx, const double *fy, const double *tq,
                  double h);
 
-/* The same half kick, then the drift x += dt v, of grains i0..i1-1 (forces
- * indexed as in grains_kick); returns the largest squared displacement since
- * the last list build. The one place where velocity Verlet's kick-and-drift
- * is written. */
+/* `kicks` (1 or 2) such half kicks in a row, as separate additions (2: a
+ * step's closing kick and the next one's opening kick, with the same force),
+ * then the drift x += dt v, of grains i0..i1-1 (forces indexed as in
+ * grains_kick); returns the largest squared displacement since the last list
+ * build. The one place where velocity Verlet's kick-and-drift is written. */
 double grains_kick_drift(grains *g, int i0, int i1, const double *fx, const double *fy,
-                         const double *tq, double h, double dt);
+                         const double *tq, double h, double dt, int kicks);
 
 /* Allocates ex, ey (zero) if absent. They move with the grains in
  * grains_permute; forces_compute adds them, scaled by the ramp, to the

@@ -46,7 +46,7 @@ static double kick_drift(grains *g, double h, double dt)
         int t = omp_get_thread_num(), nt = omp_get_num_threads();
         int a = (int)((long)g->n * t / nt), b = (int)((long)g->n * (t + 1) / nt);
         if (b > a)
-            d2max = grains_kick_drift(g, a, b, g->fx + a, g->fy + a, g->tq + a, h, dt);
+            d2max = grains_kick_drift(g, a, b, g->fx + a, g->fy + a, g->tq + a, h, dt, 1);
     }
     return d2max;
 }
