@@ -2,11 +2,14 @@
  * its scalar remainder: the pairs of a shaken frictional packing (sticking and
  * sliding, touching and separated) evaluated in one long range and one slot at
  * a time agree exactly, forces, torques and springs. So do the vectorised
- * per-grain pair sums (pass 2a), over all grains at once and one at a time. */
+ * per-grain pair sums (pass 2a), over all grains at once and one at a time,
+ * and the vectorised half kicks and drift, with the largest displacement. */
+#include <math.h>
 #include <string.h>
 
 #include "check.h"
 #include "forces.h"
+#include "grains.h"
 #include "timestep.h"
 
 int main(void)
@@ -60,6 +63,47 @@ int main(void)
            n, sdiff, nonzero);
     CHECK(nonzero > 2 * n, "the pair sums are mostly zero");
     CHECK(sdiff == 0, "pair sums: vector lanes and scalar remainder disagree");
+
+    /* Kicks and drift with the forces of this state, over all grains at once
+     * and one grain at a time, on two copies of the grains. */
+    const double h = 0.5 * s.m.dt, dt = s.m.dt;
+    grains ga, gb;
+    grains_init(&ga, n);
+    grains_init(&gb, n);
+    int kdiff = 0;
+    double moved = 0.0;
+    for (int kicks = 0; kicks <= 2; kicks++) { /* 0: grains_kick alone */
+        grains_copy(&ga, &s.g);
+        grains_copy(&gb, &s.g);
+        double da = 0.0, db = 0.0;
+        if (kicks == 0)
+            grains_kick(&ga, 0, n, sv[0], sv[1], sv[2], h);
+        else
+            da = grains_kick_drift(&ga, 0, n, sv[0], sv[1], sv[2], h, dt, kicks);
+        for (int i = 0; i < n; i++) {
+            if (kicks == 0) {
+                grains_kick(&gb, i, i + 1, sv[0] + i, sv[1] + i, sv[2] + i, h);
+                continue;
+            }
+            double d = grains_kick_drift(&gb, i, i + 1, sv[0] + i, sv[1] + i, sv[2] + i, h, dt, kicks);
+            db = d > db ? d : db;
+        }
+        const double *arr_a[5] = {ga.x, ga.y, ga.vx, ga.vy, ga.w}, *arr_b[5] = {gb.x, gb.y, gb.vx, gb.vy, gb.w};
+        for (int a = 0; a < 5; a++)
+            kdiff += memcmp(arr_a[a], arr_b[a], (size_t)n * sizeof(double)) != 0;
+        kdiff += memcmp(&da, &db, sizeof da) != 0;
+        for (int i = 0; i < n; i++)
+            moved = fmax(moved, fabs(ga.vx[i] - s.g.vx[i]));
+        if (kicks == 2)
+            printf("  kicks and drift of %d grains: largest squared displacement %.6g (one at a time "
+                   "%.6g), largest velocity change %.3g\n",
+                   n, da, db, moved);
+        CHECK(kicks == 0 || da > 0.0, "the drift moved no grain");
+    }
+    CHECK(moved > 0.0, "the kicks changed no velocity");
+    CHECK(kdiff == 0, "kicks and drift: vector lanes and scalar remainder disagree");
+    grains_destroy(&ga);
+    grains_destroy(&gb);
     for (int a = 0; a < 3; a++) {
         util_free(sv[a]);
         util_free(ss[a]);
