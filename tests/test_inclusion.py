@@ -1,18 +1,18 @@
-"""Validation of the active inclusion (SPEC 6-8) on a fixed-seed packing of
+"""Validation of the active inclusion (SPEC 6-8) on two fixed-seed packings of
 N = 16384 grains, mu 0.6, at the beginning of loading (eps_yy about 1e-5).
 
 Run by ctest as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--reuse] [--report].
-The packing, the biaxial run and every response are written to WORK_DIR, which
+The packings, the biaxial runs and every response are written to WORK_DIR, which
 is emptied first unless --reuse is given (then what exists is kept: only for
 reanalysing the same build's outputs). With --report the measured values are
 printed and no check fails the run.
 
 One realisation at this size carries an alpha-independent noise floor (the
 perturbation, however small, shifts the timing of the packing's own small
-rearrangements), so the responses of REALISATIONS snapshots (eps_yy = 1e-5,
-1.5e-5, 2e-5) are pooled: every grain of every response enters one analysis
-(`eshelby analyze A.h5 B.h5 ...`). The unperturbed twin of each snapshot is run
-once and reused (--unperturbed).
+rearrangements), so the responses of two packings (SEEDS) at three snapshots
+each (STRAINS: eps_yy = 1e-5, 1.5e-5, 2e-5) are pooled: every grain of every
+response enters one analysis (`eshelby analyze A.h5 B.h5 ...`). The unperturbed
+twin of each snapshot is run once and reused (--unperturbed).
 
 Checks (issue 4, point 6), each with its tolerance:
   a. every band angle within 45 +- 6 degrees, their mean within 45 +- 3;
@@ -23,8 +23,8 @@ Checks (issue 4, point 6), each with its tolerance:
      within 15% (relative L2 over the binned profile of the band fit);
   e. reversing sigma* reverses the response (same measure, 15%);
      d and e are measured and printed but not asserted: the noise floor above
-     makes them fail at this size and number of realisations (measured 1.09
-     and 0.22), and the issue stays open on them.
+     makes them fail at this size and number of realisations (docs/RESULTS.md),
+     and the issue stays open on them.
   f. alpha* = 0 gives a response that is exactly zero, bit for bit;
   g. doubling t_ramp and t_hold moves the mean band angle by under 2 degrees
      and b_4 by under 10%.
@@ -44,10 +44,12 @@ REPORT = "--report" in sys.argv[3:]
 REUSE = "--reuse" in sys.argv[3:]
 N = 16384
 BASE = ["--set", "grains.n=%d" % N, "--set", "contact.mu=0.6", "-q"]
+SEEDS = [1, 2]
 # A deeper relaxation than the default lowers the noise floor of the twins.
 PREP = ["--set", "prepare.ke_tol=1e-10", "--set", "prepare.wall_speed_tol=1e-7"]
 LOAD = ["--set", "biaxial.target_strain=2.05e-5", "--set", "biaxial.snapshot_strain=5e-6"]
-REALISATIONS = [1e-5, 1.5e-5, 2e-5]
+STRAINS = [1e-5, 1.5e-5, 2e-5]
+REALISATIONS = [(seed, eps) for seed in SEEDS for eps in STRAINS]
 FAILURES = []
 
 
@@ -83,11 +85,16 @@ def make(name, args):
     return run(args + ["-o", path(name)])
 
 
-def response(eps, alpha, times, unperturbed=None):
-    tag = "r-%g-%g-%g.h5" % (eps, alpha, times)
-    args = ["inclusion", "--from", path("biaxial.h5"), "--strain", "%g" % eps,
+def seeded(seed):
+    return BASE + ["--set", "grains.seed=%d" % seed]
+
+
+def response(real, alpha, times, unperturbed=None):
+    seed, eps = real
+    tag = "r-%d-%g-%g-%g.h5" % (seed, eps, alpha, times)
+    args = ["inclusion", "--from", path("biaxial-%d.h5" % seed), "--strain", "%g" % eps,
             "--set", "inclusion.alpha=%g" % alpha,
-            "--set", "inclusion.t_ramp=%g" % (0.2 * times), "--set", "inclusion.t_hold=%g" % (0.2 * times)] + BASE
+            "--set", "inclusion.t_ramp=%g" % (0.2 * times), "--set", "inclusion.t_hold=%g" % (0.2 * times)] + seeded(seed)
     if unperturbed:
         args += ["--unperturbed", path(unperturbed)]
     return tag, make(tag, args)
@@ -114,17 +121,20 @@ def main():
         shutil.rmtree(WORK)
     os.makedirs(WORK, exist_ok=True)
     t0 = time.time()
-    print("prepare: %.0f s" % make("packing.h5", ["prepare"] + BASE + PREP), flush=True)
-    print("biaxial: %.0f s" % make("biaxial.h5", ["biaxial", "--from", path("packing.h5")] + BASE + LOAD), flush=True)
+    for seed in SEEDS:
+        print("seed %d: prepare %.0f s" % (seed, make("packing-%d.h5" % seed, ["prepare"] + seeded(seed) + PREP)),
+              flush=True)
+        print("seed %d: biaxial %.0f s" % (seed, make("biaxial-%d.h5" % seed, [
+            "biaxial", "--from", path("packing-%d.h5" % seed)] + seeded(seed) + LOAD)), flush=True)
     names = {}
-    for eps in REALISATIONS:
+    for real in REALISATIONS:
         t = time.time()
-        base, _ = response(eps, 1e-2, 1)
-        names[(eps, 1e-2, 1)] = base
+        base, _ = response(real, 1e-2, 1)
+        names[(real, 1e-2, 1)] = base
         for alpha in (-1e-2, 1e-3, 0.0):
-            names[(eps, alpha, 1)] = response(eps, alpha, 1, base)[0]
-        names[(eps, 1e-2, 2)] = response(eps, 1e-2, 2)[0]
-        print("responses at eps_yy = %g: %.0f s" % (eps, time.time() - t), flush=True)
+            names[(real, alpha, 1)] = response(real, alpha, 1, base)[0]
+        names[(real, 1e-2, 2)] = response(real, 1e-2, 2)[0]
+        print("responses of seed %d at eps_yy = %g: %.0f s" % (real + (time.time() - t,)), flush=True)
 
     pooled = {}
     for alpha, times in ((1e-2, 1), (-1e-2, 1), (1e-3, 1), (1e-2, 2)):
@@ -132,13 +142,18 @@ def main():
                                          "pooled-%g-%g.json" % (alpha, times))
     s = pooled[(1e-2, 1)]
     ang = s["band_angles_deg"]
-    print("pooled over %d snapshots: band angles %s, mean %.2f +- %.2f; b4 %.3f; c_k %s" % (
-        len(REALISATIONS), [round(a, 2) for a in ang], s["band_angle_mean_deg"], s["band_angle_sem_deg"],
+    print("pooled over %d snapshots of %d packings: band angles %s, mean %.2f +- %.2f; b4 %.3f; c_k %s" % (
+        len(REALISATIONS), len(SEEDS), [round(a, 2) for a in ang], s["band_angle_mean_deg"], s["band_angle_sem_deg"],
         s["b4"], [round(c, 3) for c in s["harmonics"]]))
-    for e in REALISATIONS:
-        one = summary([names[(e, 1e-2, 1)]], "single-%g.json" % e)
-        print("  single snapshot eps_yy = %g: band angles %s, mean %.2f, b4 %.3f" % (
-            e, [round(a, 1) for a in one["band_angles_deg"]], one["band_angle_mean_deg"], one["b4"]))
+    for seed in SEEDS:
+        one = summary([names[((seed, e), 1e-2, 1)] for e in STRAINS], "seed-%d.json" % seed)
+        print("  packing of seed %d alone: band angles %s, mean %.2f +- %.2f, b4 %.3f" % (
+            seed, [round(a, 1) for a in one["band_angles_deg"]], one["band_angle_mean_deg"],
+            one["band_angle_sem_deg"], one["b4"]))
+    for real in REALISATIONS:
+        one = summary([names[(real, 1e-2, 1)]], "single-%d-%g.json" % real)
+        print("  single snapshot, seed %d, eps_yy = %g: band angles %s, mean %.2f, b4 %.3f" % (
+            real + ([round(a, 1) for a in one["band_angles_deg"]], one["band_angle_mean_deg"], one["b4"])))
     # a.
     check(all(abs(a - 45) <= 6 for a in ang), "a. every band angle %s within 45 +- 6" % [round(a, 2) for a in ang])
     check(abs(s["band_angle_mean_deg"] - 45) <= 3, "a. mean band angle %.2f within 45 +- 3" % s["band_angle_mean_deg"])
@@ -159,8 +174,8 @@ def main():
     measured(e <= 0.15, "e. reversed sigma* against sigma*: relative L2 %.3f <= 0.15" % e)
     # f.
     zero = True
-    for eps in REALISATIONS:
-        with h5py.File(path(names[(eps, 0.0, 1)]), "r") as f:
+    for real in REALISATIONS:
+        with h5py.File(path(names[(real, 0.0, 1)]), "r") as f:
             zero &= not np.any(f["response/dstress"][:])
     check(zero, "f. alpha* = 0: every dstress exactly zero")
     # g.
