@@ -408,6 +408,23 @@ int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result
         analyze_fit_basis(fbas, res->fit_values, nb, ANALYZE_KMAX, &res->a0, res->a, res->b) == 0;
     for (int k = 0; k < ANALYZE_KMAX; k++)
         res->c[k] = sqrt(res->a[k] * res->a[k] + res->b[k] * res->b[k]);
+    res->fit_resid = NAN;
+    if (res->fit_ok) {
+        double sq = 0.0;
+        int filled = 0;
+        for (int k = 0; k < nb; k++) {
+            if (!res->fit_counts[k])
+                continue;
+            const double *row = fbas + (size_t)k * NCOL_MAX;
+            double fitted = res->a0 * row[0];
+            for (int q = 1; q <= ANALYZE_KMAX; q++)
+                fitted += res->a[q - 1] * row[2 * q - 1] + res->b[q - 1] * row[2 * q];
+            double e = res->fit_values[k] - fitted;
+            sq += e * e;
+            filled++;
+        }
+        res->fit_resid = sqrt(sq / filled);
+    }
     if (res->fit_ok)
         analyze_band_angles(res->a0, res->a, res->b, ANALYZE_KMAX, &res->bands);
     else
@@ -469,6 +486,32 @@ int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result
     util_free(csum);
     util_free(cbas);
     return 0;
+}
+
+static int by_value(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+double analyze_flag_outliers(analyze_realisation *rs, int n)
+{
+    for (int k = 0; k < n; k++)
+        rs[k].outlier = 0;
+    double *v = util_alloc((size_t)n + 1, sizeof(double));
+    int m = 0;
+    for (int k = 0; k < n; k++)
+        if (isfinite(rs[k].resid))
+            v[m++] = rs[k].resid;
+    double med = NAN;
+    if (m >= 3) {
+        qsort(v, (size_t)m, sizeof(double), by_value);
+        med = m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+        for (int k = 0; k < n; k++)
+            rs[k].outlier = rs[k].resid > ANALYZE_OUTLIER * med;
+    }
+    util_free(v);
+    return med;
 }
 
 void analyze_result_free(analyze_result *res)
@@ -718,7 +761,7 @@ static void json_key(FILE *f, const char *indent, const char *key)
 }
 
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
-                        const char *input)
+                        const char *input, const analyze_realisation *rs, int nr)
 {
     const analyze_opts *o = &res->o;
     const int K = ANALYZE_KMAX, cb = o->class_bins;
@@ -781,6 +824,8 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     json_num(f, res->b4);
     json_key(f, "  ", "b4_over_D");
     json_num(f, res->b4_over_d);
+    json_key(f, "  ", "fit_residual_rms");
+    json_num(f, res->fit_resid);
     fputs(",\n  \"fit_profile\": {\n    \"bin_centres_deg\": ", f);
     json_arr(f, res->fit_centres, o->bins);
     json_key(f, "    ", "values");
@@ -812,7 +857,23 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     fprintf(f, ",\n    \"spread_classes\": %d", res->n_spread);
     json_key(f, "    ", "spread_max");
     json_num(f, res->spread_max);
-    fputs("\n  }\n}\n", f);
+    fputs("\n  }", f);
+    if (nr > 0) {
+        fputs(",\n  \"realisations\": [", f);
+        for (int k = 0; k < nr; k++) {
+            fputs(k ? ",\n    {\"file\": " : "\n    {\"file\": ", f);
+            json_str(f, rs[k].file);
+            fprintf(f, ", \"n_grains_fit\": %d, \"b4\": ", rs[k].n_fit);
+            json_num(f, rs[k].b4);
+            fputs(", \"band_angle_mean_deg\": ", f);
+            json_num(f, rs[k].mean_deg);
+            fputs(", \"fit_residual_rms\": ", f);
+            json_num(f, rs[k].resid);
+            fprintf(f, ", \"outlier\": %s}", rs[k].outlier ? "true" : "false");
+        }
+        fputs("\n  ]", f);
+    }
+    fputs("\n}\n", f);
 }
 
 /* ---- commands ------------------------------------------------------------ */
@@ -828,7 +889,9 @@ static const char ANALYZE_USAGE[] =
     "and prints a short one. --fit-at-centres fits the series at the bin centres (the paper's\n"
     "literal recipe) instead of on each bin's grain-averaged basis. Several responses (other\n"
     "centres, seeds or strains) are pooled: every grain's g = (dsyy - dsxx) r^2 / (R^2 alpha*\n"
-    "p0) with its own file's R and alpha*, all grains in one fit; -o is then required.\n";
+    "p0) with its own file's R and alpha*, all grains in one fit; -o is then required.\n"
+    "Each pooled file is also analysed alone (`realisations` in the summary), and one whose\n"
+    "fit leaves more than 3 times the median scatter of the files is flagged (three or more).\n";
 
 /* Appends the grains of b to a, rescaled so that a's R and alpha* normalise
  * them as b's own would; D and n_C become averages over the pooled files. */
@@ -886,7 +949,7 @@ static int parse_int(const char *s, int *v)
 }
 
 static void print_summary(const char *in, const char *out, const analyze_response *r,
-                          const analyze_result *res)
+                          const analyze_result *res, const analyze_realisation *rs, int nr)
 {
     printf("eshelby analyze: %s -> %s\n", in, out);
     printf("  grains %d (band fit: %d with %g < r < %g L0), n_C %d, R %.4g L0, alpha* %g, mu %g, "
@@ -910,7 +973,10 @@ static void print_summary(const char *in, const char *out, const analyze_respons
            res->spread_max, res->n_spread, res->o.collapse_rmax);
     for (int k = 0; k < res->nclass; k++)
         printf(" %.3g", res->b4_class[k]);
-    printf("\n");
+    printf("\n  fit residual %.3g (RMS of the bin means about the series)\n", res->fit_resid);
+    for (int k = 0; k < nr; k++)
+        printf("  alone: %s: b4 %.4g, mean band angle %.3f, fit residual %.3g%s\n", rs[k].file,
+               rs[k].b4, rs[k].mean_deg, rs[k].resid, rs[k].outlier ? "  OUTLIER" : "");
 }
 
 int analyze_main(int argc, char **argv)
@@ -1031,23 +1097,41 @@ int analyze_main(int argc, char **argv)
         len += strlen(more[k]) + 1;
     char *names = util_alloc(len, 1);
     strcpy(names, in);
-    for (int k = 0; k < nmore; k++) {
+    /* Pooled files are also analysed one by one, to show which of them
+     * scatter far more than the others. */
+    const int nr = nmore ? nmore + 1 : 0;
+    analyze_realisation *rs = util_alloc((size_t)nr + 1, sizeof(analyze_realisation));
+    for (int k = 0; k < nr; k++) {
         analyze_response b;
-        if (analyze_read(more[k], &b, err, sizeof err) != 0 ||
-            pool_response(&r, k + 1, &b, err, sizeof err) != 0) {
-            fprintf(stderr, "eshelby analyze: '%s': %s\n", more[k], err);
+        const char *name = k ? more[k - 1] : in;
+        int bad = k && analyze_read(name, &b, err, sizeof err) != 0;
+        analyze_result one;
+        if (!bad)
+            bad = analyze_run(k ? &b : &r, &o, &one, err, sizeof err) != 0;
+        if (!bad) {
+            rs[k] = (analyze_realisation){name, one.n_fit, one.b4, one.bands.mean_deg,
+                                          one.fit_resid, 0};
+            analyze_result_free(&one);
+        }
+        if (!bad && k)
+            bad = pool_response(&r, k, &b, err, sizeof err) != 0;
+        if (k)
             analyze_response_free(&b);
+        if (bad) {
+            fprintf(stderr, "eshelby analyze: '%s': %s\n", name, err);
             analyze_response_free(&r);
+            util_free(rs);
             util_free(names);
             util_free(json);
             util_free(more);
             return 2;
         }
-        analyze_response_free(&b);
-        strcat(names, " ");
-        strcat(names, more[k]);
+        if (k) {
+            strcat(names, " ");
+            strcat(names, name);
+        }
     }
-    util_free(more);
+    const double median = analyze_flag_outliers(rs, nr);
     analyze_result res;
     int rc = 2;
     if (analyze_run(&r, &o, &res, err, sizeof err) != 0) {
@@ -1061,7 +1145,7 @@ int analyze_main(int argc, char **argv)
     if (!f) {
         fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
     } else {
-        analyze_write_json(f, &r, &res, names);
+        analyze_write_json(f, &r, &res, names, rs, nr);
         int bad = ferror(f);
         bad |= fclose(f) != 0;
         if (bad || rename(tmp, json) != 0) {
@@ -1070,7 +1154,14 @@ int analyze_main(int argc, char **argv)
         } else {
             rc = res.fit_ok ? 0 : 1;
             if (!quiet)
-                print_summary(names, json, &r, &res);
+                print_summary(names, json, &r, &res, rs, nr);
+            for (int k = 0; k < nr; k++)
+                if (rs[k].outlier)
+                    fprintf(stderr,
+                            "eshelby analyze: warning: '%s' scatters %.3g about its own fit, "
+                            "more than %g times the median %.3g of the %d pooled files, and "
+                            "weighs on the pooled result more than they do\n",
+                            rs[k].file, rs[k].resid, ANALYZE_OUTLIER, median, nr);
             if (!res.fit_ok)
                 fprintf(stderr,
                         "eshelby analyze: '%s': the band fit failed (too few filled bins)\n", in);
@@ -1080,6 +1171,8 @@ int analyze_main(int argc, char **argv)
     analyze_result_free(&res);
 done_resp:
     analyze_response_free(&r);
+    util_free(rs);
+    util_free(more);
     util_free(names);
     util_free(json);
     return rc;

@@ -139,6 +139,8 @@ typedef struct {
     double *fit_centres; /* [bins] bin centres [deg] */
     double *fit_values;  /* [bins] bin means of g, NaN when empty */
     int *fit_counts;     /* [bins] */
+    double fit_resid;    /* RMS over the filled bins of (bin mean - fitted series): the scatter
+                            the fit leaves, in the units of g (NaN when the fit failed) */
     /* collapse */
     int nclass;
     double *class_edges;  /* [nclass + 1] [L0] */
@@ -159,10 +161,27 @@ int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result
                 int errlen);
 void analyze_result_free(analyze_result *res);
 
+/* One of several pooled responses, analysed on its own. */
+typedef struct {
+    const char *file;
+    int n_fit;          /* its grains in the band fit */
+    double b4, mean_deg; /* its own b_4 and mean band angle [deg] */
+    double resid;       /* its own fit_resid */
+    int outlier;        /* resid above ANALYZE_OUTLIER times the median of the pooled files' */
+} analyze_realisation;
+
+/* A pooled file is flagged when its own fit leaves more than this many times
+ * the median scatter of the pooled files (three files or more). */
+#define ANALYZE_OUTLIER 3.0
+
+/* Flags the outliers among n realisations and returns the median of their
+ * resid; with fewer than three finite ones, flags none and returns NaN. */
+double analyze_flag_outliers(analyze_realisation *rs, int n);
+
 /* The summary as JSON (fields: README, "Analysing an inclusion's response"); NaN is
- * written null. */
+ * written null. rs, nr: the pooled files analysed one by one (nr = 0 for one file). */
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
-                        const char *input);
+                        const char *input, const analyze_realisation *rs, int nr);
 
 /* eshelby analyze RESPONSE.h5 [-o SUMMARY.json] [--force] [options]: 0, 1 when
  * the band fit failed (the JSON is written), 2 on bad usage or input. */

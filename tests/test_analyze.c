@@ -8,8 +8,11 @@
  * alpha p0 (R/r)^2 (-cos 4theta)): band angles 45 within 1e-3 degree, b_4 = -1
  * and every other harmonic below 1e-3, each class's b_4 = -1 within 1e-3, the
  * collapse spread below 1e-3 (paired angles, see write_synthetic), a large
- * spread for a 1/r field, graceful degradation with noise; and the command
- * (output, refusals, exit status 2).
+ * spread for a 1/r field, graceful degradation with noise; (f) the fit
+ * residual: below 1e-9 for an exact series, and for noise N(0, 1) per grain
+ * within 30% of sqrt((1 - p/nb) <1/count>); of four pooled files, the one
+ * with ten times the noise alone is flagged, and none of three alike; and the
+ * command (output, refusals, exit status 2).
  *
  *   test_analyze [DIR]   leaves its synthetic files in DIR: synthetic_response.h5
  *   (uniform, exact), synthetic_noisy.h5, synthetic_paired.h5, and the summary
@@ -435,6 +438,40 @@ static void check_exact(const analyze_result *res, double spread_tol, const char
     CHECK(nm == 5, "%s: %d classes in [0.1, 0.35]", what, nm);
     CHECK(res->n_spread == 6, "%s: %d classes in the spread (6 expected)", what, res->n_spread);
     CHECK_ABS(res->spread_max, 0.0, spread_tol, "collapse spread, r <= 0.35");
+    CHECK_ABS(res->fit_resid, 0.0, 1e-9, "fit residual of an exact series");
+}
+
+/* The fit residual of g = -cos 4theta + N(0, 1) per grain: each bin mean
+ * carries variance 1 / count, and a least-squares fit of p unknowns to nb
+ * bins leaves about (1 - p / nb) of it. */
+static double expected_resid(const analyze_result *res)
+{
+    double v = 0.0;
+    int nb = 0;
+    for (int k = 0; k < res->o.bins; k++)
+        if (res->fit_counts[k]) {
+            v += 1.0 / res->fit_counts[k];
+            nb++;
+        }
+    return sqrt((1.0 - (2.0 * ANALYZE_KMAX + 1.0) / nb) * v / nb);
+}
+
+/* The JSON record of `file` in a summary's realisations says outlier true. */
+static int flagged_in(const char *json, const char *file)
+{
+    const char *at = strstr(json, "\"realisations\"");
+    at = at ? strstr(at, file) : NULL;
+    const char *o = at ? strstr(at, "\"outlier\": ") : NULL;
+    return o && !strncmp(o + 11, "true", 4);
+}
+
+static void read_text(const char *path, char *buf, size_t len)
+{
+    FILE *f = fopen(path, "r");
+    size_t nr = f ? fread(buf, 1, len - 1, f) : 0;
+    buf[nr] = 0;
+    if (f)
+        fclose(f);
 }
 
 static int file_exists(const char *p)
@@ -525,8 +562,44 @@ static void synthetic(const char *dir, int keep)
     for (int q = 0; q < 4; q++)
         CHECK(fabs(res.bands.angle_deg[q] - 45.0) < 2.0, "noisy: angle %g", res.bands.angle_deg[q]);
     CHECK(fabs(res.b4 + 1.0) < 0.1, "noisy: b4 %g", res.b4);
+    /* 55 degrees of freedom: the residual's relative spread is about 0.1. */
+    CHECK_ABS(res.fit_resid, expected_resid(&res), 0.3 * expected_resid(&res),
+              "noisy: fit residual against sqrt((1 - p/nb) <1/count>)");
     analyze_result_free(&res);
     analyze_response_free(&r);
+
+    /* Pooled files analysed one by one: of three with noise 1 and one with
+     * noise 10, the last alone is flagged; of the three alone, none. */
+    printf("pooled files, one by one\n");
+    char n1[1100], n2[1100], n10[1100], pj[1100], big[1 << 17];
+    snprintf(n1, sizeof n1, "%s/synthetic_noisy_b.h5", dir);
+    snprintf(n2, sizeof n2, "%s/synthetic_noisy_c.h5", dir);
+    snprintf(n10, sizeof n10, "%s/synthetic_noisier.h5", dir);
+    snprintf(pj, sizeof pj, "%s/synthetic_pooled.json", dir);
+    write_synthetic(n1, 20000, 15, SYN_UNIFORM, 2.0, 1.0);
+    write_synthetic(n2, 20000, 16, SYN_UNIFORM, 2.0, 1.0);
+    write_synthetic(n10, 20000, 17, SYN_UNIFORM, 2.0, 10.0);
+    const char *p4[] = {"analyze", noisy, n1, n10, n2, "-o", pj, "--force", "--quiet"};
+    CHECK(run_cmd(9, p4) == 0, "pooling four files failed");
+    read_text(pj, big, sizeof big);
+    CHECK(flagged_in(big, n10), "the file with ten times the noise is not flagged");
+    CHECK(!flagged_in(big, noisy) && !flagged_in(big, n1) && !flagged_in(big, n2),
+          "a file with the common noise is flagged");
+    const char *p3[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "--quiet"};
+    CHECK(run_cmd(8, p3) == 0, "pooling three files failed");
+    read_text(pj, big, sizeof big);
+    CHECK(strstr(big, "\"realisations\"") && !strstr(big, "\"outlier\": true"),
+          "three alike files: one is flagged, or no realisations");
+    analyze_realisation two[2] = {{.resid = 1.0}, {.resid = 100.0}};
+    CHECK(isnan(analyze_flag_outliers(two, 2)) && !two[1].outlier, "two files: flagged");
+    analyze_realisation four[4] = {{.resid = 1.0}, {.resid = 1.2}, {.resid = 0.9}, {.resid = 3.4}};
+    double med = analyze_flag_outliers(four, 4);
+    CHECK(med == 1.1 && four[3].outlier && !four[0].outlier && !four[1].outlier && !four[2].outlier,
+          "median %g of 0.9, 1, 1.2, 3.4 or its flags", med);
+    remove(n1);
+    remove(n2);
+    remove(n10);
+    remove(pj);
 
     /* The command: output, refusal to overwrite, --force, bad input. */
     printf("the command\n");

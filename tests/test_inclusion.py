@@ -145,6 +145,8 @@ def main():
     print("pooled over %d snapshots of %d packings: band angles %s, mean %.2f +- %.2f; b4 %.3f; c_k %s" % (
         len(REALISATIONS), len(SEEDS), [round(a, 2) for a in ang], s["band_angle_mean_deg"], s["band_angle_sem_deg"],
         s["b4"], [round(c, 3) for c in s["harmonics"]]))
+    print("  each realisation's own fit residual: %s; flagged as outliers: %d" % (
+        [round(x["fit_residual_rms"], 3) for x in s["realisations"]], sum(x["outlier"] for x in s["realisations"])))
     for seed in SEEDS:
         one = summary([names[((seed, e), 1e-2, 1)] for e in STRAINS], "seed-%d.json" % seed)
         print("  packing of seed %d alone: band angles %s, mean %.2f +- %.2f, b4 %.3f" % (
