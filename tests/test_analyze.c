@@ -594,7 +594,8 @@ static void synthetic(const char *dir, int keep)
     CHECK(isnan(analyze_flag_outliers(two, 2)) && !two[1].outlier, "two files: flagged");
     analyze_realisation four[4] = {{.resid = 1.0}, {.resid = 1.2}, {.resid = 0.9}, {.resid = 3.4}};
     double med = analyze_flag_outliers(four, 4);
-    CHECK(med == 1.1 && four[3].outlier && !four[0].outlier && !four[1].outlier && !four[2].outlier,
+    CHECK(fabs(med - 1.1) < 1e-12 && four[3].outlier && !four[0].outlier && !four[1].outlier &&
+              !four[2].outlier,
           "median %g of 0.9, 1, 1.2, 3.4 or its flags", med);
     remove(n1);
     remove(n2);
