@@ -485,18 +485,22 @@ static int run_cmd(int argc, const char **argv)
     return analyze_main(argc, (char **)argv);
 }
 
+/* DIR/name, 20000 grains written by write_synthetic; its path left in path. */
+static void make_synthetic(char *path, size_t len, const char *dir, const char *name,
+                           uint64_t seed, int mode, double power, double noise)
+{
+    snprintf(path, len, "%s/%s", dir, name);
+    write_synthetic(path, 20000, seed, mode, power, noise);
+}
+
 static void synthetic(const char *dir, int keep)
 {
     printf("synthetic responses, g = -cos 4theta\n");
     char uni[1024], paired[1024], noisy[1024], flat[1024];
-    snprintf(uni, sizeof uni, "%s/synthetic_response.h5", dir);
-    snprintf(paired, sizeof paired, "%s/synthetic_paired.h5", dir);
-    snprintf(noisy, sizeof noisy, "%s/synthetic_noisy.h5", dir);
-    snprintf(flat, sizeof flat, "%s/synthetic_one_over_r.h5", dir);
-    write_synthetic(uni, 20000, 11, SYN_UNIFORM, 2.0, 0.0);
-    write_synthetic(paired, 20000, 12, SYN_PAIRED, 2.0, 0.0);
-    write_synthetic(noisy, 20000, 13, SYN_UNIFORM, 2.0, 1.0);
-    write_synthetic(flat, 20000, 14, SYN_PAIRED, 1.0, 0.0);
+    make_synthetic(uni, sizeof uni, dir, "synthetic_response.h5", 11, SYN_UNIFORM, 2.0, 0.0);
+    make_synthetic(paired, sizeof paired, dir, "synthetic_paired.h5", 12, SYN_PAIRED, 2.0, 0.0);
+    make_synthetic(noisy, sizeof noisy, dir, "synthetic_noisy.h5", 13, SYN_UNIFORM, 2.0, 1.0);
+    make_synthetic(flat, sizeof flat, dir, "synthetic_one_over_r.h5", 14, SYN_PAIRED, 1.0, 0.0);
     analyze_opts o = analyze_opts_default();
     analyze_response r;
     analyze_result res;
@@ -572,13 +576,10 @@ static void synthetic(const char *dir, int keep)
      * noise 10, the last alone is flagged; of the three alone, none. */
     printf("pooled files, one by one\n");
     char n1[1100], n2[1100], n10[1100], pj[1100], big[1 << 17];
-    snprintf(n1, sizeof n1, "%s/synthetic_noisy_b.h5", dir);
-    snprintf(n2, sizeof n2, "%s/synthetic_noisy_c.h5", dir);
-    snprintf(n10, sizeof n10, "%s/synthetic_noisier.h5", dir);
+    make_synthetic(n1, sizeof n1, dir, "synthetic_noisy_b.h5", 15, SYN_UNIFORM, 2.0, 1.0);
+    make_synthetic(n2, sizeof n2, dir, "synthetic_noisy_c.h5", 16, SYN_UNIFORM, 2.0, 1.0);
+    make_synthetic(n10, sizeof n10, dir, "synthetic_noisier.h5", 17, SYN_UNIFORM, 2.0, 10.0);
     snprintf(pj, sizeof pj, "%s/synthetic_pooled.json", dir);
-    write_synthetic(n1, 20000, 15, SYN_UNIFORM, 2.0, 1.0);
-    write_synthetic(n2, 20000, 16, SYN_UNIFORM, 2.0, 1.0);
-    write_synthetic(n10, 20000, 17, SYN_UNIFORM, 2.0, 10.0);
     const char *p4[] = {"analyze", noisy, n1, n10, n2, "-o", pj, "--force", "--quiet"};
     CHECK(run_cmd(9, p4) == 0, "pooling four files failed");
     read_text(pj, big, sizeof big);
