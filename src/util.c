@@ -1,4 +1,5 @@
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE /* madvise */
 #include "util.h"
 
 #include <stdarg.h>
@@ -9,6 +10,7 @@
 #include <time.h>
 
 #include <omp.h>
+#include <sys/mman.h>
 
 void util_die(const char *fmt, ...)
 {
@@ -21,6 +23,14 @@ void util_die(const char *fmt, ...)
     exit(1);
 }
 
+/* Blocks of at least UTIL_HUGE_MIN bytes are aligned to and rounded up to
+ * UTIL_HUGE, and the kernel is asked to back them with huge pages: the step
+ * loop's arrays at N >= 262144 span more memory than the TLB reaches in
+ * 4 KiB pages. Where the system leaves huge pages off, the request is
+ * ignored. Layout changes nothing in the arithmetic: the bits are the same. */
+#define UTIL_HUGE ((size_t)2 << 20)
+#define UTIL_HUGE_MIN (2 * UTIL_HUGE)
+
 void *util_alloc(size_t n, size_t sz)
 {
     if (n == 0)
@@ -29,9 +39,16 @@ void *util_alloc(size_t n, size_t sz)
         util_die("allocation of %zu x %zu bytes overflows", n, sz);
     size_t bytes = n * sz;
     bytes = (bytes + UTIL_ALIGN - 1) / UTIL_ALIGN * UTIL_ALIGN;
-    void *p = aligned_alloc(UTIL_ALIGN, bytes);
+    const int huge = bytes >= UTIL_HUGE_MIN;
+    if (huge)
+        bytes = (bytes + UTIL_HUGE - 1) / UTIL_HUGE * UTIL_HUGE;
+    void *p = aligned_alloc(huge ? UTIL_HUGE : UTIL_ALIGN, bytes);
     if (!p)
         util_die("out of memory allocating %zu bytes", bytes);
+#ifdef MADV_HUGEPAGE
+    if (huge)
+        (void)madvise(p, bytes, MADV_HUGEPAGE); /* a hint: failure only costs speed */
+#endif
     memset(p, 0, bytes);
     return p;
 }

@@ -11,7 +11,9 @@
 /* Aborts the program with a message on stderr (printf-style), exit status 1. */
 void util_die(const char *fmt, ...) __attribute__((noreturn, format(printf, 1, 2)));
 
-/* 64-byte aligned allocation of n elements of size sz, zero-filled; never NULL. */
+/* 64-byte aligned allocation of n elements of size sz, zero-filled; never NULL.
+ * Blocks of 4 MiB or more are 2 MiB aligned and backed by huge pages where the
+ * system allows it (util.c). */
 void *util_alloc(size_t n, size_t sz);
 
 /* Grows (or shrinks) an aligned block from n_old to n_new elements, keeping the
