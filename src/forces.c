@@ -14,8 +14,13 @@
  *      (neigh.h), so that this sum too runs across grains in vector lanes.
  * Both orders are fixed by grain ids, so the bits depend neither on the number
  * of threads nor on how the grains are laid out in memory. Wall forces are
- * summed in 128-bit fixed point (rsum.h), which is associative. No atomics,
- * no critical sections, and each pair is evaluated once. */
+ * summed in 128-bit fixed point (rsum.h), which is associative. No atomics on
+ * data, no critical sections, and each pair is evaluated once.
+ * Since no result depends on which thread evaluates a pair or sums a grain,
+ * the threads need not keep a static share: each starts on its own run of
+ * chunks and then takes over what is left of the others' (share.h), so that a
+ * core slowed by its neighbours on a shared host does not hold up the rest at
+ * the barrier. */
 #include "forces.h"
 
 #include <math.h>
@@ -23,6 +28,7 @@
 #include <string.h>
 
 #include "rsum.h"
+#include "share.h"
 #include "util.h"
 
 /* Per-thread wall accumulators, padded apart to avoid false sharing. */
@@ -157,6 +163,13 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
 /* Grains per block of pass 2, whose partial sums stay in the L1 cache between its loops. */
 #define SUM_BLOCK 256
 
+/* The chunks the threads share out (share.h): list slots in pass 1, grains
+ * (whole blocks) in pass 2. Small enough that the last one taken costs a few
+ * per cent of a pass at N = 16384; large enough that the hand-out is
+ * negligible. */
+#define PAIR_CHUNK 2048
+#define GRAIN_CHUNK (4 * SUM_BLOCK)
+
 /* Pass 2, first loop, over grains i0..i1-1: gravity and extra damping into
  * sfx, sfy, stq (indexed from i0), and in near[] whether the grain may touch a
  * wall. A grain farther than the largest radius from every wall touches none:
@@ -200,7 +213,8 @@ static void body_forces(const double *restrict x, const double *restrict y,
  * terms are added in the same order whichever loop adds them, and the kicks
  * and the drift are the same operations as in separate passes, so the bits
  * are the same. */
-static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt, double ext)
+static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt, double ext,
+                       share_run *runs, int nth)
 {
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
@@ -216,61 +230,64 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     double d2m = 0.0;
     double sfx[SUM_BLOCK], sfy[SUM_BLOCK], stq[SUM_BLOCK];
     int near[SUM_BLOCK];
-    const int n = g->n, t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const int a = (int)((long)n * t / nt), b = (int)((long)n * (t + 1) / nt);
-    for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
-        const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b, nb = i1 - i0;
-        body_forces(x, y, vx, vy, g->w, m, g->ii, wpos, grav, damp, rmax, i0, i1, sfx, sfy, stq,
-                    near);
-        for (int i = i0; i < i1; i++) {
-            if (!near[i - i0])
-                continue;
-            for (int k = 0; k < WALL_COUNT; k++) {
-                int ax = walls_axis(k);
-                double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i], m[i]);
-                if (f > 0.0) {
-                    rsum_add(&my->f[k], f);
-                    my->contacts[k]++;
-                    if (ax)
-                        sfy[i - i0] += walls_sign(k) * f;
-                    else
-                        sfx[i - i0] += walls_sign(k) * f;
+    const int n = g->n, t = omp_get_thread_num();
+    for (int c; (c = share_next(runs, t, nth)) >= 0;) {
+        const int a = c * GRAIN_CHUNK, b = a + GRAIN_CHUNK < n ? a + GRAIN_CHUNK : n;
+        for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
+            const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b, nb = i1 - i0;
+            body_forces(x, y, vx, vy, g->w, m, g->ii, wpos, grav, damp, rmax, i0, i1, sfx, sfy, stq,
+                        near);
+            for (int i = i0; i < i1; i++) {
+                if (!near[i - i0])
+                    continue;
+                for (int k = 0; k < WALL_COUNT; k++) {
+                    int ax = walls_axis(k);
+                    double f = wall_push(&walls[k], k, ax ? y[i] : x[i], ax ? vy[i] : vx[i], r[i],
+                                         m[i]);
+                    if (f > 0.0) {
+                        rsum_add(&my->f[k], f);
+                        my->contacts[k]++;
+                        if (ax)
+                            sfy[i - i0] += walls_sign(k) * f;
+                        else
+                            sfx[i - i0] += walls_sign(k) * f;
+                    }
                 }
             }
-        }
-        if (ex) /* an inclusion's forces, ramped (SPEC 6) */
-            for (int k = 0; k < nb; k++) {
-                sfx[k] += ext * ex[i0 + k];
-                sfy[k] += ext * ey[i0 + k];
-            }
-        pair_sums(nl->ell, n, pfx, pfy, pto, nl->cap, i0, i1, sfx, sfy, stq);
-        for (int i = i0; i < i1; i++) {
-            const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
-            for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
-                const int e = neigh_term(nl, i, q), sl = e < 0 ? ~e : e;
-                if (e < 0) {
-                    sfx[i - i0] -= pfx[sl];
-                    sfy[i - i0] -= pfy[sl];
-                    stq[i - i0] += pto[sl];
-                } else {
-                    sfx[i - i0] += pfx[sl];
-                    sfy[i - i0] += pfy[sl];
-                    stq[i - i0] += ptp[sl];
+            if (ex) /* an inclusion's forces, ramped (SPEC 6) */
+                for (int k = 0; k < nb; k++) {
+                    sfx[k] += ext * ex[i0 + k];
+                    sfy[k] += ext * ey[i0 + k];
+                }
+            pair_sums(nl->ell, n, pfx, pfy, pto, nl->cap, i0, i1, sfx, sfy, stq);
+            for (int i = i0; i < i1; i++) {
+                const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
+                for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
+                    const int e = neigh_term(nl, i, q), sl = e < 0 ? ~e : e;
+                    if (e < 0) {
+                        sfx[i - i0] -= pfx[sl];
+                        sfy[i - i0] -= pfy[sl];
+                        stq[i - i0] += pto[sl];
+                    } else {
+                        sfx[i - i0] += pfx[sl];
+                        sfy[i - i0] += pfy[sl];
+                        stq[i - i0] += ptp[sl];
+                    }
                 }
             }
-        }
-        /* Within a run of fused steps the force is used here and nowhere
-         * else, so it is stored only when the run ends (and for FORCES_ONLY). */
-        if (mode != FORCES_KICK_DRIFT) {
-            memcpy(g->fx + i0, sfx, (size_t)nb * sizeof(double));
-            memcpy(g->fy + i0, sfy, (size_t)nb * sizeof(double));
-            memcpy(g->tq + i0, stq, (size_t)nb * sizeof(double));
-        }
-        if (mode == FORCES_KICK) /* closing half kick */
-            grains_kick(g, i0, i1, sfx, sfy, stq, h);
-        if (mode == FORCES_KICK_DRIFT) { /* and the next step's opening one, and its drift */
-            double d2 = grains_kick_drift(g, i0, i1, sfx, sfy, stq, h, dt, 2);
-            d2m = d2 > d2m ? d2 : d2m;
+            /* Within a run of fused steps the force is used here and nowhere
+             * else, so it is stored only when the run ends (and for FORCES_ONLY). */
+            if (mode != FORCES_KICK_DRIFT) {
+                memcpy(g->fx + i0, sfx, (size_t)nb * sizeof(double));
+                memcpy(g->fy + i0, sfy, (size_t)nb * sizeof(double));
+                memcpy(g->tq + i0, stq, (size_t)nb * sizeof(double));
+            }
+            if (mode == FORCES_KICK) /* closing half kick */
+                grains_kick(g, i0, i1, sfx, sfy, stq, h);
+            if (mode == FORCES_KICK_DRIFT) { /* and the next step's opening one, and its drift */
+                double d2 = grains_kick_drift(g, i0, i1, sfx, sfy, stq, h, dt, 2);
+                d2m = d2 > d2m ? d2 : d2m;
+            }
         }
     }
     my->d2max = d2m;
@@ -299,22 +316,30 @@ static double compute(sim *s, int mode, double h)
     int nth = omp_get_max_threads();
     wall_acc *acc = util_alloc((size_t)nth, sizeof(wall_acc));
     const int np = s->nl.npairs;
+    /* The runs of each thread in pass 1 and in pass 2; a team smaller than
+     * nth leaves the missing threads' runs to be stolen. */
+    share_run *runs = util_alloc(2 * (size_t)nth, sizeof(share_run));
+    share_init(runs, nth, (np + PAIR_CHUNK - 1) / PAIR_CHUNK);
+    share_init(runs + nth, nth, (s->g.n + GRAIN_CHUNK - 1) / GRAIN_CHUNK);
     /* The forces of this pass act at the end of the step being taken. */
     const double ext = s->g.ex ? sim_ext_scale(s, s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt)) : 0.0;
 
 #pragma omp parallel
     {
-        int t = omp_get_thread_num(), nt = omp_get_num_threads();
-        /* Static split of the slots; each pair is independent of the others. */
-        int s0 = (int)((long)np * t / nt), s1 = (int)((long)np * (t + 1) / nt);
-        pairs_range(&law, &s->g, &s->nl, s0, s1);
+        int t = omp_get_thread_num();
+        /* Each pair is independent of the others, so any split of the slots gives the same bits. */
+        for (int c; (c = share_next(runs, t, nth)) >= 0;) {
+            int s0 = c * PAIR_CHUNK, s1 = s0 + PAIR_CHUNK < np ? s0 + PAIR_CHUNK : np;
+            pairs_range(&law, &s->g, &s->nl, s0, s1);
+        }
 #pragma omp barrier
         wall_acc *my = &acc[t];
         for (int k = 0; k < WALL_COUNT; k++)
             rsum_zero(&my->f[k]);
         my->d2max = 0.0;
-        grain_sums(s, my, mode, h, s->m.dt, ext);
+        grain_sums(s, my, mode, h, s->m.dt, ext, runs + nth, nth);
     }
+    util_free(runs);
 
     for (int k = 0; k < WALL_COUNT; k++) {
         rsum tot;

@@ -13,6 +13,7 @@ set(ESHELBY_TESTS
   test_symmetry
   test_simd
   test_scan
+  test_share
   test_strain
 )
 foreach(t ${ESHELBY_TESTS})
