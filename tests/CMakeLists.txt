@@ -33,7 +33,7 @@ add_test(NAME test_biaxial_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_biaxial.py $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
 set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 600)
 include(analyze.cmake)
-# Validation of the inclusion at N = 16384 (issue 4): about 22 minutes on two
+# Validation of the inclusion at N = 16384 (issue 4): 21 to 33 minutes on two
 # cores, label "validation"; its two packings, runs and responses are written anew
 # to build/validation.
 add_test(NAME test_inclusion_py
