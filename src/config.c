@@ -27,7 +27,7 @@
 
 #include "util.h"
 
-typedef enum { CFG_REAL, CFG_INT, CFG_LONG, CFG_SEED, CFG_BOOL } cfg_type;
+typedef enum { CFG_REAL, CFG_INT, CFG_LONG, CFG_SEED, CFG_BOOL, CFG_CHOICE } cfg_type;
 
 typedef struct {
     const char *section, *key;
@@ -128,6 +128,18 @@ static const cfg_key cfg_keys[] = {
     {"inclusion", "quiet_window", CFG_INT, C(inclusion.quiet_window), "snapshots", 10, 1, 100000,
      0, 0, "--quiet picks the snapshot nearest the strain whose kinetic energy is at most the "
            "median of this many snapshots around it"},
+    {"inclusion", "force_bearing", CFG_BOOL, C(inclusion.force_bearing), "", 0, 0, 1, 0, 0,
+     "1: C holds only the pairs whose two grains bear force (what `eshelby static` uses), so "
+     "that twins and static responses share one C"},
+    {"static", "sliding", CFG_CHOICE, C(stat.sliding), "", 0, 0, 1, 0, 0,
+     "contacts at the Coulomb limit: free (no tangential stiffness) or stuck (k_T kept), the two "
+     "bounds of the incremental response"},
+    {"static", "ordering", CFG_CHOICE, C(stat.ordering), "", 0, 0, 2, 0, 0,
+     "fill-reducing ordering of the Cholesky factorisation: auto (CHOLMOD's choice), amd, metis"},
+    {"static", "tol", CFG_REAL, C(stat.tol), "", 1e-12, 1e-15, 1e-8, 0, 0,
+     "GMRES stops at this relative residual |K u - f| / |f| (a result above 1e-8 is refused)"},
+    {"static", "max_iter", CFG_INT, C(stat.max_iter), "", 200, 1, 100000, 0, 0,
+     "GMRES steps at most"},
     {"output", "compression", CFG_INT, C(output.compression), "", 4, 0, 9, 0, 0,
      "gzip level of the HDF5 datasets"},
     {"output", "progress_interval", CFG_REAL, C(output.progress_interval), "s", 10, 0.1, 1e6, 0, 0,
@@ -137,11 +149,28 @@ static const cfg_key cfg_keys[] = {
 #undef P
 #undef C
 
+/* The names of the values 0, 1, ... of each CFG_CHOICE key, separated by
+ * '|'; the field holds the index (an int). */
+static const struct {
+    const char *section, *key, *names;
+} cfg_choices[] = {
+    {"static", "sliding", "free|stuck"},
+    {"static", "ordering", "auto|amd|metis"},
+};
+
+static const char *choices_of(const cfg_key *k)
+{
+    for (size_t i = 0; i < sizeof cfg_choices / sizeof cfg_choices[0]; i++)
+        if (!strcmp(cfg_choices[i].section, k->section) && !strcmp(cfg_choices[i].key, k->key))
+            return cfg_choices[i].names;
+    return "";
+}
+
 #define CFG_NKEYS (sizeof cfg_keys / sizeof cfg_keys[0])
 
 /* In table order; config_write and config_doc group keys by these. */
-static const char *const cfg_sections[] = {"grains",  "contact", "walls",     "numerics",
-                                           "prepare", "biaxial", "inclusion", "output"};
+static const char *const cfg_sections[] = {"grains",  "contact", "walls",     "numerics", "prepare",
+                                           "biaxial", "inclusion", "static", "output"};
 #define CFG_NSECTIONS (sizeof cfg_sections / sizeof cfg_sections[0])
 
 typedef union {
@@ -159,7 +188,8 @@ static void key_set(config *c, const cfg_key *k, cfg_val v)
         memcpy(at, &v.d, sizeof v.d);
         break;
     case CFG_INT:
-    case CFG_BOOL: {
+    case CFG_BOOL:
+    case CFG_CHOICE: {
         int x = (int)v.i;
         memcpy(at, &x, sizeof x);
         break;
@@ -184,7 +214,8 @@ static cfg_val key_get(const config *c, const cfg_key *k)
         memcpy(&v.d, at, sizeof v.d);
         break;
     case CFG_INT:
-    case CFG_BOOL: {
+    case CFG_BOOL:
+    case CFG_CHOICE: {
         int x;
         memcpy(&x, at, sizeof x);
         v.i = x;
@@ -260,10 +291,42 @@ static void fmt_short(char *buf, size_t n, double v)
     memmove(dst, src, strlen(src) + 1);
 }
 
-/* A bound or default of key k: integers as integers. */
+/* Name of value `index` of a choice key (empty when out of range). */
+static void choice_name(char *buf, size_t n, const cfg_key *k, long long index)
+{
+    const char *p = choices_of(k);
+    for (long long q = 0; q < index && p; q++) {
+        p = strchr(p, '|');
+        p = p ? p + 1 : NULL;
+    }
+    size_t len = p ? strcspn(p, "|") : 0;
+    snprintf(buf, n, "%.*s", (int)len, p ? p : "");
+}
+
+/* Index of the choice named by s (blanks around allowed), or -1. */
+static int choice_index(const cfg_key *k, const char *s)
+{
+    while (isspace((unsigned char)*s))
+        s++;
+    size_t len = strlen(s);
+    while (len > 0 && isspace((unsigned char)s[len - 1]))
+        len--;
+    int index = 0;
+    for (const char *p = choices_of(k); p; index++) {
+        size_t l = strcspn(p, "|");
+        if (l == len && !strncmp(p, s, len))
+            return index;
+        p = p[l] ? p + l + 1 : NULL;
+    }
+    return -1;
+}
+
+/* A bound or default of key k: integers as integers, choices by name. */
 static void fmt_bound(char *buf, size_t n, const cfg_key *k, double v)
 {
-    if (k->type == CFG_REAL)
+    if (k->type == CFG_CHOICE)
+        choice_name(buf, n, k, (long long)v);
+    else if (k->type == CFG_REAL)
         fmt_short(buf, n, v);
     else
         snprintf(buf, n, "%.0f", v);
@@ -273,6 +336,17 @@ static void fmt_range(char *buf, size_t n, const cfg_key *k)
 {
     if (k->type == CFG_SEED) {
         snprintf(buf, n, "[0, 2^64 - 1]");
+        return;
+    }
+    if (k->type == CFG_CHOICE) {
+        size_t o = (size_t)snprintf(buf, n, "one of");
+        for (int q = 0; o + 1 < n; q++) {
+            char name[32];
+            choice_name(name, sizeof name, k, q);
+            if (!*name)
+                break;
+            o += (size_t)snprintf(buf + o, n - o, "%s %s", q ? "," : "", name);
+        }
         return;
     }
     char lo[26], hi[26]; /* the longest %.17g is 24 characters */
@@ -296,6 +370,9 @@ static void fmt_value(char *buf, size_t n, const cfg_key *k, cfg_val v)
     case CFG_SEED:
         snprintf(buf, n, "%" PRIu64, v.u);
         break;
+    case CFG_CHOICE:
+        choice_name(buf, n, k, v.i);
+        break;
     default:
         snprintf(buf, n, "%lld", v.i);
         break;
@@ -314,6 +391,8 @@ static const char *type_name(cfg_type t)
         return "uint64";
     case CFG_BOOL:
         return "bool";
+    case CFG_CHOICE:
+        return "choice";
     }
     return "?";
 }
@@ -355,9 +434,17 @@ static int in_range(const cfg_key *k, double x)
 static const char *key_parse(const cfg_key *k, const char *s, cfg_val *out)
 {
     if (is_blank(s))
-        return k->type == CFG_REAL   ? "empty value, expected a real number"
-               : k->type == CFG_BOOL ? "empty value, expected 0 or 1"
-                                     : "empty value, expected a decimal integer";
+        return k->type == CFG_REAL     ? "empty value, expected a real number"
+               : k->type == CFG_BOOL   ? "empty value, expected 0 or 1"
+               : k->type == CFG_CHOICE ? "empty value, expected a name"
+                                       : "empty value, expected a decimal integer";
+    if (k->type == CFG_CHOICE) {
+        int q = choice_index(k, s);
+        if (q < 0)
+            return "not one of the names";
+        out->i = q;
+        return NULL;
+    }
     char *end;
     errno = 0;
     switch (k->type) {

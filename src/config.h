@@ -58,7 +58,15 @@ typedef struct {
                                     range [1, 1e9] */
         int quiet_window;        /* snapshots around the strain for --quiet; default 10,
                                     range [1, 100000] */
+        int force_bearing;       /* 1: C only between force-bearing grains (as static);
+                                    default 0 */
     } inclusion;
+    struct {
+        int sliding;             /* STIFF_FREE (default) or STIFF_STUCK (stiffness.h) */
+        int ordering;            /* SOLVE_ORDER_AUTO (default), _AMD, _METIS (solve.h) */
+        double tol;              /* GMRES relative residual; default 1e-12, range [1e-15, 1e-8] */
+        int max_iter;            /* GMRES steps; default 200, range [1, 100000] */
+    } stat;                      /* [static] */
     struct {
         int compression;         /* gzip level of HDF5 datasets; default 4, range [0, 9] */
         double progress_interval;/* seconds between progress lines when not on a terminal;
