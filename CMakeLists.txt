@@ -14,6 +14,11 @@ find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+# SuiteSparse CHOLMOD (Debian's libsuitesparse-dev): the static response's
+# sparse Cholesky factorisation.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 
 option(ESHELBY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(ESHELBY_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
@@ -58,7 +63,12 @@ add_library(eshelby_core STATIC
   src/packing.c
   src/params.c
   src/prepare.c
+  src/response.c
   src/sim.c
+  src/snapshot.c
+  src/solve.c
+  src/static.c
+  src/stiffness.c
   src/strain.c
   src/stress.c
   src/timestep.c
@@ -75,8 +85,9 @@ if(ESHELBY_HAS_USE_GATHER)
   set(ESHELBY_FILE_FLAGS " (forces.c: -mtune-ctrl=use_gather)")
 endif()
 target_include_directories(eshelby_core PUBLIC src)
-target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES} m)
+target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES}
+  ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} m)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" ESHELBY_BT)
 target_compile_definitions(eshelby_core PUBLIC
   ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}"

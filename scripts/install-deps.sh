@@ -9,6 +9,7 @@ packages=(
   python3                      # bench/ and scripts/ helpers
   libhdf5-dev hdf5-tools       # output files (HDF5, H5MD layout) and h5dump/h5clear
   libinih-dev pkg-config       # configuration files (INI)
+  libsuitesparse-dev           # CHOLMOD: the static response's sparse Cholesky
   python3-numpy python3-h5py   # reading outputs in tests and scripts
   python3-matplotlib           # figures (scripts/)
 )

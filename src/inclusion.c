@@ -19,6 +19,9 @@
 #include "cli.h"
 #include "forces.h"
 #include "h5in.h"
+#include "response.h"
+#include "snapshot.h"
+#include "stiffness.h"
 #include "stress.h"
 #include "timestep.h"
 #include "util.h"
@@ -36,7 +39,7 @@ static int by_id(const void *a, const void *b)
 }
 
 int inclusion_build(inclusion *inc, const sim *s, double R, double dx0, double dy0, double gap,
-                    const double sigma[3], char *err, int errlen)
+                    const double sigma[3], const unsigned char *keep, char *err, int errlen)
 {
     memset(inc, 0, sizeof *inc);
     const grains *g = &s->g;
@@ -77,6 +80,10 @@ int inclusion_build(inclusion *inc, const sim *s, double R, double dx0, double d
             double dx = xj - xi, dy = yj - yi;
             if (sqrt(dx * dx + dy * dy) - g->r[i] - g->r[j] >= gap)
                 continue;
+            if (keep && !(keep[g->id[i]] && keep[g->id[j]])) {
+                inc->dropped++;
+                continue;
+            }
             if (np == pcap) {
                 pi = util_realloc(pi, (size_t)pcap, (size_t)2 * pcap, sizeof(int));
                 pj = util_realloc(pj, (size_t)pcap, (size_t)2 * pcap, sizeof(int));
@@ -157,6 +164,23 @@ int inclusion_build(inclusion *inc, const sim *s, double R, double dx0, double d
     return 0;
 }
 
+int inclusion_configure(inclusion *inc, const sim *s, const config *cf, const unsigned char *keep,
+                        char *err, int errlen)
+{
+    const double a = cf->inclusion.alpha * cf->p.pressure;
+    const double sigma[3] = {a * cf->inclusion.sxx, a * cf->inclusion.syy, a * cf->inclusion.sxy};
+    const double r = s->m.r_mean;
+    if (inclusion_build(inc, s, cf->inclusion.radius * r, cf->inclusion.dx, cf->inclusion.dy,
+                        cf->inclusion.gap * r, sigma, keep, err, errlen))
+        return -1;
+    if (!(inc->residual <= 1e-12)) {
+        snprintf(err, (size_t)errlen, "sum F* (x) n / (pi R) differs from sigma* by %.3g "
+                                      "(relative), above 1e-12", inc->residual);
+        return -1;
+    }
+    return 0;
+}
+
 void inclusion_destroy(inclusion *inc)
 {
     util_free(inc->in_id);
@@ -189,393 +213,14 @@ void inclusion_apply(const inclusion *inc, sim *s, double t0, double ramp)
     s->ext_ramp = ramp;
 }
 
-/* ---- the saved state ------------------------------------------------------ */
-
-/* A snapshot of a biaxial run, with what restoring it needs beyond h5in_state. */
-typedef struct {
-    h5in_state st;
-    long frame;
-    double eps_yy;       /* at the snapshot */
-    double v_right;      /* right-wall velocity [L0/T0] */
-    double h0;           /* height at the start of the loading [L0] */
-    long nc;             /* contacts of the snapshot */
-    int *ci, *cj;
-    double *xi;          /* spring along t = (-n_y, n_x) [L0] */
-} saved_state;
-
-static void saved_free(saved_state *sv)
-{
-    h5in_free(&sv->st);
-    util_free(sv->ci);
-    util_free(sv->cj);
-    util_free(sv->xi);
-    memset(sv, 0, sizeof *sv);
-}
-
-/* Row of the time series at `step` (rows are sorted by step), or -1. */
-static long row_at(const long *rs, long nr, long step)
-{
-    long lo = 0, hi = nr - 1;
-    while (lo <= hi) {
-        long mid = (lo + hi) / 2;
-        if (rs[mid] == step)
-            return mid;
-        if (rs[mid] < step)
-            lo = mid + 1;
-        else
-            hi = mid - 1;
-    }
-    return -1;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double p = *(const double *)a, q = *(const double *)b;
-    return (p > q) - (p < q);
-}
-
-/* Chooses the snapshot: `frame` if >= 0, else the one nearest eps (when quiet,
- * the nearest whose kinetic energy is at most the median of the `window`
- * snapshots around it: no kinetic-energy peak). */
-static int saved_load(saved_state *sv, const char *path, long frame, double eps, int quiet,
-                      int window, char *err, int errlen)
-{
-    memset(sv, 0, sizeof *sv);
-    long nf, nr, n2, n3, n4;
-    long *fs = h5in_read_range(path, "/particles/grains/position/step", H5IN_LONG, 0, -1, &nf, err, errlen);
-    long *rs = fs ? h5in_read_range(path, "/observables/step", H5IN_LONG, 0, -1, &nr, err, errlen) : NULL;
-    double *re = rs ? h5in_read_range(path, "/observables/eps_yy/value", H5IN_DOUBLE, 0, -1, &n2, err, errlen) : NULL;
-    double *rk = re ? h5in_read_range(path, "/observables/ke_trans/value", H5IN_DOUBLE, 0, -1, &n3, err, errlen) : NULL;
-    double *rv = rk ? h5in_read_range(path, "/observables/v_right/value", H5IN_DOUBLE, 0, -1, &n4, err, errlen) : NULL;
-    int rc = -1;
-    double *fe = NULL, *fk = NULL;
-    if (!rv)
-        goto out;
-    if (nf < 1) {
-        snprintf(err, (size_t)errlen, "'%s' holds no snapshot", path);
-        goto out;
-    }
-    fe = util_alloc((size_t)nf, sizeof(double));
-    fk = util_alloc((size_t)nf, sizeof(double));
-    for (long f = 0; f < nf; f++) {
-        long r = row_at(rs, nr, fs[f]);
-        if (r < 0) {
-            snprintf(err, (size_t)errlen, "'%s': snapshot %ld (step %ld) has no time-series row; is it "
-                                          "an eshelby biaxial output?", path, f, fs[f]);
-            goto out;
-        }
-        fe[f] = re[r];
-        fk[f] = rk[r];
-    }
-    if (frame >= nf) {
-        snprintf(err, (size_t)errlen, "'%s' has %ld snapshots (0 .. %ld); --frame %ld asked", path,
-                 nf, nf - 1, frame);
-        goto out;
-    }
-    if (frame < 0) {
-        /* Snapshots by distance from eps; the first quiet one wins. */
-        long best = -1;
-        double bestd = INFINITY;
-        double *win = util_alloc((size_t)window + 1, sizeof(double));
-        for (long f = 0; f < nf; f++) {
-            double d = fabs(fe[f] - eps);
-            if (d >= bestd)
-                continue;
-            if (quiet) {
-                long a = f - window / 2, b;
-                a = a < 0 ? 0 : a;
-                b = a + window > nf ? nf : a + window;
-                a = b - window < 0 ? 0 : b - window;
-                int m = 0;
-                for (long q = a; q < b; q++)
-                    win[m++] = fk[q];
-                qsort(win, (size_t)m, sizeof(double), cmp_double);
-                if (fk[f] > win[m / 2])
-                    continue;
-            }
-            best = f;
-            bestd = d;
-        }
-        util_free(win);
-        frame = best;
-    }
-    sv->frame = frame;
-    sv->eps_yy = fe[frame];
-    sv->v_right = rv[row_at(rs, nr, fs[frame])];
-    h5in_state first;
-    if (h5in_read(path, 0, &first, err, errlen))
-        goto out;
-    sv->h0 = first.walls[WALL_TOP] - first.walls[WALL_BOTTOM];
-    h5in_free(&first);
-    if (h5in_read(path, frame, &sv->st, err, errlen))
-        goto out;
-    long no, got;
-    long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
-    if (!off)
-        goto out;
-    sv->nc = off[1] - off[0];
-    sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, off[0], sv->nc, &got, err, errlen);
-    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, off[0], sv->nc, &got, err, errlen) : NULL;
-    sv->xi = sv->cj ? h5in_read_range(path, "/contacts/xi", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
-    util_free(off);
-    if (!sv->xi)
-        goto out;
-    rc = 0;
-out:
-    util_free(fs);
-    util_free(rs);
-    util_free(re);
-    util_free(rk);
-    util_free(rv);
-    util_free(fe);
-    util_free(fk);
-    if (rc)
-        saved_free(sv);
-    return rc;
-}
-
-/* Loads the springs of the snapshot into the list's history, by ids. */
-static void springs_to_history(sim *s, const saved_state *sv)
-{
-    neigh *nl = &s->nl;
-    const grains *g = &s->g;
-    int n = g->n;
-    double *px = util_alloc((size_t)n, sizeof(double)), *py = util_alloc((size_t)n, sizeof(double));
-    for (int i = 0; i < n; i++) {
-        px[g->id[i]] = g->x[i];
-        py[g->id[i]] = g->y[i];
-    }
-    memset(nl->h_start, 0, ((size_t)n + 1) * sizeof(int));
-    for (long k = 0; k < sv->nc; k++)
-        nl->h_start[sv->ci[k] + 1]++;
-    util_scan(nl->h_start, n);
-    long nh = sv->nc;
-    neigh_reserve_history(nl, (int)nh);
-    /* Contacts are sorted by (i, j): each owner's partners come in id order. */
-    for (long k = 0; k < nh; k++) {
-        int i = sv->ci[k], j = sv->cj[k];
-        double dx = px[j] - px[i], dy = py[j] - py[i], d = sqrt(dx * dx + dy * dy);
-        double nx = dx / d, ny = dy / d;
-        nl->h_partner[k] = j;
-        nl->h_xix[k] = -sv->xi[k] * ny;
-        nl->h_xiy[k] = sv->xi[k] * nx;
-    }
-    util_free(px);
-    util_free(py);
-}
-
-/* Restores the snapshot into a new sim, loading continuing at top_speed. */
-static int twin_make(sim *s, const cli *c, const saved_state *sv, double top_speed)
-{
-    params p = c->cfg.p;
-    p.n = sv->st.n;
-    p.top_mode = WALL_VELOCITY;
-    p.top_speed = top_speed;
-    p.damp_global = 0.0;
-    sim_init(s, &p);
-    h5in_to_grains(&sv->st, &s->g);
-    char msg[256];
-    if (sim_derive(s, msg, sizeof msg)) {
-        fprintf(stderr, "eshelby inclusion: %s\n", msg);
-        return 2;
-    }
-    sim_setup_walls(s);
-    for (int k = 0; k < WALL_COUNT; k++)
-        s->walls[k].pos = sv->st.walls[k];
-    s->walls[WALL_RIGHT].vel = sv->v_right;
-    s->step = sv->st.step;
-    s->t = sv->st.time;
-    /* The forces need the springs, and computing them advances the springs by
-     * a step: restore the snapshot's springs again afterwards. */
-    springs_to_history(s, sv);
-    sim_rebuild_from_history(s);
-    forces_compute(s);
-    springs_to_history(s, sv);
-    sim_rebuild_from_history(s);
-    return 0;
-}
-
-/* ---- the response file ---------------------------------------------------- */
-
-static void put_attr(hid_t obj, const char *name, hid_t mt, int rank, const hsize_t *dims,
-                     const void *v, int *bad)
-{
-    hid_t sp = rank ? H5Screate_simple(rank, dims, NULL) : H5Screate(H5S_SCALAR);
-    hid_t ft = mt == H5T_NATIVE_INT ? H5T_STD_I32LE : mt == H5T_NATIVE_LONG ? H5T_STD_I64LE
-                                                                             : H5T_IEEE_F64LE;
-    hid_t a = H5Acreate2(obj, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0 || H5Awrite(a, mt, v) < 0)
-        *bad = 1;
-    if (a >= 0)
-        H5Aclose(a);
-    H5Sclose(sp);
-}
-
-static void put_double(hid_t obj, const char *name, double v, int *bad)
-{
-    put_attr(obj, name, H5T_NATIVE_DOUBLE, 0, NULL, &v, bad);
-}
-
-static void put_sym(hid_t obj, const char *name, const double m[3], int *bad)
-{
-    hsize_t dims[2] = {2, 2};
-    double v[4] = {m[0], m[2], m[2], m[1]};
-    put_attr(obj, name, H5T_NATIVE_DOUBLE, 2, dims, v, bad);
-}
-
-static void put_text(hid_t obj, const char *name, const char *s, int *bad)
-{
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8);
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0 || H5Awrite(a, t, &s) < 0)
-        *bad = 1;
-    if (a >= 0)
-        H5Aclose(a);
-    H5Sclose(sp);
-    H5Tclose(t);
-}
-
-static void put_data(hid_t file, const char *path, hid_t mt, long n, int ncomp, const void *v,
-                     const char *unit, int *bad)
-{
-    hsize_t dims[2] = {(hsize_t)n, (hsize_t)ncomp};
-    hid_t sp = H5Screate_simple(ncomp > 1 ? 2 : 1, dims, NULL);
-    hid_t ft = mt == H5T_NATIVE_INT ? H5T_STD_I32LE : mt == H5T_NATIVE_UCHAR ? H5T_STD_U8LE
-                                                                              : H5T_IEEE_F64LE;
-    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    H5Pset_create_intermediate_group(lcpl, 1);
-    hid_t d = H5Dcreate2(file, path, ft, sp, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-    if (d < 0 || (n > 0 && H5Dwrite(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0))
-        *bad = 1;
-    if (d >= 0 && unit)
-        put_text(d, "unit", unit, bad);
-    if (d >= 0)
-        H5Dclose(d);
-    H5Pclose(lcpl);
-    H5Sclose(sp);
-}
-
-typedef struct {
-    const inclusion *inc;
-    const saved_state *sv;
-    const cli *c;
-    const sim *s0;          /* a twin, for n, radii and constants */
-    const double *pos0;     /* positions of twin 0 at the end, by id, 2 n [L0] */
-    const double *st0, *st1; /* per-grain stresses by id, 3 n */
-    double alpha, phi, t_ramp, t_hold;
-    long steps;
-    const char *source;
-} response;
-
-/* Writes PATH.tmp, then renames it: a response file is whole or absent. */
-static int response_write(const char *path, const response *rp, char *err, int errlen)
-{
-    const sim *s = rp->s0;
-    const grains *g = &s->g;
-    const inclusion *inc = rp->inc;
-    const int n = g->n;
-    char *tmp = util_alloc(strlen(path) + 8, 1);
-    sprintf(tmp, "%s.tmp", path);
-    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file < 0) {
-        snprintf(err, (size_t)errlen, "cannot create '%s'", tmp);
-        util_free(tmp);
-        return -1;
-    }
-    int bad = 0;
-    int *id = util_alloc((size_t)n, sizeof(int));
-    double *x = util_alloc((size_t)n, sizeof(double)), *y = util_alloc((size_t)n, sizeof(double));
-    double *rad = util_alloc((size_t)n, sizeof(double)), *ds = util_alloc(3 * (size_t)n, sizeof(double));
-    unsigned char *in = util_alloc((size_t)n, 1);
-    for (int i = 0; i < n; i++) {
-        int k = g->id[i];
-        id[k] = k;
-        x[k] = rp->pos0[2 * k] - inc->cx;
-        y[k] = rp->pos0[2 * k + 1] - inc->cy;
-        rad[k] = g->r[i];
-        in[k] = x[k] * x[k] + y[k] * y[k] < inc->R * inc->R;
-    }
-    for (long k = 0; k < 3 * (long)n; k++)
-        ds[k] = rp->st1[k] - rp->st0[k];
-    put_data(file, "/response/id", H5T_NATIVE_INT, n, 1, id, NULL, &bad);
-    put_data(file, "/response/x", H5T_NATIVE_DOUBLE, n, 1, x, "L0", &bad);
-    put_data(file, "/response/y", H5T_NATIVE_DOUBLE, n, 1, y, "L0", &bad);
-    put_data(file, "/response/radius", H5T_NATIVE_DOUBLE, n, 1, rad, "L0", &bad);
-    put_data(file, "/response/position", H5T_NATIVE_DOUBLE, n, 2, rp->pos0, "L0", &bad);
-    put_data(file, "/response/stress0", H5T_NATIVE_DOUBLE, n, 3, rp->st0, "p0", &bad);
-    put_data(file, "/response/stress1", H5T_NATIVE_DOUBLE, n, 3, rp->st1, "p0", &bad);
-    put_data(file, "/response/dstress", H5T_NATIVE_DOUBLE, n, 3, ds, "p0", &bad);
-    put_data(file, "/response/inside", H5T_NATIVE_UCHAR, n, 1, in, NULL, &bad);
-    put_data(file, "/inclusion/i", H5T_NATIVE_INT, inc->nc, 1, inc->in_id, NULL, &bad);
-    put_data(file, "/inclusion/j", H5T_NATIVE_INT, inc->nc, 1, inc->out_id, NULL, &bad);
-    put_data(file, "/inclusion/xo", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->xo, "L0", &bad);
-    put_data(file, "/inclusion/n", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->n, NULL, &bad);
-    put_data(file, "/inclusion/force", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->f, "p0 L0", &bad);
-    util_free(id);
-    util_free(x);
-    util_free(y);
-    util_free(rad);
-    util_free(ds);
-    util_free(in);
-    hid_t gr = H5Gopen2(file, "/response", H5P_DEFAULT);
-    put_double(gr, "alpha", rp->alpha, &bad);
-    put_sym(gr, "sigma_star", inc->sigma, &bad);
-    put_double(gr, "R", inc->R, &bad);
-    hsize_t two = 2;
-    double centre[2] = {inc->cx, inc->cy};
-    put_attr(gr, "centre", H5T_NATIVE_DOUBLE, 1, &two, centre, &bad);
-    put_double(gr, "r_mean", s->m.r_mean, &bad);
-    put_attr(gr, "n_C", H5T_NATIVE_INT, 0, NULL, &inc->nc, &bad);
-    put_sym(gr, "M", inc->M, &bad);
-    put_sym(gr, "D", inc->D, &bad);
-    put_double(gr, "check_residual", inc->residual, &bad);
-    put_double(gr, "phi", rp->phi, &bad);
-    put_double(gr, "eps_yy", rp->sv->eps_yy, &bad);
-    put_double(gr, "mu", s->p.mu, &bad);
-    put_double(gr, "t_ramp", rp->t_ramp, &bad);
-    put_double(gr, "t_hold", rp->t_hold, &bad);
-    put_attr(gr, "n", H5T_NATIVE_INT, 0, NULL, &n, &bad);
-    put_double(gr, "p0", s->p.pressure, &bad);
-    put_attr(gr, "frame", H5T_NATIVE_LONG, 0, NULL, &rp->sv->frame, &bad);
-    put_attr(gr, "step", H5T_NATIVE_LONG, 0, NULL, &rp->sv->st.step, &bad);
-    put_attr(gr, "steps", H5T_NATIVE_LONG, 0, NULL, &rp->steps, &bad);
-    put_text(gr, "source", rp->source, &bad);
-    put_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
-    H5Gclose(gr);
-    hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    h5out_meta meta = cli_meta(rp->c);
-    put_text(pg, "config", meta.config, &bad);
-    put_text(pg, "command", meta.command, &bad);
-    put_text(pg, "version", meta.version, &bad);
-    put_text(pg, "git", meta.git, &bad);
-    put_text(pg, "compiler", meta.compiler, &bad);
-    put_text(pg, "flags", meta.flags, &bad);
-    put_attr(pg, "threads", H5T_NATIVE_INT, 0, NULL, &meta.threads, &bad);
-    long seed = (long)meta.seed;
-    put_attr(pg, "seed", H5T_NATIVE_LONG, 0, NULL, &seed, &bad);
-    H5Gclose(pg);
-    if (H5Fclose(file) < 0)
-        bad = 1;
-    if (bad || rename(tmp, path) != 0) {
-        snprintf(err, (size_t)errlen, "cannot write '%s'", path);
-        remove(tmp);
-        util_free(tmp);
-        return -1;
-    }
-    util_free(tmp);
-    return 0;
-}
-
 /* ---- reusing the unperturbed twin --------------------------------------- */
 
 /* The configuration text without the keys that shape the perturbation: two
  * runs whose texts agree so have the same unperturbed twin. */
 static char *strip_perturbation_keys(const char *text)
 {
-    static const char *const keys[] = {"alpha", "sxx", "syy", "sxy", "radius", "dx", "dy", "gap"};
+    static const char *const keys[] = {"alpha", "sxx", "syy", "sxy", "radius", "dx", "dy", "gap",
+                                       "force_bearing"};
     char *out = util_alloc(strlen(text) + 1, 1);
     size_t o = 0;
     int in_inclusion = 0;
@@ -611,7 +256,7 @@ static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
 
 /* Takes twin 0's final stresses and positions from an earlier response of
  * the same snapshot, duration and physics. Returns 0, or -1 with a message. */
-static int reuse_unperturbed(const char *path, const cli *c, const saved_state *sv, long steps,
+static int reuse_unperturbed(const char *path, const cli *c, const snapshot *sv, long steps,
                              double *st0, double *pos0, char *err, int errlen)
 {
     H5E_auto2_t func;
@@ -650,7 +295,8 @@ static int reuse_unperturbed(const char *path, const cli *c, const saved_state *
     if (strcmp(src, c->from) || frame != sv->frame || st != sv->st.step || nst != steps || strcmp(mine, theirs)) {
         snprintf(err, (size_t)errlen,
                  "--unperturbed: '%s' comes from another run (source '%s' snapshot %ld, %ld steps, "
-                 "or other settings than those of [inclusion] alpha, sxx, syy, sxy, radius, dx, dy, gap)",
+                 "or other settings than those of [inclusion] alpha, sxx, syy, sxy, radius, dx, dy, gap, "
+                 "force_bearing)",
                  path, src, frame, nst);
         goto out;
     }
@@ -706,35 +352,21 @@ int inclusion_main(int argc, char **argv)
 {
     /* Our own options first; the rest goes to cli_parse. */
     char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
-    int nrest = 0, quiet_time = 0, have_eps = 0;
+    int nrest = 0;
     const char *reuse = NULL;
-    long frame = -1;
-    double eps = 0.0;
-    for (int a = 0; a < argc; a++) {
-        char *end = NULL;
-        if (a > 0 && !strcmp(argv[a], "--strain") && a + 1 < argc) {
-            eps = strtod(argv[++a], &end);
-            if (!end || *end || !isfinite(eps)) {
-                fprintf(stderr, "eshelby inclusion: --strain needs a number, not '%s'\n%s", argv[a], INC_USAGE);
-                util_free(rest);
-                return 2;
-            }
-            have_eps = 1;
-        } else if (a > 0 && !strcmp(argv[a], "--frame") && a + 1 < argc) {
-            frame = strtol(argv[++a], &end, 10);
-            if (!end || *end || frame < 0) {
-                fprintf(stderr, "eshelby inclusion: --frame needs a snapshot index >= 0, not '%s'\n%s", argv[a], INC_USAGE);
-                util_free(rest);
-                return 2;
-            }
-        } else if (a > 0 && !strcmp(argv[a], "--unperturbed") && a + 1 < argc) {
-            reuse = argv[++a];
-        } else if (a > 0 && !strcmp(argv[a], "--quiet-time")) {
-            quiet_time = 1;
-        } else {
-            rest[nrest++] = argv[a];
-        }
+    snapshot_pick pk;
+    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "inclusion", INC_USAGE)) {
+        util_free(rest);
+        return 2;
     }
+    int kept = 0;
+    for (int a = 0; a < nrest; a++) {
+        if (a > 0 && !strcmp(rest[a], "--unperturbed") && a + 1 < nrest)
+            reuse = rest[++a];
+        else
+            rest[kept++] = rest[a];
+    }
+    nrest = kept;
     cli c;
     int rc = cli_parse(&c, nrest, rest, INC_USAGE, 1, 0);
     util_free(rest);
@@ -742,7 +374,7 @@ int inclusion_main(int argc, char **argv)
         cli_free(&c);
         return rc < 0 ? 0 : rc;
     }
-    if (!c.from || (have_eps == (frame >= 0))) {
+    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
         fprintf(stderr, "eshelby inclusion: --from RUN.h5 and one of --strain or --frame are needed\n%s", INC_USAGE);
         cli_free(&c);
         return 2;
@@ -753,44 +385,45 @@ int inclusion_main(int argc, char **argv)
         return rc;
     }
     char err[512];
-    saved_state sv;
-    if (saved_load(&sv, c.from, frame, eps, quiet_time, c.cfg.inclusion.quiet_window, err, sizeof err)) {
+    snapshot sv;
+    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, c.cfg.inclusion.quiet_window, err,
+                      sizeof err)) {
         fprintf(stderr, "eshelby inclusion: %s\n", err);
         cli_free(&c);
         return 2;
     }
     if (sv.st.n != c.cfg.p.n) {
         fprintf(stderr, "eshelby inclusion: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n, c.cfg.p.n);
-        saved_free(&sv);
+        snapshot_free(&sv);
         cli_free(&c);
         return 2;
     }
     const double t_begin = util_now();
     const double top_speed = c.cfg.biaxial.rate * sv.h0 / c.cfg.inclusion.rate_factor;
     sim s0, s1;
-    if ((rc = twin_make(&s0, &c, &sv, top_speed)) != 0 || (rc = twin_make(&s1, &c, &sv, top_speed)) != 0) {
-        saved_free(&sv);
+    if ((rc = snapshot_restore(&s0, &c.cfg.p, &sv, top_speed, err, sizeof err)) != 0 ||
+        (rc = snapshot_restore(&s1, &c.cfg.p, &sv, top_speed, err, sizeof err)) != 0) {
+        fprintf(stderr, "eshelby inclusion: %s\n", err);
+        snapshot_free(&sv);
         cli_free(&c);
         return rc;
     }
     const config *cf = &c.cfg;
     const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
-    const double sigma[3] = {alpha * p0 * cf->inclusion.sxx, alpha * p0 * cf->inclusion.syy,
-                             alpha * p0 * cf->inclusion.sxy};
-    const double R = cf->inclusion.radius * s1.m.r_mean;
     inclusion inc;
-    if (inclusion_build(&inc, &s1, R, cf->inclusion.dx, cf->inclusion.dy, cf->inclusion.gap * s1.m.r_mean,
-                        sigma, err, sizeof err)) {
+    unsigned char *keep = NULL;
+    if (cf->inclusion.force_bearing) {
+        keep = util_alloc((size_t)s1.g.n, 1);
+        stiff_force_bearing(&s1, keep);
+    }
+    rc = inclusion_configure(&inc, &s1, cf, keep, err, sizeof err);
+    util_free(keep);
+    if (rc) {
         fprintf(stderr, "eshelby inclusion: %s\n", err);
         rc = 1;
         goto done;
     }
-    if (!(inc.residual <= 1e-12)) {
-        fprintf(stderr, "eshelby inclusion: sum F* (x) n / (pi R) differs from sigma* by %.3g "
-                        "(relative), above 1e-12\n", inc.residual);
-        rc = 1;
-        goto done;
-    }
+    const double R = inc.R;
     inclusion_apply(&inc, &s1, s1.t, cf->inclusion.t_ramp);
     const long steps = (long)ceil((cf->inclusion.t_ramp + cf->inclusion.t_hold) / s0.m.dt);
     double dn = (0.5 * (inc.D[0] - inc.D[1])) / (ESH_PI * R * R * alpha * p0);
@@ -823,10 +456,11 @@ int inclusion_main(int argc, char **argv)
     /* Packing fraction of the state the twins started from. */
     double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
                         (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
-    response rp = {.inc = &inc, .sv = &sv, .c = &c, .s0 = &s0, .pos0 = pos0, .st0 = st0, .st1 = st1,
-                   .alpha = alpha, .phi = phi,
+    response rp = {.inc = &inc, .sv = &sv, .c = &c, .n = s0.g.n, .radius = sv.st.radius,
+                   .r_mean = s0.m.r_mean, .mu = s0.p.mu, .p0 = s0.p.pressure, .pos0 = pos0,
+                   .st0 = st0, .st1 = st1, .alpha = alpha, .phi = phi,
                    .t_ramp = cf->inclusion.t_ramp, .t_hold = cf->inclusion.t_hold, .steps = steps,
-                   .source = c.from};
+                   .source = c.from, .method = "dynamic"};
     if (response_write(c.output, &rp, err, sizeof err)) {
         fprintf(stderr, "eshelby inclusion: %s\n", err);
         rc = 1;
@@ -844,7 +478,7 @@ done:
     inclusion_destroy(&inc);
     sim_destroy(&s0);
     sim_destroy(&s1);
-    saved_free(&sv);
+    snapshot_free(&sv);
     cli_free(&c);
     return rc;
 }

@@ -10,6 +10,7 @@
 #ifndef ESH_INCLUSION_H
 #define ESH_INCLUSION_H
 
+#include "config.h"
 #include "sim.h"
 
 typedef struct {
@@ -22,12 +23,21 @@ typedef struct {
     double M[3];         /* sum n n^T as (xx, yy, xy) */
     double D[3];         /* dipole sum sym(F* (x) (x_j - x_i)) as (xx, yy, xy) [p0 L0^2] */
     double residual;     /* max |sum F* (x) n / (pi R) - sigma*| / max |sigma*| (absolute if sigma* = 0) */
+    int dropped;         /* pairs left out of C because a grain of theirs is not kept */
 } inclusion;
 
 /* Builds V (centred at the packing's centre plus (dx, dy)), C and F* on the
- * current state; returns 0, or -1 with a message. */
+ * current state; returns 0, or -1 with a message. With keep (by id; NULL:
+ * every grain), C holds only pairs whose two grains are kept: the others are
+ * counted in inc->dropped, and M and F* are those of the pairs left. */
 int inclusion_build(inclusion *inc, const sim *s, double R, double dx, double dy, double gap,
-                    const double sigma[3], char *err, int errlen);
+                    const double sigma[3], const unsigned char *keep, char *err, int errlen);
+
+/* inclusion_build with the [inclusion] keys of cf: sigma* = alpha* p0 (sxx,
+ * sxy; sxy, syy), R and the gap in mean radii; and the check that
+ * sum F* (x) n / (pi R) = sigma* within 1e-12. Returns 0, or -1 with a message. */
+int inclusion_configure(inclusion *inc, const sim *s, const config *cf, const unsigned char *keep,
+                        char *err, int errlen);
 void inclusion_destroy(inclusion *inc);
 
 /* Puts +-F* into the grains' external forces (g.ex, g.ey), ramped from time t0

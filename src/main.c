@@ -9,6 +9,7 @@
 #include "config.h"
 #include "inclusion.h"
 #include "run.h"
+#include "static.h"
 
 #ifndef ESH_VERSION
 #define ESH_VERSION "unknown"
@@ -64,6 +65,7 @@ static void usage(FILE *f)
           "  prepare   a packing at pressure p0 from a random gas (HDF5)\n"
           "  biaxial   load a packing biaxially, with snapshots and checkpoints (HDF5)\n"
           "  inclusion twin runs with and without an active inclusion; per-grain response\n"
+          "  static    the static (linear) response to the inclusion, from the stiffness matrix\n"
           "  analyze   band angles, harmonics and radial collapse of a response (JSON)\n"
           "  theory    the 2-D Eshelby far field: theta_E, f(theta), anisotropic harmonics\n"
           "  run       a whole study from an experiment file: every stage, figures, report\n"
@@ -87,6 +89,8 @@ int main(int argc, char **argv)
         return biaxial_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "inclusion"))
         return inclusion_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "static"))
+        return static_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "analyze"))
         return analyze_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "theory"))

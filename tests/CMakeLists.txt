@@ -15,6 +15,7 @@ set(ESHELBY_TESTS
   test_scan
   test_share
   test_strain
+  test_stiffness
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)

@@ -1,0 +1,257 @@
+/* snapshot.c: a snapshot of a biaxial run, loaded and restored (snapshot.h). */
+#include "snapshot.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "forces.h"
+#include "util.h"
+
+void snapshot_free(snapshot *sv)
+{
+    h5in_free(&sv->st);
+    util_free(sv->ci);
+    util_free(sv->cj);
+    util_free(sv->fn);
+    util_free(sv->ft);
+    util_free(sv->xi);
+    memset(sv, 0, sizeof *sv);
+}
+
+/* Row of the time series at `step` (rows are sorted by step), or -1. */
+static long row_at(const long *rs, long nr, long step)
+{
+    long lo = 0, hi = nr - 1;
+    while (lo <= hi) {
+        long mid = (lo + hi) / 2;
+        if (rs[mid] == step)
+            return mid;
+        if (rs[mid] < step)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return -1;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double p = *(const double *)a, q = *(const double *)b;
+    return (p > q) - (p < q);
+}
+
+/* The snapshot nearest eps among nf with strains fe and kinetic energies fk
+ * (quiet: skipping kinetic-energy peaks), or -1 when eps lies outside their
+ * range by more than the largest spacing. */
+static long nearest_frame(const double *fe, const double *fk, long nf, double eps, int quiet,
+                          int window)
+{
+    double lo = INFINITY, hi = -INFINITY, gap = 0.0;
+    for (long f = 0; f < nf; f++) {
+        lo = fmin(lo, fe[f]);
+        hi = fmax(hi, fe[f]);
+        if (f > 0)
+            gap = fmax(gap, fabs(fe[f] - fe[f - 1]));
+    }
+    if (!(eps >= lo - gap && eps <= hi + gap))
+        return -1;
+    long best = -1;
+    double bestd = INFINITY;
+    double *win = util_alloc((size_t)window + 1, sizeof(double));
+    for (long f = 0; f < nf; f++) {
+        double d = fabs(fe[f] - eps);
+        if (d >= bestd)
+            continue;
+        if (quiet) {
+            long a = f - window / 2, b;
+            a = a < 0 ? 0 : a;
+            b = a + window > nf ? nf : a + window;
+            a = b - window < 0 ? 0 : b - window;
+            int m = 0;
+            for (long q = a; q < b; q++)
+                win[m++] = fk[q];
+            qsort(win, (size_t)m, sizeof(double), cmp_double);
+            if (fk[f] > win[m / 2])
+                continue;
+        }
+        best = f;
+        bestd = d;
+    }
+    util_free(win);
+    return best;
+}
+
+int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int quiet, int window,
+                  char *err, int errlen)
+{
+    memset(sv, 0, sizeof *sv);
+    long nf, nr, n2, n3, n4;
+    long *fs = h5in_read_range(path, "/particles/grains/position/step", H5IN_LONG, 0, -1, &nf, err, errlen);
+    long *rs = fs ? h5in_read_range(path, "/observables/step", H5IN_LONG, 0, -1, &nr, err, errlen) : NULL;
+    double *re = rs ? h5in_read_range(path, "/observables/eps_yy/value", H5IN_DOUBLE, 0, -1, &n2, err, errlen) : NULL;
+    double *rk = re ? h5in_read_range(path, "/observables/ke_trans/value", H5IN_DOUBLE, 0, -1, &n3, err, errlen) : NULL;
+    double *rv = rk ? h5in_read_range(path, "/observables/v_right/value", H5IN_DOUBLE, 0, -1, &n4, err, errlen) : NULL;
+    int rc = -1;
+    double *fe = NULL, *fk = NULL;
+    if (!rv)
+        goto out;
+    if (nf < 1) {
+        snprintf(err, (size_t)errlen, "'%s' holds no snapshot", path);
+        goto out;
+    }
+    fe = util_alloc((size_t)nf, sizeof(double));
+    fk = util_alloc((size_t)nf, sizeof(double));
+    for (long f = 0; f < nf; f++) {
+        long r = row_at(rs, nr, fs[f]);
+        if (r < 0) {
+            snprintf(err, (size_t)errlen, "'%s': snapshot %ld (step %ld) has no time-series row; is it "
+                                          "an eshelby biaxial output?", path, f, fs[f]);
+            goto out;
+        }
+        fe[f] = re[r];
+        fk[f] = rk[r];
+    }
+    if (frame >= nf) {
+        snprintf(err, (size_t)errlen, "'%s' has %ld snapshots (0 .. %ld); --frame %ld asked", path,
+                 nf, nf - 1, frame);
+        goto out;
+    }
+    if (frame < 0) {
+        frame = nearest_frame(fe, fk, nf, eps, quiet, window);
+        if (frame < 0) {
+            double lo = INFINITY, hi = -INFINITY;
+            for (long f = 0; f < nf; f++) {
+                lo = fmin(lo, fe[f]);
+                hi = fmax(hi, fe[f]);
+            }
+            snprintf(err, (size_t)errlen, "'%s': --strain %g is outside the snapshots' range of "
+                                          "eps_yy, [%.4g, %.4g]", path, eps, lo, hi);
+            goto out;
+        }
+    }
+    sv->frame = frame;
+    sv->eps_yy = fe[frame];
+    sv->v_right = rv[row_at(rs, nr, fs[frame])];
+    h5in_state first;
+    if (h5in_read(path, 0, &first, err, errlen))
+        goto out;
+    sv->h0 = first.walls[WALL_TOP] - first.walls[WALL_BOTTOM];
+    h5in_free(&first);
+    if (h5in_read(path, frame, &sv->st, err, errlen))
+        goto out;
+    long no, got;
+    long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
+    if (!off)
+        goto out;
+    sv->nc = off[1] - off[0];
+    sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, off[0], sv->nc, &got, err, errlen);
+    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, off[0], sv->nc, &got, err, errlen) : NULL;
+    sv->fn = sv->cj ? h5in_read_range(path, "/contacts/fn", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
+    sv->ft = sv->fn ? h5in_read_range(path, "/contacts/ft", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
+    sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
+    util_free(off);
+    if (!sv->xi)
+        goto out;
+    rc = 0;
+out:
+    util_free(fs);
+    util_free(rs);
+    util_free(re);
+    util_free(rk);
+    util_free(rv);
+    util_free(fe);
+    util_free(fk);
+    if (rc)
+        snapshot_free(sv);
+    return rc;
+}
+
+int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,
+                       const char *cmd, const char *usage)
+{
+    *pk = (snapshot_pick){.frame = -1};
+    *nrest = 0;
+    for (int a = 0; a < argc; a++) {
+        char *end = NULL;
+        if (a > 0 && !strcmp(argv[a], "--strain") && a + 1 < argc) {
+            pk->eps = strtod(argv[++a], &end);
+            if (!end || *end || !isfinite(pk->eps)) {
+                fprintf(stderr, "eshelby %s: --strain needs a number, not '%s'\n%s", cmd, argv[a], usage);
+                return 2;
+            }
+            pk->have_eps = 1;
+        } else if (a > 0 && !strcmp(argv[a], "--frame") && a + 1 < argc) {
+            pk->frame = strtol(argv[++a], &end, 10);
+            if (!end || *end || pk->frame < 0) {
+                fprintf(stderr, "eshelby %s: --frame needs a snapshot index >= 0, not '%s'\n%s", cmd,
+                        argv[a], usage);
+                return 2;
+            }
+        } else if (a > 0 && !strcmp(argv[a], "--quiet-time")) {
+            pk->quiet = 1;
+        } else {
+            rest[(*nrest)++] = argv[a];
+        }
+    }
+    return 0;
+}
+
+/* Loads the springs of the snapshot into the list's history, by ids. */
+static void springs_to_history(sim *s, const snapshot *sv)
+{
+    neigh *nl = &s->nl;
+    const grains *g = &s->g;
+    int n = g->n;
+    double *px = util_alloc((size_t)n, sizeof(double)), *py = util_alloc((size_t)n, sizeof(double));
+    for (int i = 0; i < n; i++) {
+        px[g->id[i]] = g->x[i];
+        py[g->id[i]] = g->y[i];
+    }
+    memset(nl->h_start, 0, ((size_t)n + 1) * sizeof(int));
+    for (long k = 0; k < sv->nc; k++)
+        nl->h_start[sv->ci[k] + 1]++;
+    util_scan(nl->h_start, n);
+    long nh = sv->nc;
+    neigh_reserve_history(nl, (int)nh);
+    /* Contacts are sorted by (i, j): each owner's partners come in id order. */
+    for (long k = 0; k < nh; k++) {
+        int i = sv->ci[k], j = sv->cj[k];
+        double dx = px[j] - px[i], dy = py[j] - py[i], d = sqrt(dx * dx + dy * dy);
+        double nx = dx / d, ny = dy / d;
+        nl->h_partner[k] = j;
+        nl->h_xix[k] = -sv->xi[k] * ny;
+        nl->h_xiy[k] = sv->xi[k] * nx;
+    }
+    util_free(px);
+    util_free(py);
+}
+
+int snapshot_restore(sim *s, const params *pc, const snapshot *sv, double top_speed, char *err,
+                     int errlen)
+{
+    params p = *pc;
+    p.n = sv->st.n;
+    p.top_mode = WALL_VELOCITY;
+    p.top_speed = top_speed;
+    p.damp_global = 0.0;
+    sim_init(s, &p);
+    h5in_to_grains(&sv->st, &s->g);
+    if (sim_derive(s, err, errlen))
+        return 2;
+    sim_setup_walls(s);
+    for (int k = 0; k < WALL_COUNT; k++)
+        s->walls[k].pos = sv->st.walls[k];
+    s->walls[WALL_RIGHT].vel = sv->v_right;
+    s->step = sv->st.step;
+    s->t = sv->st.time;
+    /* The forces need the springs, and computing them advances the springs by
+     * a step: restore the snapshot's springs again afterwards. */
+    springs_to_history(s, sv);
+    sim_rebuild_from_history(s);
+    forces_compute(s);
+    springs_to_history(s, sv);
+    sim_rebuild_from_history(s);
+    return 0;
+}

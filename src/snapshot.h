@@ -1,0 +1,54 @@
+/* snapshot.h: one snapshot of a biaxial run, loaded and restored into a sim.
+ *
+ * `eshelby inclusion` and `eshelby static` both start from a snapshot: the
+ * grains, the walls, the right wall's speed and the contacts with their
+ * springs, as the biaxial run wrote them (h5out.h layout). */
+#ifndef ESH_SNAPSHOT_H
+#define ESH_SNAPSHOT_H
+
+#include "h5in.h"
+#include "sim.h"
+
+typedef struct {
+    h5in_state st;       /* grains and walls, by id */
+    long frame;          /* snapshot index in the file */
+    double eps_yy;       /* strain at the snapshot, compression positive */
+    double v_right;      /* right-wall velocity [L0/T0] */
+    double h0;           /* height at the start of the loading [L0] */
+    long nc;             /* contacts of the snapshot, by ids i < j, sorted by (i, j) */
+    int *ci, *cj;
+    double *fn, *ft;     /* force on j by i along n and t, as the run computed it [p0 L0] */
+    double *xi;          /* spring along t = (-n_y, n_x) [L0] */
+} snapshot;
+
+/* Loads snapshot `frame` of the biaxial run at path if frame >= 0, else the
+ * one nearest eps_yy = eps (with quiet, the nearest whose kinetic energy is
+ * at most the median of the `window` snapshots around it). A strain outside
+ * the snapshots' range by more than their largest spacing is an error.
+ * Returns 0, or -1 with a message. */
+int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int quiet, int window,
+                  char *err, int errlen);
+void snapshot_free(snapshot *sv);
+
+/* Which snapshot a command asks for: --frame K, or --strain EPS with
+ * optionally --quiet-time. */
+typedef struct {
+    long frame;      /* -1 unless --frame */
+    double eps;
+    int have_eps, quiet;
+} snapshot_pick;
+
+/* Takes --strain, --frame and --quiet-time out of argv (argv[0], the
+ * command's name, stays) and leaves the rest, in order, in rest[*nrest].
+ * Returns 0, or 2 after printing "eshelby CMD: what is wrong" and the usage. */
+int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,
+                       const char *cmd, const char *usage);
+
+/* Initialises s from params p (n and everything else as configured) and
+ * restores the snapshot into it: grains, walls, the right wall's speed, the
+ * springs, the neighbour list and the forces of the snapshot. The top wall
+ * moves at top_speed [L0/T0]. Returns 0, or 2 with a message (bad params). */
+int snapshot_restore(sim *s, const params *p, const snapshot *sv, double top_speed, char *err,
+                     int errlen);
+
+#endif

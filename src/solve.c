@@ -1,0 +1,223 @@
+/* solve.c: CHOLMOD's Cholesky factor of K's symmetric part, and GMRES on K
+ * preconditioned by it (solve.h). */
+#include "solve.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cholmod.h>
+
+#include "util.h"
+
+solve_opts solve_opts_default(void)
+{
+    return (solve_opts){.tol = 1e-12, .max_iter = 200, .restart = 30, .ordering = SOLVE_ORDER_AUTO};
+}
+
+/* Dot product and norm, serial: the same bits for any thread count. */
+static double dot(const double *a, const double *b, int n)
+{
+    double s = 0.0;
+    for (int k = 0; k < n; k++)
+        s += a[k] * b[k];
+    return s;
+}
+
+static double norm(const double *a, int n) { return sqrt(dot(a, a, n)); }
+
+/* The upper triangle of (K + K^T) / 2 as a CHOLMOD matrix (column q of it is
+ * row q of K, entries with column <= q: K's pattern is symmetric and its rows
+ * are sorted). */
+static cholmod_sparse *symmetric_part(const stiff_system *S, cholmod_common *cm)
+{
+    const int nd = S->ndof;
+    long *cnt = util_alloc((size_t)nd + 1, sizeof(long));
+#pragma omp parallel for schedule(static)
+    for (int q = 0; q < nd; q++) {
+        long c = 0;
+        for (long p = S->rowptr[q]; p < S->rowptr[q + 1] && S->col[p] <= q; p++)
+            c++;
+        cnt[q + 1] = c;
+    }
+    for (int q = 0; q < nd; q++)
+        cnt[q + 1] += cnt[q];
+    cholmod_sparse *A = cholmod_allocate_sparse((size_t)nd, (size_t)nd, (size_t)cnt[nd], 1, 1, 1,
+                                                CHOLMOD_REAL, cm);
+    if (!A) {
+        util_free(cnt);
+        return NULL;
+    }
+    int *Ap = A->p, *Ai = A->i;
+    double *Ax = A->x;
+    for (int q = 0; q <= nd; q++)
+        Ap[q] = (int)cnt[q];
+#pragma omp parallel for schedule(static)
+    for (int q = 0; q < nd; q++) {
+        long o = cnt[q];
+        for (long p = S->rowptr[q]; p < S->rowptr[q + 1] && S->col[p] <= q; p++) {
+            const int c = S->col[p];
+            /* K[c][q], by bisection in row c. */
+            long lo = S->rowptr[c], hi = S->rowptr[c + 1] - 1;
+            while (lo < hi) {
+                long mid = (lo + hi) / 2;
+                if (S->col[mid] < q)
+                    lo = mid + 1;
+                else
+                    hi = mid;
+            }
+            Ai[o] = c;
+            Ax[o++] = 0.5 * (S->val[p] + S->val[lo]);
+        }
+    }
+    util_free(cnt);
+    return A;
+}
+
+/* z = M^-1 v with the factor L. Returns 0, or -1 when CHOLMOD fails. */
+static int precondition(cholmod_factor *L, const double *v, double *z, int nd, cholmod_dense *B,
+                        cholmod_dense **X, cholmod_dense **Y, cholmod_dense **E, cholmod_common *cm)
+{
+    memcpy(B->x, v, (size_t)nd * sizeof(double));
+    if (!cholmod_solve2(CHOLMOD_A, L, B, NULL, X, NULL, Y, E, cm))
+        return -1;
+    memcpy(z, (*X)->x, (size_t)nd * sizeof(double));
+    return 0;
+}
+
+int solve_static(const stiff_system *S, const double *f, double *u, const solve_opts *o,
+                 solve_result *res, char *err, int errlen)
+{
+    const int nd = S->ndof, m = o->restart;
+    memset(res, 0, sizeof *res);
+    res->bad_unknown = -1;
+    memset(u, 0, (size_t)nd * sizeof(double));
+    const double fnorm = norm(f, nd);
+    if (fnorm == 0.0)
+        return 0;
+    double t0 = util_now();
+    cholmod_common cm;
+    cholmod_start(&cm);
+    cm.print = 0;
+    cm.supernodal = CHOLMOD_SUPERNODAL;
+    if (o->ordering != SOLVE_ORDER_AUTO) {
+        cm.nmethods = 1;
+        cm.method[0].ordering = o->ordering == SOLVE_ORDER_AMD ? CHOLMOD_AMD : CHOLMOD_METIS;
+        cm.postorder = 1;
+    }
+    int rc = -1;
+    cholmod_sparse *A = symmetric_part(S, &cm);
+    cholmod_factor *L = A ? cholmod_analyze(A, &cm) : NULL;
+    cholmod_dense *B = NULL, *X = NULL, *Y = NULL, *E = NULL;
+    double *V = NULL, *Z = NULL, *H = NULL, *w = NULL, *r = NULL;
+    if (!L) {
+        snprintf(err, (size_t)errlen, "CHOLMOD could not analyse K (status %d)", cm.status);
+        goto out;
+    }
+    if (!cholmod_factorize(A, L, &cm) || cm.status != CHOLMOD_OK) {
+        if (cm.status == CHOLMOD_NOT_POSDEF && L->minor < (size_t)nd) {
+            res->bad_unknown = ((int *)L->Perm)[L->minor];
+            snprintf(err, (size_t)errlen, "K is not positive definite");
+        } else {
+            snprintf(err, (size_t)errlen, "CHOLMOD could not factor K (status %d)", cm.status);
+        }
+        goto out;
+    }
+    res->nnz_l = L->is_super ? (long)L->xsize : (long)L->nzmax;
+    res->factor_s = util_now() - t0;
+    t0 = util_now();
+    B = cholmod_allocate_dense((size_t)nd, 1, (size_t)nd, CHOLMOD_REAL, &cm);
+    V = util_alloc((size_t)(m + 1) * (size_t)nd, sizeof(double));
+    Z = util_alloc((size_t)m * (size_t)nd, sizeof(double));
+    H = util_alloc((size_t)(m + 1) * (size_t)m, sizeof(double));
+    w = util_alloc((size_t)nd, sizeof(double));
+    r = util_alloc((size_t)nd, sizeof(double));
+    double cs[64], sn[64], gv[65];
+    if (!B || m > 63) {
+        snprintf(err, (size_t)errlen, "cannot set up GMRES");
+        goto out;
+    }
+    /* Restarted GMRES, right-preconditioned: K M^-1 y = f, u = M^-1 y. */
+    memcpy(r, f, (size_t)nd * sizeof(double));
+    double beta = fnorm;
+    int it = 0;
+    while (it < o->max_iter && beta / fnorm > o->tol) {
+        for (int k = 0; k < nd; k++)
+            V[k] = r[k] / beta;
+        memset(gv, 0, sizeof gv);
+        gv[0] = beta;
+        int j = 0;
+        for (; j < m && it < o->max_iter; j++, it++) {
+            double *zj = Z + (size_t)j * nd;
+            if (precondition(L, V + (size_t)j * nd, zj, nd, B, &X, &Y, &E, &cm)) {
+                snprintf(err, (size_t)errlen, "CHOLMOD could not solve (status %d)", cm.status);
+                goto out;
+            }
+            stiff_multiply(S, zj, w);
+            for (int i = 0; i <= j; i++) { /* modified Gram-Schmidt */
+                const double *vi = V + (size_t)i * nd;
+                double h = dot(w, vi, nd);
+                H[i * m + j] = h;
+                for (int k = 0; k < nd; k++)
+                    w[k] -= h * vi[k];
+            }
+            double hn = norm(w, nd);
+            H[(j + 1) * m + j] = hn;
+            if (hn > 0.0)
+                for (int k = 0; k < nd; k++)
+                    V[(size_t)(j + 1) * nd + k] = w[k] / hn;
+            for (int i = 0; i < j; i++) { /* earlier rotations on the new column */
+                double a = H[i * m + j], b = H[(i + 1) * m + j];
+                H[i * m + j] = cs[i] * a + sn[i] * b;
+                H[(i + 1) * m + j] = -sn[i] * a + cs[i] * b;
+            }
+            double a = H[j * m + j], b = H[(j + 1) * m + j], h = hypot(a, b);
+            cs[j] = h > 0.0 ? a / h : 1.0;
+            sn[j] = h > 0.0 ? b / h : 0.0;
+            H[j * m + j] = h;
+            H[(j + 1) * m + j] = 0.0;
+            gv[j + 1] = -sn[j] * gv[j];
+            gv[j] = cs[j] * gv[j];
+            if (fabs(gv[j + 1]) / fnorm <= o->tol || hn == 0.0) {
+                j++;
+                it++;
+                break;
+            }
+        }
+        /* y from the triangle, then u += Z y. */
+        double y[64];
+        for (int i = j - 1; i >= 0; i--) {
+            double s = gv[i];
+            for (int q = i + 1; q < j; q++)
+                s -= H[i * m + q] * y[q];
+            y[i] = s / H[i * m + i];
+        }
+        for (int i = 0; i < j; i++) {
+            const double *zi = Z + (size_t)i * nd;
+            for (int k = 0; k < nd; k++)
+                u[k] += y[i] * zi[k];
+        }
+        stiff_multiply(S, u, w);
+        for (int k = 0; k < nd; k++)
+            r[k] = f[k] - w[k];
+        beta = norm(r, nd);
+    }
+    res->iterations = it;
+    res->residual = beta / fnorm;
+    res->solve_s = util_now() - t0;
+    rc = 0;
+out:
+    util_free(V);
+    util_free(Z);
+    util_free(H);
+    util_free(w);
+    util_free(r);
+    cholmod_free_dense(&B, &cm);
+    cholmod_free_dense(&X, &cm);
+    cholmod_free_dense(&Y, &cm);
+    cholmod_free_dense(&E, &cm);
+    cholmod_free_factor(&L, &cm);
+    cholmod_free_sparse(&A, &cm);
+    cholmod_finish(&cm);
+    return rc;
+}

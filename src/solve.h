@@ -1,0 +1,43 @@
+/* solve.h: K u = f for the static response (stiffness.h), with SuiteSparse
+ * CHOLMOD.
+ *
+ * K is symmetric but for the small turning term of the tangential forces.
+ * Its symmetric part (K + K^T) / 2 is factored once by CHOLMOD's supernodal
+ * Cholesky with a fill-reducing ordering; restarted GMRES, preconditioned on
+ * the right by that factor, then solves K u = f itself (for a symmetric K it
+ * is done after one step). Every sum runs in a fixed order and CHOLMOD runs
+ * serially here, so the bits do not depend on the number of threads. */
+#ifndef ESH_SOLVE_H
+#define ESH_SOLVE_H
+
+#include "stiffness.h"
+
+/* Fill-reducing orderings. */
+enum { SOLVE_ORDER_AUTO = 0, SOLVE_ORDER_AMD = 1, SOLVE_ORDER_METIS = 2 };
+
+typedef struct {
+    double tol;   /* GMRES stops at |K u - f| / |f| <= tol; default 1e-12 */
+    int max_iter; /* GMRES steps in all; default 200 */
+    int restart;  /* GMRES steps between restarts; default 30 */
+    int ordering; /* SOLVE_ORDER_*; default AUTO (CHOLMOD's choice of AMD or METIS) */
+} solve_opts;
+
+solve_opts solve_opts_default(void);
+
+typedef struct {
+    double residual;  /* |K u - f| / |f|, recomputed from u */
+    int iterations;   /* GMRES steps */
+    double factor_s;  /* analysis and factorisation [s] */
+    double solve_s;   /* GMRES [s] */
+    long nnz_l;       /* entries of the Cholesky factor */
+    int bad_unknown;  /* the unknown where the factorisation failed, or -1 */
+} solve_result;
+
+/* Solves K u = f (f = 0 gives u = 0, residual 0). Returns 0, or -1 with a
+ * message when K's symmetric part is not positive definite (bad_unknown
+ * names where CHOLMOD stopped) or CHOLMOD fails otherwise. A residual above
+ * tol after max_iter steps is not an error here: the caller judges it. */
+int solve_static(const stiff_system *S, const double *f, double *u, const solve_opts *o,
+                 solve_result *res, char *err, int errlen);
+
+#endif

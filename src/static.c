@@ -1,0 +1,268 @@
+/* static.c: `eshelby static`, the linear (static) response of a snapshot's
+ * contact network to the active inclusion (SPEC 10).
+ *
+ * The snapshot is restored as for the twin runs; the same code builds V, C
+ * and F* (inclusion_configure), with C restricted to the force-bearing
+ * grains; K is assembled (stiffness.c) and K u = f solved (solve.c); the
+ * first-order change of every grain's Love stress is the response, written
+ * in the layout of `eshelby inclusion` (response.h) with a /static group, so
+ * that `eshelby analyze`, the plots and the report read it unchanged. */
+#define _POSIX_C_SOURCE 200809L
+#include "static.h"
+
+#include <errno.h>
+#include <libgen.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "inclusion.h"
+#include "response.h"
+#include "snapshot.h"
+#include "solve.h"
+#include "stiffness.h"
+#include "util.h"
+
+static const char STATIC_USAGE[] =
+    "usage: eshelby static [-c FILE.ini] [--set section.key=value ...] --from RUN.h5\n"
+    "                      (--strain EPS [--quiet-time] | --frame K) -o RESPONSE.h5 [--force] [-q]\n"
+    "Restores the snapshot of a biaxial run nearest eps_yy = EPS (with --quiet-time, the\n"
+    "nearest without a kinetic-energy peak; or snapshot K), assembles the stiffness matrix of\n"
+    "its contact network, solves for the static response to the inclusion of [inclusion]\n"
+    "(C restricted to force-bearing grains) with the rule of [static] (docs/CONFIG.md), and\n"
+    "writes the per-grain stress change in the layout of `eshelby inclusion`.\n"
+    "Exit status: 0 done, 1 numerical failure (nothing written), 2 bad usage or input.\n";
+
+/* The residual above which no result is written. */
+#define STATIC_RESIDUAL_MAX 1e-8
+
+/* Whether two paths name the same file (both exist and share device and inode). */
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+/* The output may be written: not the input, absent or --force, in a folder we
+ * can write. Returns 0, or 2 after saying why. */
+static int output_ok(const cli *c)
+{
+    if (same_file(c->output, c->from)) {
+        fprintf(stderr, "eshelby static: the output '%s' is the input; choose another name\n", c->output);
+        return 2;
+    }
+    struct stat st;
+    if (stat(c->output, &st) == 0 && !c->force) {
+        fprintf(stderr, "eshelby static: '%s' exists; --force replaces it\n", c->output);
+        return 2;
+    }
+    char *copy = util_alloc(strlen(c->output) + 1, 1);
+    strcpy(copy, c->output);
+    const char *dir = dirname(copy);
+    int ok = access(dir, W_OK | X_OK) == 0;
+    if (!ok)
+        fprintf(stderr, "eshelby static: cannot write in '%s' (%s)\n", dir, strerror(errno));
+    util_free(copy);
+    return ok ? 0 : 2;
+}
+
+/* Names the grain of unknown k and its kept partners. */
+static void name_grains(const stiff_system *S, int k, char *buf, int len)
+{
+    int id, comp;
+    stiff_unknown(S, k, &id, &comp);
+    if (id < 0) {
+        snprintf(buf, (size_t)len, "the right wall");
+        return;
+    }
+    int o = snprintf(buf, (size_t)len, "grain %d (%s; its force-bearing partners:", id,
+                     comp == 0 ? "u_x" : comp == 1 ? "u_y" : "rotation");
+    for (long c = 0; c < S->nc && o < len - 16; c++)
+        if (S->live[c] && (S->ci[c] == id || S->cj[c] == id))
+            o += snprintf(buf + o, (size_t)(len - o), " %d", S->ci[c] == id ? S->cj[c] : S->ci[c]);
+    if (o < len - 2)
+        snprintf(buf + o, (size_t)(len - o), ")");
+}
+
+int static_main(int argc, char **argv)
+{
+    char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
+    int nrest = 0;
+    snapshot_pick pk;
+    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "static", STATIC_USAGE)) {
+        util_free(rest);
+        return 2;
+    }
+    cli c;
+    int rc = cli_parse(&c, nrest, rest, STATIC_USAGE, 1, 0);
+    util_free(rest);
+    if (rc) {
+        cli_free(&c);
+        return rc < 0 ? 0 : rc;
+    }
+    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
+        fprintf(stderr, "eshelby static: --from RUN.h5 and one of --strain or --frame are needed\n%s",
+                STATIC_USAGE);
+        cli_free(&c);
+        return 2;
+    }
+    if ((rc = output_ok(&c)) != 0) {
+        cli_free(&c);
+        return rc;
+    }
+    const double t_begin = util_now();
+    const config *cf = &c.cfg;
+    char err[1024];
+    snapshot sv;
+    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, cf->inclusion.quiet_window, err,
+                      sizeof err)) {
+        fprintf(stderr, "eshelby static: %s\n", err);
+        cli_free(&c);
+        return 2;
+    }
+    if (sv.st.n != cf->p.n) {
+        fprintf(stderr, "eshelby static: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n,
+                cf->p.n);
+        snapshot_free(&sv);
+        cli_free(&c);
+        return 2;
+    }
+    sim s;
+    stiff_system S;
+    inclusion inc;
+    memset(&S, 0, sizeof S);
+    memset(&inc, 0, sizeof inc);
+    double *f = NULL, *u = NULL;
+    if ((rc = snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) != 0) {
+        fprintf(stderr, "eshelby static: %s\n", err);
+        goto done;
+    }
+    if (sv.nc == 0) {
+        fprintf(stderr, "eshelby static: snapshot %ld of '%s' has no contacts\n", sv.frame, c.from);
+        rc = 2;
+        goto done;
+    }
+    const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
+    if (stiff_build(&S, &s, cf->stat.sliding, &rec, err, sizeof err)) {
+        fprintf(stderr, "eshelby static: snapshot %ld of '%s': %s\n", sv.frame, c.from, err);
+        rc = 2;
+        goto done;
+    }
+    if (inclusion_configure(&inc, &s, cf, S.keep, err, sizeof err)) {
+        fprintf(stderr, "eshelby static: %s\n", err);
+        rc = 1;
+        goto done;
+    }
+    f = util_alloc((size_t)S.ndof, sizeof(double));
+    u = util_alloc((size_t)S.ndof, sizeof(double));
+    double force_rel, torque_rel;
+    if (stiff_load(&S, &inc, f, &force_rel, &torque_rel, err, sizeof err)) {
+        fprintf(stderr, "eshelby static: %s\n", err);
+        rc = 1;
+        goto done;
+    }
+    solve_opts so = solve_opts_default();
+    so.tol = cf->stat.tol;
+    so.max_iter = cf->stat.max_iter;
+    so.ordering = cf->stat.ordering;
+    solve_result sr;
+    if (solve_static(&S, f, u, &so, &sr, err, sizeof err)) {
+        char who[512] = "";
+        if (sr.bad_unknown >= 0)
+            name_grains(&S, sr.bad_unknown, who, sizeof who);
+        fprintf(stderr, "eshelby static: %s%s%s; nothing written\n", err,
+                *who ? ": the factorisation stopped at " : "", who);
+        rc = 1;
+        goto done;
+    }
+    if (!(sr.residual <= STATIC_RESIDUAL_MAX)) {
+        fprintf(stderr, "eshelby static: relative residual |K u - f| / |f| = %.3g after %d GMRES "
+                        "steps, above %g; nothing written\n", sr.residual, sr.iterations,
+                STATIC_RESIDUAL_MAX);
+        rc = 1;
+        goto done;
+    }
+    const int n = S.n;
+    double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
+    double *dfn = util_alloc((size_t)S.nc + 1, sizeof(double)), *dft = util_alloc((size_t)S.nc + 1, sizeof(double));
+    double *st0 = util_alloc(3 * (size_t)n, sizeof(double)), *st1 = util_alloc(3 * (size_t)n, sizeof(double));
+    double wall_dx;
+    stiff_response(&S, u, disp, rot, &wall_dx, dfn, dft, st1);
+    stiff_stress(&S, st0);
+    for (long k = 0; k < 3 * (long)n; k++)
+        st1[k] += st0[k];
+    /* The kept contacts, for /static/contacts. */
+    long nk = 0;
+    int *ki = util_alloc((size_t)S.nlive + 1, sizeof(int)), *kj = util_alloc((size_t)S.nlive + 1, sizeof(int));
+    double *kfn = util_alloc((size_t)S.nlive + 1, sizeof(double)), *kft = util_alloc((size_t)S.nlive + 1, sizeof(double));
+    for (long q = 0; q < S.nc; q++)
+        if (S.live[q]) {
+            ki[nk] = S.ci[q];
+            kj[nk] = S.cj[q];
+            kfn[nk] = dfn[q];
+            kft[nk++] = dft[q];
+        }
+    const double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
+                              (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    response_static rs = {.sliding = cf->stat.sliding == STIFF_STUCK ? "stuck" : "free",
+                          .kept = S.kept, .rattlers = S.rattlers, .floating = S.floating,
+                          .free_rotations = S.free_rotations, .wall_unknown = S.wall_dof >= 0,
+                          .contacts = S.nc, .contacts_kept = S.nlive,
+                          .sliding_contacts = S.nsliding, .residual = sr.residual,
+                          .iterations = sr.iterations, .assemble_s = S.assemble_s,
+                          .factor_s = sr.factor_s, .solve_s = sr.solve_s, .nnz_k = S.nnz,
+                          .nnz_l = sr.nnz_l, .wall_dx = wall_dx, .kept_mask = S.keep,
+                          .disp = disp, .rot = rot, .nct = nk, .ci = ki, .cj = kj, .dfn = kfn,
+                          .dft = kft};
+    response rp = {.inc = &inc, .sv = &sv, .c = &c, .n = n, .radius = sv.st.radius,
+                   .r_mean = s.m.r_mean, .mu = s.p.mu, .p0 = s.p.pressure, .pos0 = sv.st.pos,
+                   .st0 = st0, .st1 = st1, .alpha = cf->inclusion.alpha, .phi = phi,
+                   .t_ramp = 0.0, .t_hold = 0.0, .steps = 0, .source = c.from,
+                   .method = "static", .stat = &rs};
+    if (response_write(c.output, &rp, err, sizeof err)) {
+        fprintf(stderr, "eshelby static: %s\n", err);
+        rc = 1;
+    } else {
+        if (!c.quiet)
+            fprintf(stderr,
+                    "eshelby static: snapshot %ld (step %ld, eps_yy %.4e) of %s; sliding %s\n"
+                    "  grains kept %d of %d (rattlers %d, floating %d, free rotations %d); "
+                    "contacts kept %ld of %ld (%ld at the Coulomb limit)\n"
+                    "  |C| = %d (%d pairs dropped with a grain that bears no force); net force "
+                    "%.1e, torque %.1e of the load\n"
+                    "  %d unknowns, K %ld entries, L %ld; residual %.2e after %d GMRES steps; "
+                    "assembly %.2f s, factorisation %.2f s, solve %.2f s\n",
+                    sv.frame, sv.st.step, sv.eps_yy, c.from, rs.sliding, S.kept, n, S.rattlers,
+                    S.floating, S.free_rotations, S.nlive, S.nc, S.nsliding, inc.nc, inc.dropped,
+                    force_rel, torque_rel, S.ndof, S.nnz, sr.nnz_l, sr.residual, sr.iterations,
+                    S.assemble_s, sr.factor_s, sr.solve_s);
+        printf("%s: static response of %d grains to sigma* = alpha* p0 (%g, %g; %g, %g), alpha* = "
+               "%g, |C| = %d, at eps_yy = %.4e, in %.1f s\n",
+               c.output, n, cf->inclusion.sxx, cf->inclusion.sxy, cf->inclusion.sxy,
+               cf->inclusion.syy, cf->inclusion.alpha, inc.nc, sv.eps_yy, util_now() - t_begin);
+        rc = 0;
+    }
+    util_free(disp);
+    util_free(rot);
+    util_free(dfn);
+    util_free(dft);
+    util_free(st0);
+    util_free(st1);
+    util_free(ki);
+    util_free(kj);
+    util_free(kfn);
+    util_free(kft);
+done:
+    util_free(f);
+    util_free(u);
+    inclusion_destroy(&inc);
+    stiff_destroy(&S);
+    sim_destroy(&s);
+    snapshot_free(&sv);
+    cli_free(&c);
+    return rc;
+}

@@ -1,0 +1,12 @@
+/* static.h: `eshelby static`, the static response to the active inclusion
+ * (SPEC 10; stiffness.h, solve.h). */
+#ifndef ESH_STATIC_H
+#define ESH_STATIC_H
+
+/* eshelby static [-c FILE.ini] [--set ...] --from RUN.h5 (--strain EPS
+ * [--quiet-time] | --frame K) -o RESPONSE.h5 [--force] [-q]: 0 done, 1 a
+ * numerical failure (not positive definite, residual above 1e-8), 2 bad
+ * usage or input; nothing is written unless 0. */
+int static_main(int argc, char **argv);
+
+#endif

@@ -1,0 +1,137 @@
+/* stiffness.h: the contact network's stiffness matrix K and the static
+ * (linear) response to an active inclusion (SPEC 10).
+ *
+ * Everything here is in id space: grains, contacts and unknowns are ordered
+ * by grain ids, so that K, its solution and every derived number are the same
+ * whatever the storage order of the grains and the number of threads.
+ *
+ * K is the Jacobian of the engine's spring forces (forces.c: normal spring
+ * kN, tangential spring kT with its Coulomb limit; no dashpots, no gravity,
+ * no rolling damping) with respect to the grains' displacements u and
+ * rotations theta and the right wall's position, at the snapshot, with the
+ * sign of a stiffness: f = K du is the external load that balances the
+ * change of the spring forces. Of one contact, with b = x_j - x_i, d = |b|,
+ * n = b / d, t = (-n_y, n_x), F = F_n n + F_t t the force on j,
+ * Delta = u_j - u_i and the slip s = t . Delta - (r_i theta_i + r_j theta_j):
+ *   dF   = -kN (n . Delta) n + (F_n / d)(t . Delta) t - (F_t / d)(t . Delta) n
+ *          - kT' s t,
+ *   dtau_i = r_i kT' s,  dtau_j = r_j kT' s,  and -dF on i.
+ * The second and third terms are the turning of the normal and the
+ * tangential force with n; the engine's spring keeps its length when n turns
+ * (it is projected on the new tangent), which is exact to first order. kT' is
+ * kT, or 0 for a contact at the Coulomb limit under the free sliding rule.
+ * K is symmetric but for the turning of F_t (an n t^T term, F_t / d against
+ * kN: a few 1e-4 of K); static_solve treats that with GMRES preconditioned by
+ * the Cholesky factor of K's symmetric part.
+ *
+ * A grain wall contact contributes k_wall along the wall's normal (walls are
+ * frictionless). The right wall's x is an unknown, loaded by its constant
+ * pressure (no change); the other walls stay where they are.
+ *
+ * Unknowns: (u_x, u_y, w = r_s theta) for each kept grain, in id order, with
+ * r_s the mean radius so that every entry of K is a stiffness [p0]; then the
+ * right wall's x. Rotations are coupled only through the slips of contacts
+ * with kT' > 0: a cluster of grains so coupled that has no loop of odd length
+ * (a lone grain, a chain, a tree) can turn as gears with no slip and no
+ * force, a zero mode of K that the load (no torques) does not excite. The
+ * rotation of the lowest id of each such cluster is fixed at zero, which
+ * picks one solution of the same stresses (counted in free_rotations). Any
+ * other zero or negative pivot is a mechanism of the network, reported. */
+#ifndef ESH_STIFFNESS_H
+#define ESH_STIFFNESS_H
+
+#include "inclusion.h"
+#include "sim.h"
+
+/* Incremental rule for the contacts at the Coulomb limit. */
+enum { STIFF_FREE = 0, STIFF_STUCK = 1 };
+
+/* Contact forces recorded by the run at the snapshot (ids i < j sorted by
+ * (i, j)): which contacts sit at the Coulomb limit. */
+typedef struct {
+    long n;
+    const int *i, *j;
+    const double *fn, *ft; /* [p0 L0] */
+} stiff_record;
+
+typedef struct {
+    int n;                 /* grains */
+    int rule;              /* STIFF_FREE or STIFF_STUCK */
+    double kn, kt;         /* contact stiffnesses [p0] */
+    double mu;             /* friction coefficient */
+    double rs;             /* rotation scale r_s: unknown w = r_s theta [L0] */
+    double *x, *y, *r;     /* by id [L0] */
+    double wall_pos[4], wall_k[4]; /* [L0], [p0] */
+    /* touching pairs: ids i < j, sorted by (i, j) */
+    long nc;
+    int *ci, *cj;
+    double *nx, *ny, *d;   /* unit normal from i to j, distance [L0] */
+    double *fn, *ft;       /* spring force on j along n and t: kN overlap, -kT xi [p0 L0] */
+    unsigned char *sliding;/* 1: at the Coulomb limit, |F_t| >= mu F_n (1 - 1e-9) */
+    unsigned char *live;   /* 1: both grains kept */
+    unsigned char *walls;  /* by id: bit w set when grain touches wall w */
+    /* force-bearing grains */
+    unsigned char *keep;   /* by id */
+    int kept, rattlers, floating;
+    int free_rotations;    /* rotations fixed at zero: one per cluster that can turn as gears */
+    long nlive, nsliding;  /* live contacts, of which at the Coulomb limit */
+    /* unknowns */
+    int *dof;              /* by id: first unknown, -1 when removed */
+    unsigned char *nd;     /* by id: 2 (rotation fixed) or 3 unknowns */
+    int wall_dof;          /* the right wall's x, or -1 when it touches no kept grain */
+    int ndof;
+    /* K, all entries, by rows; the pattern is symmetric */
+    long nnz;
+    long *rowptr;          /* ndof + 1 */
+    int *col;
+    double *val;           /* [p0] */
+    double assemble_s;     /* wall-clock time of stiff_build [s] */
+} stiff_system;
+
+/* The network of the sim's current state (neighbour list and springs as
+ * restored from a snapshot, or any state for tests), pruned, and K assembled
+ * in parallel. rec: the run's forces to tell sliding contacts (NULL: the
+ * springs tell, kT |xi| >= mu kN overlap (1 - 1e-9)). Returns 0, or -1 with a
+ * message when no grain bears force. */
+int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec, char *err,
+                int errlen);
+void stiff_destroy(stiff_system *S);
+
+/* Only the pruning: keep[id] = 1 for the force-bearing grains of the sim's
+ * state (grains with two contacts or more, walls included, removed over and
+ * over, then clusters that touch no wall). Returns the number kept. */
+int stiff_force_bearing(const sim *s, unsigned char *keep);
+
+/* out = K u (ndof each). Threaded by rows, each row summed in order. */
+void stiff_multiply(const stiff_system *S, const double *u, double *out);
+
+/* The load of the inclusion's forces, +F* on the outside grain and -F* on the
+ * inside one, into f (ndof, zeroed first). *force_rel: the net force of the
+ * load relative to sum |F*|; *torque_rel: the torque of the pairs of C,
+ * sum (x_j - x_i) x F*, relative to sum |F*| |x_j - x_i| (F* = pi R sigma*
+ * M^-1 n at the grain centres is not torque-free: a per cent or so; the walls
+ * take it). Returns 0, or -1 with a message when a pair of C acts on a grain
+ * without unknowns, or when the net force or the difference between the
+ * torque the grains receive and that of the pairs exceeds 1e-12 (relative):
+ * a lost force would show there. */
+int stiff_load(const stiff_system *S, const inclusion *inc, double *f, double *force_rel,
+               double *torque_rel, char *err, int errlen);
+
+/* Grain and component of unknown k: *id (-1 for the wall), *comp 0 (x), 1 (y)
+ * or 2 (w). */
+void stiff_unknown(const stiff_system *S, int k, int *id, int *comp);
+
+/* From the solution u (ndof): displacements disp[2 id] [L0] and rotations
+ * rot[id] [rad] (zero for removed grains and dropped rotations), the wall's
+ * displacement, the first-order change of every contact's force (dfn, dft on
+ * j along the snapshot's n and t, nc each; zero for contacts that are not
+ * live), and of each grain's Love stress (dstress[3 id + c], sxx, syy, sxy,
+ * compression positive, SPEC 7: dF (x) n and F (x) dn both). */
+void stiff_response(const stiff_system *S, const double *u, double *disp, double *rot,
+                    double *wall_dx, double *dfn, double *dft, double *dstress);
+
+/* Each grain's Love stress from the spring forces of the snapshot (walls
+ * included), by id, 3 n [p0]: the stress0 of a static response. */
+void stiff_stress(const stiff_system *S, double *stress);
+
+#endif

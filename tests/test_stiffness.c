@@ -1,0 +1,387 @@
+/* The stiffness matrix K of the static response (stiffness.h) against the
+ * engine's own force code, and the linearity of the solve (solve.h).
+ *
+ * a. K against central finite differences of the force code (forces_pairs
+ *    and forces_wall_push, dashpots, gravity and rolling damping off) on a
+ *    small sheared packing with sliding and sticking contacts, every entry
+ *    within 1e-6 of itself (or of 1e-4 of its row's largest entry, below
+ *    which the differences' rounding would dominate), for both sliding rules. Under the free rule a contact at the
+ *    Coulomb limit is the engine's frictionless contact (mu = 0) plus its
+ *    snapshot tangential force F_t carried along the current tangent; under
+ *    the stuck rule every contact is the engine's with mu so large that none
+ *    slides.
+ * b. The response is linear and odd: alpha* x 10 gives 10 times the stress
+ *    change, -alpha* its negative, within 1e-12 (relative, over all grains),
+ *    and alpha* = 0 gives exactly zero; on the same packing, both rules. */
+#include "check.h"
+#include "forces.h"
+#include "inclusion.h"
+#include "solve.h"
+#include "stiffness.h"
+
+/* The force of the engine on every unknown of S (grain forces, torques / r_s,
+ * the grains' push on the right wall), at the sim's current positions, with
+ * velocities v and spins w standing for the increments (v dt, w dt) of the
+ * springs. s has its dashpots off. */
+static void engine_forces(sim *s, const stiff_system *S, double *G)
+{
+    neigh *nl = &s->nl;
+    grains *g = &s->g;
+    const int np = nl->npairs;
+    double *sx = util_alloc((size_t)np, sizeof(double)), *sy = util_alloc((size_t)np, sizeof(double));
+    memcpy(sx, nl->xix, (size_t)np * sizeof(double));
+    memcpy(sy, nl->xiy, (size_t)np * sizeof(double));
+    double *st[4], *fr[4];
+    double *arr[4] = {nl->pfx, nl->pfy, nl->pto, nl->ptp};
+    /* Stuck: mu so large that no contact slides; frictionless: mu = 0. */
+    const double mu = s->p.mu;
+    s->p.mu = 1e30;
+    forces_pairs(s, 0, np);
+    for (int a = 0; a < 4; a++) {
+        st[a] = util_alloc((size_t)np, sizeof(double));
+        memcpy(st[a], arr[a], (size_t)np * sizeof(double));
+    }
+    memcpy(nl->xix, sx, (size_t)np * sizeof(double));
+    memcpy(nl->xiy, sy, (size_t)np * sizeof(double));
+    s->p.mu = 0.0;
+    forces_pairs(s, 0, np);
+    for (int a = 0; a < 4; a++) {
+        fr[a] = util_alloc((size_t)np, sizeof(double));
+        memcpy(fr[a], arr[a], (size_t)np * sizeof(double));
+    }
+    memcpy(nl->xix, sx, (size_t)np * sizeof(double));
+    memcpy(nl->xiy, sy, (size_t)np * sizeof(double));
+    s->p.mu = mu;
+    memset(G, 0, (size_t)S->ndof * sizeof(double));
+    for (int sl = 0; sl < np; sl++) {
+        const int i = nl->own[sl], j = nl->nb[sl], a = g->id[i], b = g->id[j];
+        /* The contact in S: only live ones count (removed grains stay put). */
+        long c = -1;
+        for (long q = 0; q < S->nc && c < 0; q++)
+            if (S->ci[q] == a && S->cj[q] == b)
+                c = q;
+        if (c < 0 || !S->live[c])
+            continue;
+        double fx = st[0][sl], fy = st[1][sl], ti = st[2][sl], tj = st[3][sl];
+        if (S->rule == STIFF_FREE && S->sliding[c]) {
+            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], d = sqrt(dx * dx + dy * dy);
+            double tx = -dy / d, ty = dx / d, ft = S->ft[c];
+            fx = fr[0][sl] + ft * tx;
+            fy = fr[1][sl] + ft * ty;
+            ti = fr[2][sl] - g->r[i] * ft;
+            tj = fr[3][sl] - g->r[j] * ft;
+        }
+        const int qa = S->dof[a], qb = S->dof[b];
+        G[qb] += fx;
+        G[qb + 1] += fy;
+        G[qa] -= fx;
+        G[qa + 1] -= fy;
+        if (S->nd[a] == 3)
+            G[qa + 2] += ti / S->rs;
+        if (S->nd[b] == 3)
+            G[qb + 2] += tj / S->rs;
+    }
+    for (int i = 0; i < g->n; i++) {
+        const int k = g->id[i];
+        for (int w = 0; w < WALL_COUNT; w++) {
+            double push = forces_wall_push(s, w, i);
+            if (push <= 0.0 || S->dof[k] < 0)
+                continue;
+            G[S->dof[k] + walls_axis(w)] += walls_sign(w) * push;
+            if (w == WALL_RIGHT && S->wall_dof >= 0)
+                G[S->wall_dof] += push;
+        }
+    }
+    for (int a = 0; a < 4; a++) {
+        util_free(st[a]);
+        util_free(fr[a]);
+    }
+    util_free(sx);
+    util_free(sy);
+}
+
+/* Moves unknown q by h: the grain (or the wall) by h, and the springs by the
+ * same increment through the velocities (v dt = h). */
+static void perturb(sim *s, const stiff_system *S, const int *slot, int q, double h)
+{
+    grains *g = &s->g;
+    for (int i = 0; i < g->n; i++)
+        g->vx[i] = g->vy[i] = g->w[i] = 0.0;
+    int id, comp;
+    stiff_unknown(S, q, &id, &comp);
+    if (id < 0) {
+        s->walls[WALL_RIGHT].pos += h;
+        return;
+    }
+    const int i = slot[id];
+    if (comp == 0) {
+        g->x[i] += h;
+        g->vx[i] = h / s->m.dt;
+    } else if (comp == 1) {
+        g->y[i] += h;
+        g->vy[i] = h / s->m.dt;
+    } else {
+        g->w[i] = h / S->rs / s->m.dt;
+    }
+}
+
+static void unperturb(sim *s, const stiff_system *S, const int *slot, int q, double h)
+{
+    int id, comp;
+    stiff_unknown(S, q, &id, &comp);
+    if (id < 0)
+        s->walls[WALL_RIGHT].pos -= h;
+    else if (comp == 0)
+        s->g.x[slot[id]] -= h;
+    else if (comp == 1)
+        s->g.y[slot[id]] -= h;
+}
+
+/* K of S, dense (ndof x ndof). */
+static double *dense(const stiff_system *S)
+{
+    double *K = util_alloc((size_t)S->ndof * (size_t)S->ndof, sizeof(double));
+    for (int r = 0; r < S->ndof; r++)
+        for (long p = S->rowptr[r]; p < S->rowptr[r + 1]; p++)
+            K[(size_t)r * S->ndof + S->col[p]] += S->val[p];
+    return K;
+}
+
+static void check_fd(sim *s, int rule)
+{
+    char err[256];
+    stiff_system S;
+    CHECK(stiff_build(&S, s, rule, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
+    const int nd = S.ndof;
+    printf("  %s rule: %d grains kept of %d (%d rattlers), %ld live contacts, %ld at the Coulomb "
+           "limit, %d free rotations, %d unknowns\n",
+           rule == STIFF_FREE ? "free" : "stuck", S.kept, S.n, S.rattlers, S.nlive, S.nsliding,
+           S.free_rotations, nd);
+    CHECK(S.nsliding >= 5 && S.nlive - S.nsliding >= 50, "the packing needs sliding (%ld) and "
+          "sticking contacts", S.nsliding);
+    CHECK(S.wall_dof >= 0, "the right wall must be an unknown");
+    int *slot = util_alloc((size_t)s->g.n, sizeof(int));
+    check_slots(&s->g, slot);
+    /* Dashpots, gravity and rolling damping off: spring forces only. */
+    const double gn = s->m.gn, gt = s->m.gt;
+    s->m.gn = s->m.gt = 0.0;
+    double zeta[WALL_COUNT], gam[WALL_COUNT];
+    for (int w = 0; w < WALL_COUNT; w++) {
+        zeta[w] = s->walls[w].zeta;
+        gam[w] = s->walls[w].gamma;
+        s->walls[w].zeta = s->walls[w].gamma = 0.0;
+    }
+    const double h = 1e-5 * s->m.r_mean;
+    /* No pair of kept grains may open or close under the steps: a grain (or
+     * the wall) moves by h, so a gap changes by h at most. */
+    int near_touch = 0;
+    for (int sl = 0; sl < s->nl.npairs; sl++) {
+        int i = s->nl.own[sl], j = s->nl.nb[sl];
+        if (!S.keep[s->g.id[i]] || !S.keep[s->g.id[j]])
+            continue;
+        double gap = hypot(s->g.x[j] - s->g.x[i], s->g.y[j] - s->g.y[i]) - s->g.r[i] - s->g.r[j];
+        near_touch += fabs(gap) <= h;
+    }
+    for (int i = 0; i < s->g.n; i++)
+        for (int w = 0; w < WALL_COUNT && S.keep[s->g.id[i]]; w++) {
+            double q = walls_axis(w) ? s->g.y[i] : s->g.x[i];
+            double gap = walls_sign(w) * (q - s->walls[w].pos) - s->g.r[i];
+            near_touch += fabs(gap) <= h;
+        }
+    CHECK(near_touch == 0, "%d pairs or wall contacts are within h of touching", near_touch);
+    double *K = dense(&S), *J = util_alloc((size_t)nd * (size_t)nd, sizeof(double));
+    double *gp = util_alloc((size_t)nd, sizeof(double)), *gm = util_alloc((size_t)nd, sizeof(double));
+    for (int q = 0; q < nd; q++) {
+        perturb(s, &S, slot, q, h);
+        engine_forces(s, &S, gp);
+        unperturb(s, &S, slot, q, h);
+        perturb(s, &S, slot, q, -h);
+        engine_forces(s, &S, gm);
+        unperturb(s, &S, slot, q, -h);
+        for (int r = 0; r < nd; r++)
+            J[(size_t)r * nd + q] = -(gp[r] - gm[r]) / (2.0 * h);
+    }
+    /* Each entry against max(|entry|, 1e-4 of its row's largest): the
+     * differences' rounding (about 1e-11 kN) is below 1e-6 of that, and the
+     * smallest physical terms (the turning of the forces, some 1e-3 kN) are
+     * above the floor, so each of them is checked to 1e-6 of itself. */
+    double worst = 0.0;
+    int bad = 0, nonzero = 0;
+    for (int r = 0; r < nd; r++) {
+        double rmax = 0.0;
+        for (int q = 0; q < nd; q++)
+            rmax = fmax(rmax, fabs(J[(size_t)r * nd + q]));
+        for (int q = 0; q < nd; q++) {
+            double fd = J[(size_t)r * nd + q], k = K[(size_t)r * nd + q];
+            double e = fabs(k - fd) / fmax(fabs(fd), 1e-4 * rmax);
+            nonzero += fd != 0.0;
+            worst = fmax(worst, e);
+            if (e > 1e-6 && bad++ < 5)
+                fprintf(stderr, "  K[%d][%d] = %.12g, finite differences %.12g\n", r, q, k, fd);
+        }
+    }
+    for (int i = 0; i < s->g.n; i++)
+        s->g.vx[i] = s->g.vy[i] = s->g.w[i] = 0.0;
+    printf("  %s rule: %d nonzero entries, largest relative difference from finite differences "
+           "%.2e (tol 1e-6)\n", rule == STIFF_FREE ? "free" : "stuck", nonzero, worst);
+    CHECK(bad == 0, "%s rule: %d entries of K differ from finite differences by more than 1e-6",
+          rule == STIFF_FREE ? "free" : "stuck", bad);
+    s->m.gn = gn;
+    s->m.gt = gt;
+    for (int w = 0; w < WALL_COUNT; w++) {
+        s->walls[w].zeta = zeta[w];
+        s->walls[w].gamma = gam[w];
+    }
+    util_free(K);
+    util_free(J);
+    util_free(gp);
+    util_free(gm);
+    util_free(slot);
+    stiff_destroy(&S);
+}
+
+/* The stress change of the whole packing for strength alpha (3 n, by id). */
+static double *respond(const sim *s, const stiff_system *S, double alpha)
+{
+    config cf = config_default();
+    cf.inclusion.alpha = alpha;
+    cf.p.pressure = s->p.pressure;
+    char err[256];
+    inclusion inc;
+    CHECK(inclusion_configure(&inc, s, &cf, S->keep, err, sizeof err) == 0, "inclusion: %s", err);
+    double *f = util_alloc((size_t)S->ndof, sizeof(double)), *u = util_alloc((size_t)S->ndof, sizeof(double));
+    double fr, tr;
+    CHECK(stiff_load(S, &inc, f, &fr, &tr, err, sizeof err) == 0, "load: %s", err);
+    solve_opts o = solve_opts_default();
+    solve_result res;
+    CHECK(solve_static(S, f, u, &o, &res, err, sizeof err) == 0, "solve: %s", err);
+    CHECK(res.residual <= 1e-12, "alpha %g: residual %.3g", alpha, res.residual);
+    const int n = S->n;
+    double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
+    double *dfn = util_alloc((size_t)S->nc + 1, sizeof(double)), *dft = util_alloc((size_t)S->nc + 1, sizeof(double));
+    double *ds = util_alloc(3 * (size_t)n, sizeof(double)), wdx;
+    stiff_response(S, u, disp, rot, &wdx, dfn, dft, ds);
+    util_free(disp);
+    util_free(rot);
+    util_free(dfn);
+    util_free(dft);
+    util_free(f);
+    util_free(u);
+    inclusion_destroy(&inc);
+    return ds;
+}
+
+static double rel_diff(const double *a, const double *b, double scale_b, int n)
+{
+    double num = 0.0, den = 0.0;
+    for (int k = 0; k < n; k++) {
+        double e = a[k] - scale_b * b[k];
+        num += e * e;
+        den += a[k] * a[k];
+    }
+    return sqrt(num / den);
+}
+
+static void check_linear(const sim *s, int rule)
+{
+    char err[256];
+    stiff_system S;
+    CHECK(stiff_build(&S, s, rule, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
+    const int m = 3 * S.n;
+    double *d1 = respond(s, &S, 1e-3), *d10 = respond(s, &S, 1e-2), *dm = respond(s, &S, -1e-2);
+    double *d0 = respond(s, &S, 0.0);
+    double lin = rel_diff(d10, d1, 10.0, m), rev = rel_diff(dm, d10, -1.0, m), zero = 0.0;
+    for (int k = 0; k < m; k++)
+        zero = fmax(zero, fabs(d0[k]));
+    printf("  %s rule: linearity |ds(1e-2) - 10 ds(1e-3)| / |ds(1e-2)| = %.2e, reversal %.2e, "
+           "alpha* = 0: largest |ds| %g\n", rule == STIFF_FREE ? "free" : "stuck", lin, rev, zero);
+    CHECK(lin <= 1e-12, "linearity: %.3g above 1e-12", lin);
+    CHECK(rev <= 1e-12, "reversal: %.3g above 1e-12", rev);
+    CHECK(zero == 0.0, "alpha* = 0 gives a stress change of %g", zero);
+    util_free(d1);
+    util_free(d10);
+    util_free(dm);
+    util_free(d0);
+    stiff_destroy(&S);
+}
+
+/* The sheared packing's K under the stuck rule is not positive definite:
+ * grains that can roll on their neighbours without slipping meet only the
+ * turning of the normal forces, a negative stiffness. The solve must say so,
+ * and name where. */
+static void check_indefinite(const sim *s)
+{
+    char err[256];
+    stiff_system S;
+    CHECK(stiff_build(&S, s, STIFF_STUCK, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
+    double *f = util_alloc((size_t)S.ndof, sizeof(double)), *u = util_alloc((size_t)S.ndof, sizeof(double));
+    f[0] = 1.0;
+    solve_opts o = solve_opts_default();
+    solve_result res;
+    int rc = solve_static(&S, f, u, &o, &res, err, sizeof err);
+    int id = -1, comp = -1;
+    if (res.bad_unknown >= 0)
+        stiff_unknown(&S, res.bad_unknown, &id, &comp);
+    printf("  sheared packing, stuck rule: solve status %d (%s), stopped at unknown %d (grain %d, "
+           "component %d)\n", rc, rc ? err : "solved", res.bad_unknown, id, comp);
+    CHECK(rc != 0 && id >= 0 && S.keep[id], "an indefinite K must be refused, naming a kept grain");
+    util_free(f);
+    util_free(u);
+    stiff_destroy(&S);
+}
+
+/* Springs of the touching pairs: uniform in [-1.2, 1.2] times the Coulomb
+ * limit mu kN overlap / kT, clamped at the limit (keyed by slot order). */
+static void load_springs(sim *s, uint64_t seed)
+{
+    const grains *g = &s->g;
+    neigh *nl = &s->nl;
+    int at_limit = 0;
+    for (int sl = 0; sl < nl->npairs; sl++) {
+        int i = nl->own[sl], j = nl->nb[sl];
+        double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], d = hypot(dx, dy);
+        double delta = g->r[i] + g->r[j] - d;
+        if (delta <= 0.0)
+            continue;
+        double lim = s->p.mu * s->m.kn * delta / s->m.kt;
+        double xi = 2.4 * lim * (rng_uniform(seed, RNG_SHUFFLE, (uint64_t)sl) - 0.5);
+        if (fabs(xi) >= lim) {
+            xi = copysign(lim, xi);
+            at_limit++;
+        }
+        nl->xix[sl] = -xi * dy / d;
+        nl->xiy[sl] = xi * dx / d;
+    }
+    printf("  %d springs loaded to the Coulomb limit\n", at_limit);
+}
+
+int main(void)
+{
+    /* A sheared packing: jammed, shaken, 600 steps with the top wall moving,
+     * so that springs are loaded and some contacts sit at the Coulomb limit. */
+    sim s;
+    check_packing(&s, 120, 7, 0.3, 0);
+    check_shake(&s, 3, 0.2, 0.0);
+    sim_setup_walls(&s);
+    s.walls[WALL_RIGHT].pressure = 10.0;
+    s.walls[WALL_TOP].mode = WALL_VELOCITY;
+    s.walls[WALL_TOP].vel = -0.02;
+    sim_start(&s);
+    timestep_run(&s, 100);
+    check_fd(&s, STIFF_FREE);
+    check_fd(&s, STIFF_STUCK);
+    check_indefinite(&s);
+    sim_destroy(&s);
+
+    /* A static packing at p0 whose springs are loaded by hand, a sixth of
+     * them to the Coulomb limit. */
+    sim q;
+    check_packing(&q, 400, 9, 0.3, 1);
+    sim_setup_walls(&q);
+    sim_start(&q);
+    load_springs(&q, 11);
+    check_linear(&q, STIFF_FREE);
+    check_linear(&q, STIFF_STUCK);
+    sim_destroy(&q);
+    return check_exit("test_stiffness");
+}
