@@ -16,6 +16,7 @@ set(ESHELBY_TESTS
   test_share
   test_strain
   test_stiffness
+  test_crystal
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)

@@ -18,11 +18,13 @@
 #include "inclusion.h"
 #include "solve.h"
 #include "stiffness.h"
+#include "stress.h"
 
 /* The force of the engine on every unknown of S (grain forces, torques / r_s,
  * the grains' push on the right wall), at the sim's current positions, with
  * velocities v and spins w standing for the increments (v dt, w dt) of the
- * springs. s has its dashpots off. */
+ * springs. s has its dashpots off. The pair forces of the rule are left in
+ * the list (pfx, pfy, pto, ptp), the springs as they were. */
 static void engine_forces(sim *s, const stiff_system *S, double *G)
 {
     neigh *nl = &s->nl;
@@ -61,7 +63,7 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
             if (S->ci[q] == a && S->cj[q] == b)
                 c = q;
         if (c < 0 || !S->live[c])
-            continue;
+            continue; /* the stuck forces stay in the list */
         double fx = st[0][sl], fy = st[1][sl], ti = st[2][sl], tj = st[3][sl];
         if (S->rule == STIFF_FREE && S->sliding[c]) {
             double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], d = sqrt(dx * dx + dy * dy);
@@ -71,6 +73,10 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
             ti = fr[2][sl] - g->r[i] * ft;
             tj = fr[3][sl] - g->r[j] * ft;
         }
+        nl->pfx[sl] = fx;
+        nl->pfy[sl] = fy;
+        nl->pto[sl] = ti;
+        nl->ptp[sl] = tj;
         const int qa = S->dof[a], qb = S->dof[b];
         G[qb] += fx;
         G[qb + 1] += fy;
@@ -240,6 +246,129 @@ static void check_fd(sim *s, int rule)
     stiff_destroy(&S);
 }
 
+/* The response's stress change against finite differences of the engine's
+ * Love stress (stress_grains) along the solution u: the grains moved by
+ * +-h u / max|u|, springs advanced by the same increments. Compared over the
+ * kept grains whose contacts are all live (a removed partner's contact has no
+ * change in the response but has one in the engine) and that are in no pair
+ * the steps could open or close, within 1e-6 relative (L2 over those
+ * grains). */
+static void check_response_fd(sim *s, int rule)
+{
+    char err[256];
+    stiff_system S;
+    CHECK(stiff_build(&S, s, rule, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
+    config cf = config_default();
+    cf.p.pressure = s->p.pressure;
+    inclusion inc;
+    CHECK(inclusion_configure(&inc, s, &cf, S.keep, err, sizeof err) == 0, "inclusion: %s", err);
+    const int n = S.n, nd = S.ndof;
+    double *f = util_alloc((size_t)nd, sizeof(double)), *u = util_alloc((size_t)nd, sizeof(double));
+    double fr, tr;
+    CHECK(stiff_load(&S, &inc, f, &fr, &tr, err, sizeof err) == 0, "load: %s", err);
+    solve_opts o = solve_opts_default();
+    solve_result res;
+    int solved = solve_static(&S, f, u, &o, &res, err, sizeof err) == 0;
+    CHECK(solved, "solve: %s", err);
+    if (!solved) {
+        util_free(f);
+        util_free(u);
+        inclusion_destroy(&inc);
+        stiff_destroy(&S);
+        return;
+    }
+    double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
+    double *dfn = util_alloc((size_t)S.nc + 1, sizeof(double)), *dft = util_alloc((size_t)S.nc + 1, sizeof(double));
+    double *ds = util_alloc(3 * (size_t)n, sizeof(double)), wdx;
+    stiff_response(&S, u, disp, rot, &wdx, dfn, dft, ds);
+    double umax = fabs(wdx);
+    for (int k = 0; k < 2 * n; k++)
+        umax = fmax(umax, fabs(disp[k]));
+    const double h = 1e-5 * s->m.r_mean / umax;
+    int *slot = util_alloc((size_t)n, sizeof(int));
+    check_slots(&s->g, slot);
+    const double gn = s->m.gn, gt = s->m.gt;
+    s->m.gn = s->m.gt = 0.0;
+    double zeta[WALL_COUNT], gam[WALL_COUNT];
+    for (int w = 0; w < WALL_COUNT; w++) {
+        zeta[w] = s->walls[w].zeta;
+        gam[w] = s->walls[w].gamma;
+        s->walls[w].zeta = s->walls[w].gamma = 0.0;
+    }
+    double *G = util_alloc((size_t)nd, sizeof(double));
+    double *sp = util_alloc(3 * (size_t)n, sizeof(double)), *sm = util_alloc(3 * (size_t)n, sizeof(double));
+    for (int side = 0; side < 2; side++) {
+        const double e = side ? -h : h;
+        for (int k = 0; k < n; k++) {
+            const int i = slot[k];
+            s->g.x[i] += e * disp[2 * k];
+            s->g.y[i] += e * disp[2 * k + 1];
+            s->g.vx[i] = e * disp[2 * k] / s->m.dt;
+            s->g.vy[i] = e * disp[2 * k + 1] / s->m.dt;
+            s->g.w[i] = e * rot[k] / s->m.dt;
+        }
+        s->walls[WALL_RIGHT].pos += e * wdx;
+        engine_forces(s, &S, G);
+        stress_grains(s, side ? sm : sp);
+        for (int k = 0; k < n; k++) {
+            const int i = slot[k];
+            s->g.x[i] -= e * disp[2 * k];
+            s->g.y[i] -= e * disp[2 * k + 1];
+            s->g.vx[i] = s->g.vy[i] = s->g.w[i] = 0.0;
+        }
+        s->walls[WALL_RIGHT].pos -= e * wdx;
+    }
+    /* Grains with a contact that is not live are left out, and so are the
+     * two grains of a pair whose gap the steps could open or close. */
+    unsigned char *all_live = util_alloc((size_t)n, 1);
+    for (int k = 0; k < n; k++)
+        all_live[k] = S.keep[k];
+    for (long c = 0; c < S.nc; c++)
+        if (!S.live[c])
+            all_live[S.ci[c]] = all_live[S.cj[c]] = 0;
+    int flip = 0;
+    for (int sl = 0; sl < s->nl.npairs; sl++) {
+        const int i = s->nl.own[sl], j = s->nl.nb[sl], a = s->g.id[i], b = s->g.id[j];
+        const double dx = s->g.x[j] - s->g.x[i], dy = s->g.y[j] - s->g.y[i], d = hypot(dx, dy);
+        const double gap = d - s->g.r[i] - s->g.r[j];
+        const double move = h * (hypot(disp[2 * a], disp[2 * a + 1]) + hypot(disp[2 * b], disp[2 * b + 1]));
+        if (fabs(gap) <= move && (all_live[a] || all_live[b])) {
+            all_live[a] = all_live[b] = 0;
+            flip++;
+        }
+    }
+    double num = 0.0, den = 0.0;
+    int used = 0;
+    for (int k = 0; k < n; k++) {
+        if (!all_live[k])
+            continue;
+        used++;
+        for (int c = 0; c < 3; c++) {
+            double fd = (sp[3 * k + c] - sm[3 * k + c]) / (2.0 * h);
+            num += (ds[3 * k + c] - fd) * (ds[3 * k + c] - fd);
+            den += fd * fd;
+        }
+    }
+    const double rel = sqrt(num / den);
+    printf("  %s rule: stress change against finite differences of stress_grains over %d grains "
+           "(%d pairs near touching left out): %.2e (tol 1e-6)\n",
+           rule == STIFF_FREE ? "free" : "stuck", used, flip, rel);
+    CHECK(used >= n / 2, "too few grains compared (%d)", used);
+    CHECK(rel <= 1e-6, "%s rule: the stress change differs from finite differences by %.3g",
+          rule == STIFF_FREE ? "free" : "stuck", rel);
+    s->m.gn = gn;
+    s->m.gt = gt;
+    for (int w = 0; w < WALL_COUNT; w++) {
+        s->walls[w].zeta = zeta[w];
+        s->walls[w].gamma = gam[w];
+    }
+    void *fr_[] = {f, u, disp, rot, dfn, dft, ds, slot, G, sp, sm, all_live};
+    for (size_t k = 0; k < sizeof fr_ / sizeof fr_[0]; k++)
+        util_free(fr_[k]);
+    inclusion_destroy(&inc);
+    stiff_destroy(&S);
+}
+
 /* The stress change of the whole packing for strength alpha (3 n, by id). */
 static double *respond(const sim *s, const stiff_system *S, double alpha)
 {
@@ -380,6 +509,8 @@ int main(void)
     sim_setup_walls(&q);
     sim_start(&q);
     load_springs(&q, 11);
+    check_response_fd(&q, STIFF_FREE);
+    check_response_fd(&q, STIFF_STUCK);
     check_linear(&q, STIFF_FREE);
     check_linear(&q, STIFF_STUCK);
     sim_destroy(&q);
