@@ -46,6 +46,12 @@ add_test(NAME test_run_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
           ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
 set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 300)
+# eshelby static end to end (SPEC 10): one small biaxial run, its responses,
+# bad input and overwrites; about a minute on two cores.
+add_test(NAME test_static_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_static.work)
+set_tests_properties(test_static_py PROPERTIES LABELS fast TIMEOUT 300)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, Slurm through a stand-in sbatch; about 5 minutes on two
 # cores, label "validation"; written anew to build/campaign.

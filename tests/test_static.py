@@ -1,0 +1,291 @@
+#!/usr/bin/python3
+"""eshelby static end to end (SPEC 10), on one small biaxial run of N = 1024 grains.
+
+  /usr/bin/python3 tests/test_static.py ESHELBY WORKDIR
+
+WORKDIR is emptied first. One packing and one fast biaxial run (five snapshots
+up to eps_yy = 2e-4) are made once; every check states its tolerance; a failed
+check is printed and the script exits 1 at the end.
+
+1. --frame 0 (the start of the loading): exit 0; /response/dstress is (N, 3), /response method "static",
+   /static residual <= 1e-10, grains_kept + rattlers + floating = N;
+   `eshelby analyze` reads the file unchanged: exit 0, a finite b4 < 0 (the
+   quadrupole of sigma* = alpha* p0 diag(1, -1)), four band angles.
+   --strain at that snapshot's eps_yy picks the same snapshot, same response.
+2. The same bits on 1 and 2 threads (dstress, displacement: array_equal);
+   static.ordering amd and metis: residual <= 1e-10, dstress within 1e-9 of
+   the default ordering's (relative, L2 over all grains).
+3. Linearity in alpha*: 1e-3 gives 1/10 of 1e-2's dstress, -1e-2 its
+   negative, both within 1e-12 (relative, L2); 0 gives zeros exactly.
+4. static.sliding = stuck: exit 0, attr sliding "stuck".
+5. Bad usage or input: exit 2, a message on stderr naming the problem, no
+   output (nor OUTPUT.tmp) created.
+6. Overwrites: without --force an existing output is refused and left byte for
+   byte; the input as output is refused even with --force; with --force the
+   output is replaced (a new file renamed over it).
+7. A snapshot without contacts (the run file with the contact offsets of
+   snapshot 0 emptied): exit 2, a message, nothing written.
+8. An unsolvable system: at this fast loading snapshot 1 holds grains pressed
+   between the frictionless right wall and one neighbour, which can roll up
+   the wall against the negative stiffness of the turning normal forces; K is
+   not positive definite there: exit 1, the message names a grain and its
+   partners, nothing written.
+"""
+import hashlib
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from checklist import FAILS, check  # noqa: E402
+
+N = 1024
+BASE = ["--set", "grains.n=%d" % N]
+BIAXIAL = BASE + ["--set", "biaxial.rate=2e-3", "--set", "biaxial.target_strain=2e-4",
+                  "--set", "biaxial.snapshot_strain=5e-5", "--set", "biaxial.record_every=100"]
+FRAME = 0
+UNSOLVABLE = 1
+
+
+def run(esh, args, env=None):
+    """(exit status, stdout, stderr, seconds) of `eshelby ARGS`."""
+    t = time.time()
+    p = subprocess.run([esh] + args, capture_output=True, text=True,
+                       env=dict(os.environ, **env) if env else None)
+    return p.returncode, p.stdout, p.stderr, time.time() - t
+
+
+def text(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def sha(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def arrays(path, *names):
+    with h5py.File(path, "r") as f:
+        return [f[n][()] for n in names]
+
+
+def rel(a, b):
+    """|a - b| / |b|, L2 over every entry."""
+    nb = np.linalg.norm(b)
+    return np.linalg.norm(a - b) / nb if nb > 0 else np.linalg.norm(a - b)
+
+
+def tail(s):
+    return s.strip().replace("\n", " | ")[-300:]
+
+
+def first(s):
+    """The first line of a message (what follows is often the usage)."""
+    return s.strip().split("\n")[0][:200]
+
+
+def main():
+    if len(sys.argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    esh, work = (os.path.abspath(a) for a in sys.argv[1:])
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    w = lambda name: os.path.join(work, name)  # noqa: E731
+    t_all = time.time()
+
+    # The packing and the biaxial run, once.
+    rc, _, err, dt = run(esh, ["prepare", "-q", "-o", w("pack.h5")] + BASE)
+    check(rc == 0, "prepare, N = %d: exit %d (%.1f s) %s" % (N, rc, dt, tail(err)))
+    rc, _, err, dt = run(esh, ["biaxial", "-q", "--from", w("pack.h5"), "-o", w("run.h5")] + BIAXIAL)
+    check(rc == 0, "biaxial to eps_yy = 2e-4: exit %d (%.1f s) %s" % (rc, dt, tail(err)))
+    if rc:
+        print("test_static: no biaxial run, nothing more to test")
+        return 1
+    with h5py.File(w("run.h5"), "r") as f:
+        fsteps = f["particles/grains/position/step"][:]
+        rows = np.searchsorted(f["observables/step"][:], fsteps)
+        feps = f["observables/eps_yy/value"][:][rows]
+    nf = len(fsteps)
+    check(nf > FRAME, "%d snapshots, at eps_yy %s" % (nf, ["%.3g" % e for e in feps]))
+    stat = ["static", "-q", "--from", w("run.h5")] + BASE
+
+    # 1. one snapshot
+    t1 = time.time()
+    s = w("s.h5")
+    rc, out, err, dt = run(esh, stat + ["--frame", str(FRAME), "-o", s])
+    check(rc == 0 and os.path.exists(s),
+          "static --frame %d: exit %d == 0 (%.1f s) %s" % (FRAME, rc, dt, tail(err)))
+    if rc != 0:
+        return 1
+    frame = FRAME
+    with h5py.File(s, "r") as f:
+        ds = f["response/dstress"]
+        check(ds.shape == (N, 3), "/response/dstress shape %s == (%d, 3)" % (ds.shape, N))
+        method = text(f["response"].attrs.get("method", "<none>"))
+        check(method == "static", "/response method %r == 'static'" % method)
+        a = f["static"].attrs
+        check(a["residual"] <= 1e-10, "/static residual %.2e <= 1e-10 (%d GMRES steps)" % (a["residual"], a["iterations"]))
+        kept, ratt, flo = int(a["grains_kept"]), int(a["rattlers"]), int(a["floating"])
+        check(kept + ratt + flo == N, "grains_kept %d + rattlers %d + floating %d == %d" % (kept, ratt, flo, N))
+        check(text(a["sliding"]) == "free", "default sliding rule %r == 'free'" % text(a["sliding"]))
+        check(int(f["response"].attrs["frame"]) == frame, "/response frame %d == %d" % (f["response"].attrs["frame"], frame))
+    sj = w("s.json")
+    rc, out, err, dt = run(esh, ["analyze", s, "-o", sj])
+    check(rc == 0 and os.path.exists(sj), "analyze reads the static response: exit %d (%.1f s) %s" % (rc, dt, tail(err)))
+    summary = json.load(open(sj)) if os.path.exists(sj) else {}
+    b4, angles = summary.get("b4"), summary.get("band_angles_deg")
+    check(isinstance(b4, (int, float)) and math.isfinite(b4) and b4 < 0,
+          "b4 = %s finite and < 0 (quadrupole of sigma* diag(1, -1))" % b4)
+    check(isinstance(angles, list) and len(angles) == 4, "band_angles_deg %s: 4 entries" % angles)
+    # --strain at the snapshot's own eps_yy picks it.
+    se = w("s_strain.h5")
+    rc, _, err, _ = run(esh, stat + ["--strain", repr(float(feps[frame])), "-o", se])
+    ok = rc == 0 and os.path.exists(se)
+    if ok:
+        with h5py.File(se, "r") as f:
+            got = int(f["response"].attrs["frame"])
+        same = np.array_equal(arrays(se, "response/dstress")[0], arrays(s, "response/dstress")[0])
+    check(ok and got == frame and same, "--strain %.6g: exit %d, snapshot %s == %d, dstress equal %s"
+          % (feps[frame], rc, got if ok else "-", frame, same if ok else "-"))
+    print("  (1: %.1f s)" % (time.time() - t1))
+
+    # 2. threads and orderings
+    t2 = time.time()
+    pick = ["--frame", str(frame)]
+    outs = {}
+    for th in ("1", "2"):
+        p = w("threads%s.h5" % th)
+        rc, _, err, dt = run(esh, stat + pick + ["-o", p], env={"OMP_NUM_THREADS": th})
+        check(rc == 0, "OMP_NUM_THREADS=%s: exit %d (%.1f s) %s" % (th, rc, dt, tail(err)))
+        outs[th] = arrays(p, "response/dstress", "static/displacement") if rc == 0 else None
+    if outs["1"] is not None and outs["2"] is not None:
+        check(np.array_equal(outs["1"][0], outs["2"][0]), "1 and 2 threads: /response/dstress bit for bit equal")
+        check(np.array_equal(outs["1"][1], outs["2"][1]), "1 and 2 threads: /static/displacement bit for bit equal")
+    ref = arrays(s, "response/dstress")[0]
+    for order in ("amd", "metis"):
+        p = w("order_%s.h5" % order)
+        rc, _, err, dt = run(esh, stat + pick + ["-o", p, "--set", "static.ordering=" + order])
+        if rc != 0:
+            check(False, "static.ordering=%s: exit %d %s" % (order, rc, tail(err)))
+            continue
+        with h5py.File(p, "r") as f:
+            res, d = f["static"].attrs["residual"], f["response/dstress"][()]
+        check(res <= 1e-10, "static.ordering=%s: residual %.2e <= 1e-10" % (order, res))
+        check(rel(d, ref) <= 1e-9, "static.ordering=%s: dstress within %.1e <= 1e-9 of the default's" % (order, rel(d, ref)))
+    print("  (2: %.1f s)" % (time.time() - t2))
+
+    # 3. linearity in alpha*
+    t3 = time.time()
+    got = {}
+    for alpha in ("1e-2", "1e-3", "-1e-2", "0"):
+        p = w("alpha_%s.h5" % alpha)
+        rc, _, err, _ = run(esh, stat + pick + ["-o", p, "--set", "inclusion.alpha=" + alpha])
+        check(rc == 0, "inclusion.alpha=%s: exit %d %s" % (alpha, rc, tail(err)))
+        got[alpha] = arrays(p, "response/dstress")[0] if rc == 0 else None
+    if got["1e-2"] is not None:
+        full = got["1e-2"]
+        check(np.array_equal(full, ref), "inclusion.alpha=1e-2 (the default, given) equals the default's dstress")
+        if got["1e-3"] is not None:
+            check(rel(got["1e-3"], 0.1 * full) <= 1e-12,
+                  "alpha 1e-3 = 1/10 of alpha 1e-2 within %.1e <= 1e-12" % rel(got["1e-3"], 0.1 * full))
+        if got["-1e-2"] is not None:
+            check(rel(got["-1e-2"], -full) <= 1e-12,
+                  "alpha -1e-2 = -(alpha 1e-2) within %.1e <= 1e-12" % rel(got["-1e-2"], -full))
+    if got["0"] is not None:
+        check(not np.any(got["0"]), "alpha 0: dstress all zeros exactly (largest |entry| %.1e)" % np.abs(got["0"]).max())
+    print("  (3: %.1f s)" % (time.time() - t3))
+
+    # 4. the stuck rule
+    p = w("stuck.h5")
+    rc, _, err, _ = run(esh, stat + pick + ["-o", p, "--set", "static.sliding=stuck"])
+    sliding = text(h5py.File(p, "r")["static"].attrs["sliding"]) if rc == 0 else None
+    check(rc == 0 and sliding == "stuck", "static.sliding=stuck: exit %d, attr sliding %r" % (rc, sliding))
+
+    # 5. bad usage or input
+    t5 = time.time()
+    notes = w("notes.txt")
+    with open(notes, "w") as f:
+        f.write("not an HDF5 file\n")
+    never = w("never.h5")
+    cases = [
+        ("--from a text file", ["--from", notes] + pick, ["notes.txt"]),
+        ("--from a response file, not a biaxial run", ["--from", s] + pick, ["s.h5"]),
+        ("--frame 999", ["--from", w("run.h5"), "--frame", "999"], ["999"]),
+        ("--strain 0.5", ["--from", w("run.h5"), "--strain", "0.5"], ["0.5", "range"]),
+        ("no --from", pick, ["--from RUN.h5 and one of", "needed"]),
+        ("both --strain and --frame", ["--from", w("run.h5"), "--strain", "1e-4"] + pick,
+         ["one of --strain or --frame", "needed"]),
+        ("static.sliding=sideways", ["--from", w("run.h5"), "--set", "static.sliding=sideways"] + pick,
+         ["static", "sliding"]),
+        ("grains.n=2048", ["--from", w("run.h5"), "--set", "grains.n=2048"] + pick, ["grains.n"]),
+    ]
+    for what, args, frags in cases:
+        rc, out, err, _ = run(esh, ["static"] + BASE + args + ["-o", never])
+        missing = [fr for fr in frags if fr not in err]
+        written = [q for q in (never, never + ".tmp") if os.path.exists(q)]
+        check(rc == 2 and err.strip() and not missing and not written,
+              "%s: exit %d == 2, stderr names %s%s, nothing written%s: %s"
+              % (what, rc, frags, (" (missing %s)" % missing) if missing else "",
+                 (" (but %s)" % written) if written else "", first(err)))
+    nodir = os.path.join(work, "no_such_dir", "x.h5")
+    rc, _, err, _ = run(esh, stat + pick + ["-o", nodir])
+    check(rc == 2 and "no_such_dir" in err and not os.path.exists(nodir) and not os.path.exists(os.path.dirname(nodir)),
+          "-o in a missing folder: exit %d == 2, stderr names it, nothing created: %s" % (rc, first(err)))
+    print("  (5: %.1f s)" % (time.time() - t5))
+
+    # 6. overwrites
+    before = sha(s)
+    rc, _, err, _ = run(esh, stat + pick + ["-o", s])
+    check(rc == 2 and "--force" in err and sha(s) == before,
+          "onto an existing output without --force: exit %d == 2, names --force, file byte for byte unchanged: %s"
+          % (rc, first(err)))
+    run_h5 = w("run.h5")
+    run_hash = sha(run_h5)
+    rc, _, err, _ = run(esh, stat + pick + ["-o", run_h5, "--force"])
+    check(rc == 2 and err.strip() and sha(run_h5) == run_hash and not os.path.exists(run_h5 + ".tmp"),
+          "-o the input --force: exit %d == 2, a message, run.h5 unchanged: %s" % (rc, first(err)))
+    # the same file under another name
+    rc, _, err, _ = run(esh, stat + pick + ["-o", os.path.join(work, ".", "run.h5"), "--force"])
+    check(rc == 2 and sha(run_h5) == run_hash, "-o the input under another spelling --force: exit %d == 2, unchanged" % rc)
+    inode = os.stat(s).st_ino
+    rc, _, err, _ = run(esh, stat + pick + ["-o", s, "--force"])
+    replaced = os.path.exists(s) and os.stat(s).st_ino != inode and not os.path.exists(s + ".tmp")
+    check(rc == 0 and replaced, "--force onto s.h5: exit %d == 0, the file replaced by a new one (%s)"
+          % (rc, "new inode" if replaced else "same inode or a .tmp left"))
+    if rc == 0:
+        check(np.array_equal(arrays(s, "response/dstress")[0], ref), "the replacement holds the same response")
+
+    # 7. a snapshot without contacts
+    nocont = w("nocontacts.h5")
+    shutil.copy(run_h5, nocont)
+    with h5py.File(nocont, "r+") as f:
+        off = f["contacts/offset"]
+        off[1] = off[0]
+    out7 = w("nocontacts_static.h5")
+    rc, _, err, _ = run(esh, ["static", "-q", "--from", nocont, "--frame", "0", "-o", out7] + BASE)
+    check(rc == 2 and "contact" in err and not os.path.exists(out7) and not os.path.exists(out7 + ".tmp"),
+          "snapshot 0 with its contacts removed: exit %d == 2, a message, nothing written: %s" % (rc, first(err)))
+
+    # 8. an unsolvable system
+    out8 = w("unsolvable.h5")
+    rc, _, err, _ = run(esh, stat + ["--frame", str(UNSOLVABLE), "-o", out8])
+    check(rc == 1 and "not positive definite" in err and "grain" in err and not os.path.exists(out8)
+          and not os.path.exists(out8 + ".tmp"),
+          "snapshot %d, K not positive definite: exit %d == 1, the grain named, nothing written: %s"
+          % (UNSOLVABLE, rc, first(err)))
+
+    print("total %.1f s" % (time.time() - t_all))
+    print("test_static: %d failures" % len(FAILS))
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
