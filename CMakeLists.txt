@@ -59,6 +59,8 @@ add_library(eshelby_core STATIC
   src/h5in.c
   src/h5out.c
   src/inclusion.c
+  src/json.c
+  src/moduli.c
   src/neigh.c
   src/packing.c
   src/params.c

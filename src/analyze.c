@@ -18,6 +18,7 @@
 #include <hdf5.h>
 
 #include "h5in.h"
+#include "json.h"
 #include "params.h"
 #include "util.h"
 
@@ -702,63 +703,6 @@ void analyze_response_free(analyze_response *r)
 }
 
 /* ---- JSON ---------------------------------------------------------------- */
-
-static void json_num(FILE *f, double v)
-{
-    if (isfinite(v))
-        fprintf(f, "%.15g", v);
-    else
-        fputs("null", f);
-}
-
-static void json_arr(FILE *f, const double *v, int n)
-{
-    fputc('[', f);
-    for (int i = 0; i < n; i++) {
-        if (i)
-            fputs(", ", f);
-        json_num(f, v[i]);
-    }
-    fputc(']', f);
-}
-
-static void json_iarr(FILE *f, const int *v, int n)
-{
-    fputc('[', f);
-    for (int i = 0; i < n; i++)
-        fprintf(f, i ? ", %d" : "%d", v[i]);
-    fputc(']', f);
-}
-
-/* A 2x2 tensor stored xx, xy, yx, yy as [[xx, xy], [yx, yy]]. */
-static void json_tensor(FILE *f, const double *t)
-{
-    fputc('[', f);
-    json_arr(f, t, 2);
-    fputs(", ", f);
-    json_arr(f, t + 2, 2);
-    fputc(']', f);
-}
-
-static void json_str(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; *s; s++) {
-        unsigned char ch = (unsigned char)*s;
-        if (ch == '"' || ch == '\\')
-            fprintf(f, "\\%c", ch);
-        else if (ch < 0x20)
-            fprintf(f, "\\u%04x", ch);
-        else
-            fputc(ch, f);
-    }
-    fputc('"', f);
-}
-
-static void json_key(FILE *f, const char *indent, const char *key)
-{
-    fprintf(f, ",\n%s\"%s\": ", indent, key);
-}
 
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
                         const char *input, const analyze_realisation *rs, int nr)

@@ -136,6 +136,9 @@ static const cfg_key cfg_keys[] = {
      "bounds of the incremental response"},
     {"static", "ordering", CFG_CHOICE, C(stat.ordering), "", 0, 0, 2, 0, 0,
      "fill-reducing ordering of the Cholesky factorisation: auto (CHOLMOD's choice), amd, metis"},
+    {"static", "frame_width", CFG_REAL, C(stat.frame_width), "L0", 0.1, 0, 0.2, 1, 0,
+     "moduli: the grains within this distance of a wall are the frame that imposes the strain; "
+     "the core, where the stress is read, lies twice as far in"},
     {"static", "tol", CFG_REAL, C(stat.tol), "", 1e-12, 1e-15, 1e-8, 0, 0,
      "GMRES stops at this relative residual |K u - f| / |f| (a result above 1e-8 is refused)"},
     {"static", "max_iter", CFG_INT, C(stat.max_iter), "", 200, 1, 100000, 0, 0,

@@ -8,6 +8,7 @@
 #include "biaxial.h"
 #include "config.h"
 #include "inclusion.h"
+#include "moduli.h"
 #include "run.h"
 #include "static.h"
 
@@ -66,6 +67,7 @@ static void usage(FILE *f)
           "  biaxial   load a packing biaxially, with snapshots and checkpoints (HDF5)\n"
           "  inclusion twin runs with and without an active inclusion; per-grain response\n"
           "  static    the static (linear) response to the inclusion, from the stiffness matrix\n"
+          "  moduli    the anisotropic moduli of a state and the band angle they predict (JSON)\n"
           "  analyze   band angles, harmonics and radial collapse of a response (JSON)\n"
           "  theory    the 2-D Eshelby far field: theta_E, f(theta), anisotropic harmonics\n"
           "  run       a whole study from an experiment file: every stage, figures, report\n"
@@ -91,6 +93,8 @@ int main(int argc, char **argv)
         return inclusion_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "static"))
         return static_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "moduli"))
+        return moduli_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "analyze"))
         return analyze_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "theory"))

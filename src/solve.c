@@ -29,14 +29,14 @@ static double norm(const double *a, int n) { return sqrt(dot(a, a, n)); }
 /* The upper triangle of (K + K^T) / 2 as a CHOLMOD matrix (column q of it is
  * row q of K, entries with column <= q: K's pattern is symmetric and its rows
  * are sorted). */
-static cholmod_sparse *symmetric_part(const stiff_system *S, cholmod_common *cm)
+static cholmod_sparse *symmetric_part(const stiff_matrix *K, cholmod_common *cm)
 {
-    const int nd = S->ndof;
+    const int nd = K->n;
     long *cnt = util_alloc((size_t)nd + 1, sizeof(long));
 #pragma omp parallel for schedule(static)
     for (int q = 0; q < nd; q++) {
         long c = 0;
-        for (long p = S->rowptr[q]; p < S->rowptr[q + 1] && S->col[p] <= q; p++)
+        for (long p = K->rowptr[q]; p < K->rowptr[q + 1] && K->col[p] <= q; p++)
             c++;
         cnt[q + 1] = c;
     }
@@ -55,19 +55,19 @@ static cholmod_sparse *symmetric_part(const stiff_system *S, cholmod_common *cm)
 #pragma omp parallel for schedule(static)
     for (int q = 0; q < nd; q++) {
         long o = cnt[q];
-        for (long p = S->rowptr[q]; p < S->rowptr[q + 1] && S->col[p] <= q; p++) {
-            const int c = S->col[p];
+        for (long p = K->rowptr[q]; p < K->rowptr[q + 1] && K->col[p] <= q; p++) {
+            const int c = K->col[p];
             /* K[c][q], by bisection in row c. */
-            long lo = S->rowptr[c], hi = S->rowptr[c + 1] - 1;
+            long lo = K->rowptr[c], hi = K->rowptr[c + 1] - 1;
             while (lo < hi) {
                 long mid = (lo + hi) / 2;
-                if (S->col[mid] < q)
+                if (K->col[mid] < q)
                     lo = mid + 1;
                 else
                     hi = mid;
             }
             Ai[o] = c;
-            Ax[o++] = 0.5 * (S->val[p] + S->val[lo]);
+            Ax[o++] = 0.5 * (K->val[p] + K->val[lo]);
         }
     }
     util_free(cnt);
@@ -85,10 +85,10 @@ static int precondition(cholmod_factor *L, const double *v, double *z, int nd, c
     return 0;
 }
 
-int solve_static(const stiff_system *S, const double *f, double *u, const solve_opts *o,
+int solve_static(const stiff_matrix *K, const double *f, double *u, const solve_opts *o,
                  solve_result *res, char *err, int errlen)
 {
-    const int nd = S->ndof, m = o->restart;
+    const int nd = K->n, m = o->restart;
     memset(res, 0, sizeof *res);
     res->bad_unknown = -1;
     memset(u, 0, (size_t)nd * sizeof(double));
@@ -106,7 +106,7 @@ int solve_static(const stiff_system *S, const double *f, double *u, const solve_
         cm.postorder = 1;
     }
     int rc = -1;
-    cholmod_sparse *A = symmetric_part(S, &cm);
+    cholmod_sparse *A = symmetric_part(K, &cm);
     cholmod_factor *L = A ? cholmod_analyze(A, &cm) : NULL;
     cholmod_dense *B = NULL, *X = NULL, *Y = NULL, *E = NULL;
     double *V = NULL, *Z = NULL, *H = NULL, *w = NULL, *r = NULL;
@@ -153,7 +153,7 @@ int solve_static(const stiff_system *S, const double *f, double *u, const solve_
                 snprintf(err, (size_t)errlen, "CHOLMOD could not solve (status %d)", cm.status);
                 goto out;
             }
-            stiff_multiply(S, zj, w);
+            stiff_multiply(K, zj, w);
             for (int i = 0; i <= j; i++) { /* modified Gram-Schmidt */
                 const double *vi = V + (size_t)i * nd;
                 double h = dot(w, vi, nd);
@@ -197,7 +197,7 @@ int solve_static(const stiff_system *S, const double *f, double *u, const solve_
             for (int k = 0; k < nd; k++)
                 u[k] += y[i] * zi[k];
         }
-        stiff_multiply(S, u, w);
+        stiff_multiply(K, u, w);
         for (int k = 0; k < nd; k++)
             r[k] = f[k] - w[k];
         beta = norm(r, nd);

@@ -33,11 +33,11 @@ typedef struct {
     int bad_unknown;  /* the unknown where the factorisation failed, or -1 */
 } solve_result;
 
-/* Solves K u = f (f = 0 gives u = 0, residual 0). Returns 0, or -1 with a
+/* Solves K u = f (K square, pattern symmetric; f = 0 gives u = 0, residual 0). Returns 0, or -1 with a
  * message when K's symmetric part is not positive definite (bad_unknown
  * names where CHOLMOD stopped) or CHOLMOD fails otherwise. A residual above
  * tol after max_iter steps is not an error here: the caller judges it. */
-int solve_static(const stiff_system *S, const double *f, double *u, const solve_opts *o,
+int solve_static(const stiff_matrix *K, const double *f, double *u, const solve_opts *o,
                  solve_result *res, char *err, int errlen);
 
 #endif

@@ -157,8 +157,8 @@ int static_main(int argc, char **argv)
         rc = 1;
         goto done;
     }
-    f = util_alloc((size_t)S.ndof, sizeof(double));
-    u = util_alloc((size_t)S.ndof, sizeof(double));
+    f = util_alloc((size_t)S.K.n, sizeof(double));
+    u = util_alloc((size_t)S.K.n, sizeof(double));
     double force_rel, torque_rel;
     if (stiff_load(&S, &inc, f, &force_rel, &torque_rel, err, sizeof err)) {
         fprintf(stderr, "eshelby static: %s\n", err);
@@ -170,7 +170,7 @@ int static_main(int argc, char **argv)
     so.max_iter = cf->stat.max_iter;
     so.ordering = cf->stat.ordering;
     solve_result sr;
-    if (solve_static(&S, f, u, &so, &sr, err, sizeof err)) {
+    if (solve_static(&S.K, f, u, &so, &sr, err, sizeof err)) {
         char who[512] = "";
         if (sr.bad_unknown >= 0)
             name_grains(&S, sr.bad_unknown, who, sizeof who);
@@ -214,7 +214,7 @@ int static_main(int argc, char **argv)
                           .contacts = S.nc, .contacts_kept = S.nlive,
                           .sliding_contacts = S.nsliding, .residual = sr.residual,
                           .iterations = sr.iterations, .assemble_s = S.assemble_s,
-                          .factor_s = sr.factor_s, .solve_s = sr.solve_s, .nnz_k = S.nnz,
+                          .factor_s = sr.factor_s, .solve_s = sr.solve_s, .nnz_k = S.K.nnz,
                           .nnz_l = sr.nnz_l, .wall_dx = wall_dx, .kept_mask = S.keep,
                           .disp = disp, .rot = rot, .nct = nk, .ci = ki, .cj = kj, .dfn = kfn,
                           .dft = kft};
@@ -238,7 +238,7 @@ int static_main(int argc, char **argv)
                     "assembly %.2f s, factorisation %.2f s, solve %.2f s\n",
                     sv.frame, sv.st.step, sv.eps_yy, c.from, rs.sliding, S.kept, n, S.rattlers,
                     S.floating, S.free_rotations, S.nlive, S.nc, S.nsliding, inc.nc, inc.dropped,
-                    force_rel, torque_rel, S.ndof, S.nnz, sr.nnz_l, sr.residual, sr.iterations,
+                    force_rel, torque_rel, S.K.n, S.K.nnz, sr.nnz_l, sr.residual, sr.iterations,
                     S.assemble_s, sr.factor_s, sr.solve_s);
         printf("%s: static response of %d grains to sigma* = alpha* p0 (%g, %g; %g, %g), alpha* = "
                "%g, |C| = %d, at eps_yy = %.4e, in %.1f s\n",

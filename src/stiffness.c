@@ -344,7 +344,7 @@ static void number_unknowns(stiff_system *S, const long *start, const long *adj)
         touches_wall |= (S->walls[k] >> WALL_RIGHT) & 1;
     }
     S->wall_dof = touches_wall ? k0++ : -1;
-    S->ndof = k0;
+    S->K.n = k0;
 }
 
 /* Adds the wall terms of kept grain k to its diagonal block kk (3 x 3) and
@@ -367,8 +367,8 @@ static double wall_terms(const stiff_system *S, int k, double kk[3][3])
 /* Row lengths, then the rows of each kept grain and of the wall. */
 static void assemble(stiff_system *S, const long *start, const long *adj)
 {
-    const int n = S->n, nd_all = S->ndof;
-    S->rowptr = util_alloc((size_t)nd_all + 1, sizeof(long));
+    const int n = S->n, nd_all = S->K.n;
+    S->K.rowptr = util_alloc((size_t)nd_all + 1, sizeof(long));
     /* Columns of grain k's rows: its own unknowns, its live partners', and the wall's. */
     for (int k = 0; k < n; k++) {
         if (S->dof[k] < 0)
@@ -382,19 +382,19 @@ static void assemble(stiff_system *S, const long *start, const long *adj)
         int touches = S->wall_dof >= 0 && ((S->walls[k] >> WALL_RIGHT) & 1);
         cols += touches;
         for (int p = 0; p < S->nd[k]; p++)
-            S->rowptr[S->dof[k] + p + 1] = cols;
+            S->K.rowptr[S->dof[k] + p + 1] = cols;
     }
     if (S->wall_dof >= 0) {
         long cols = 1;
         for (int k = 0; k < n; k++)
             cols += S->dof[k] >= 0 && ((S->walls[k] >> WALL_RIGHT) & 1);
-        S->rowptr[S->wall_dof + 1] = cols;
+        S->K.rowptr[S->wall_dof + 1] = cols;
     }
     for (int q = 0; q < nd_all; q++)
-        S->rowptr[q + 1] += S->rowptr[q];
-    S->nnz = S->rowptr[nd_all];
-    S->col = util_alloc((size_t)S->nnz + 1, sizeof(int));
-    S->val = util_alloc((size_t)S->nnz + 1, sizeof(double));
+        S->K.rowptr[q + 1] += S->K.rowptr[q];
+    S->K.nnz = S->K.rowptr[nd_all];
+    S->K.col = util_alloc((size_t)S->K.nnz + 1, sizeof(int));
+    S->K.val = util_alloc((size_t)S->K.nnz + 1, sizeof(double));
 #pragma omp parallel for schedule(dynamic, 256)
     for (int k = 0; k < n; k++) {
         if (S->dof[k] < 0)
@@ -402,7 +402,7 @@ static void assemble(stiff_system *S, const long *start, const long *adj)
         const int nk = S->nd[k];
         long pos[3];
         for (int p = 0; p < nk; p++)
-            pos[p] = S->rowptr[S->dof[k] + p];
+            pos[p] = S->K.rowptr[S->dof[k] + p];
         /* Diagonal block first accumulated, emitted in column order: the
          * partners below k, k itself, the partners above, the wall. */
         double kk[3][3] = {{0}};
@@ -425,8 +425,8 @@ static void assemble(stiff_system *S, const long *start, const long *adj)
             if (!done_self && o > k) {
                 for (int p = 0; p < nk; p++)
                     for (int q = 0; q < nk; q++) {
-                        S->col[pos[p]] = S->dof[k] + q;
-                        S->val[pos[p]++] = kk[p][q];
+                        S->K.col[pos[p]] = S->dof[k] + q;
+                        S->K.val[pos[p]++] = kk[p][q];
                     }
                 done_self = 1;
             }
@@ -437,29 +437,29 @@ static void assemble(stiff_system *S, const long *start, const long *adj)
             int mine = S->ci[c] == k ? 0 : 3, theirs = 3 - mine, no = S->nd[o];
             for (int p = 0; p < nk; p++)
                 for (int q = 0; q < no; q++) {
-                    S->col[pos[p]] = S->dof[o] + q;
-                    S->val[pos[p]++] = b[mine + p][theirs + q];
+                    S->K.col[pos[p]] = S->dof[o] + q;
+                    S->K.val[pos[p]++] = b[mine + p][theirs + q];
                 }
         }
         if (S->wall_dof >= 0 && ((S->walls[k] >> WALL_RIGHT) & 1)) {
             for (int p = 0; p < nk; p++) {
-                S->col[pos[p]] = S->wall_dof;
-                S->val[pos[p]++] = p == 0 ? kw : 0.0;
+                S->K.col[pos[p]] = S->wall_dof;
+                S->K.val[pos[p]++] = p == 0 ? kw : 0.0;
             }
         }
     }
     if (S->wall_dof >= 0) {
-        long p = S->rowptr[S->wall_dof];
+        long p = S->K.rowptr[S->wall_dof];
         double diag = 0.0;
         for (int k = 0; k < n; k++) {
             if (S->dof[k] < 0 || !((S->walls[k] >> WALL_RIGHT) & 1))
                 continue;
-            S->col[p] = S->dof[k];
-            S->val[p++] = -S->wall_k[WALL_RIGHT];
+            S->K.col[p] = S->dof[k];
+            S->K.val[p++] = -S->wall_k[WALL_RIGHT];
             diag += S->wall_k[WALL_RIGHT];
         }
-        S->col[p] = S->wall_dof;
-        S->val[p] = diag;
+        S->K.col[p] = S->wall_dof;
+        S->K.val[p] = diag;
     }
 }
 
@@ -504,19 +504,58 @@ void stiff_destroy(stiff_system *S)
 {
     void *p[] = {S->x,       S->y,    S->r,    S->ci,  S->cj,   S->nx,     S->ny,
                  S->d,       S->fn,   S->ft,   S->sliding, S->live, S->walls, S->keep,
-                 S->dof,     S->nd,   S->rowptr, S->col, S->val};
+                 S->dof,     S->nd};
     for (size_t k = 0; k < sizeof p / sizeof p[0]; k++)
         util_free(p[k]);
+    stiff_matrix_free(&S->K);
     memset(S, 0, sizeof *S);
 }
 
-void stiff_multiply(const stiff_system *S, const double *u, double *out)
+void stiff_matrix_free(stiff_matrix *K)
+{
+    util_free(K->rowptr);
+    util_free(K->col);
+    util_free(K->val);
+    memset(K, 0, sizeof *K);
+}
+
+void stiff_submatrix(const stiff_matrix *K, const int *map, int n_new, stiff_matrix *out)
+{
+    out->n = n_new;
+    out->rowptr = util_alloc((size_t)n_new + 1, sizeof(long));
+    for (int r = 0; r < K->n; r++) {
+        if (map[r] < 0)
+            continue;
+        long c = 0;
+        for (long p = K->rowptr[r]; p < K->rowptr[r + 1]; p++)
+            c += map[K->col[p]] >= 0;
+        out->rowptr[map[r] + 1] = c;
+    }
+    for (int q = 0; q < n_new; q++)
+        out->rowptr[q + 1] += out->rowptr[q];
+    out->nnz = out->rowptr[n_new];
+    out->col = util_alloc((size_t)out->nnz + 1, sizeof(int));
+    out->val = util_alloc((size_t)out->nnz + 1, sizeof(double));
+#pragma omp parallel for schedule(static)
+    for (int r = 0; r < K->n; r++) {
+        if (map[r] < 0)
+            continue;
+        long o = out->rowptr[map[r]];
+        for (long p = K->rowptr[r]; p < K->rowptr[r + 1]; p++)
+            if (map[K->col[p]] >= 0) {
+                out->col[o] = map[K->col[p]];
+                out->val[o++] = K->val[p];
+            }
+    }
+}
+
+void stiff_multiply(const stiff_matrix *K, const double *u, double *out)
 {
 #pragma omp parallel for schedule(static)
-    for (int q = 0; q < S->ndof; q++) {
+    for (int q = 0; q < K->n; q++) {
         double acc = 0.0;
-        for (long p = S->rowptr[q]; p < S->rowptr[q + 1]; p++)
-            acc += S->val[p] * u[S->col[p]];
+        for (long p = K->rowptr[q]; p < K->rowptr[q + 1]; p++)
+            acc += K->val[p] * u[K->col[p]];
         out[q] = acc;
     }
 }
@@ -536,7 +575,7 @@ void stiff_unknown(const stiff_system *S, int k, int *id, int *comp)
 int stiff_load(const stiff_system *S, const inclusion *inc, double *f, double *force_rel,
                double *torque_rel, char *err, int errlen)
 {
-    memset(f, 0, (size_t)S->ndof * sizeof(double));
+    memset(f, 0, (size_t)S->K.n * sizeof(double));
     double fs = 0.0, ts = 0.0, tq_pairs = 0.0;
     for (int k = 0; k < inc->nc; k++) {
         const int i = inc->in_id[k], j = inc->out_id[k];

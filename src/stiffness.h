@@ -43,6 +43,24 @@
 #include "inclusion.h"
 #include "sim.h"
 
+/* A square sparse matrix by rows, each row's columns increasing. */
+typedef struct {
+    int n;                 /* rows and columns */
+    long nnz;
+    long *rowptr;          /* n + 1 */
+    int *col;
+    double *val;
+} stiff_matrix;
+
+/* out = K u (n each). Threaded by rows, each row summed in order. */
+void stiff_multiply(const stiff_matrix *K, const double *u, double *out);
+
+/* The rows and columns of K whose new index map[k] >= 0 (new indices 0 ..
+ * n_new - 1, in the order of the old): K's submatrix, into *out (allocated;
+ * stiff_matrix_free). */
+void stiff_submatrix(const stiff_matrix *K, const int *map, int n_new, stiff_matrix *out);
+void stiff_matrix_free(stiff_matrix *K);
+
 /* Incremental rule for the contacts at the Coulomb limit. */
 enum { STIFF_FREE = 0, STIFF_STUCK = 1 };
 
@@ -79,12 +97,7 @@ typedef struct {
     int *dof;              /* by id: first unknown, -1 when removed */
     unsigned char *nd;     /* by id: 2 (rotation fixed) or 3 unknowns */
     int wall_dof;          /* the right wall's x, or -1 when it touches no kept grain */
-    int ndof;
-    /* K, all entries, by rows; the pattern is symmetric */
-    long nnz;
-    long *rowptr;          /* ndof + 1 */
-    int *col;
-    double *val;           /* [p0] */
+    stiff_matrix K;        /* K.n unknowns, all entries; the pattern is symmetric [p0] */
     double assemble_s;     /* wall-clock time of stiff_build [s] */
 } stiff_system;
 
@@ -102,11 +115,8 @@ void stiff_destroy(stiff_system *S);
  * over, then clusters that touch no wall). Returns the number kept. */
 int stiff_force_bearing(const sim *s, unsigned char *keep);
 
-/* out = K u (ndof each). Threaded by rows, each row summed in order. */
-void stiff_multiply(const stiff_system *S, const double *u, double *out);
-
 /* The load of the inclusion's forces, +F* on the outside grain and -F* on the
- * inside one, into f (ndof, zeroed first). *force_rel: the net force of the
+ * inside one, into f (K.n, zeroed first). *force_rel: the net force of the
  * load relative to sum |F*|; *torque_rel: the torque of the pairs of C,
  * sum (x_j - x_i) x F*, relative to sum |F*| |x_j - x_i| (F* = pi R sigma*
  * M^-1 n at the grain centres is not torque-free: a per cent or so; the walls
@@ -121,7 +131,7 @@ int stiff_load(const stiff_system *S, const inclusion *inc, double *f, double *f
  * or 2 (w). */
 void stiff_unknown(const stiff_system *S, int k, int *id, int *comp);
 
-/* From the solution u (ndof): displacements disp[2 id] [L0] and rotations
+/* From the solution u (K.n): displacements disp[2 id] [L0] and rotations
  * rot[id] [rad] (zero for removed grains and dropped rotations), the wall's
  * displacement, the first-order change of every contact's force (dfn, dft on
  * j along the snapshot's n and t, nc each; zero for contacts that are not

@@ -17,6 +17,7 @@ set(ESHELBY_TESTS
   test_strain
   test_stiffness
   test_crystal
+  test_moduli
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)

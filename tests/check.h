@@ -147,4 +147,40 @@ static inline void check_two_grains(sim *s, params *p)
     s->walls[WALL_RIGHT].mode = WALL_FIXED;
 }
 
+/* A lattice of equal disks, nx per row, ny rows: each disk touches the four
+ * of the rows above and below along +-phi (degrees) from the horizontal at
+ * distance L, and, when phi = 60, its two neighbours in the row too (the
+ * triangular crystal); L = 2r - delta with delta = 2r p0 / (2 kN), so every
+ * contact carries some p0. The walls touch the outer disks, the right one
+ * mobile; springs unloaded. *bond = L, *phi_out = the packing fraction. */
+static inline void check_lattice(sim *s, int nx, int ny, double phi_deg, double *bond, double *fill)
+{
+    params p = params_default();
+    p.n = nx * ny;
+    p.r_ratio = 1.0;
+    p.top_mode = WALL_FIXED;
+    sim_init(s, &p);
+    char msg[256];
+    if (sim_derive(s, msg, sizeof msg))
+        util_die("%s", msg);
+    sim_setup_walls(s);
+    const double r = s->g.r[0], L = 2.0 * r * (1.0 - 0.5 * p.pressure / s->m.kn);
+    const double ph = phi_deg * ESH_PI / 180.0, ax = 2.0 * L * cos(ph), h = L * sin(ph);
+    for (int row = 0; row < ny; row++)
+        for (int c = 0; c < nx; c++) {
+            int k = row * nx + c;
+            s->g.x[k] = r + c * ax + (row % 2 ? 0.5 * ax : 0.0);
+            s->g.y[k] = r + row * h;
+        }
+    /* Walls overlapping the outer disks by what carries a few p0 on them. */
+    const double dw = p.pressure * L / s->walls[WALL_LEFT].k;
+    s->walls[WALL_LEFT].pos = dw;
+    s->walls[WALL_BOTTOM].pos = dw;
+    s->walls[WALL_RIGHT].pos = r + (nx - 1) * ax + 0.5 * ax + r - p.pressure * L / s->walls[WALL_RIGHT].k;
+    s->walls[WALL_TOP].pos = r + (ny - 1) * h + r - dw;
+    sim_start(s);
+    *bond = L;
+    *fill = ESH_PI * r * r / (h * ax);
+}
+
 #endif

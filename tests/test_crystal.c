@@ -2,8 +2,8 @@
  * continuum solution for the crystal's moduli.
  *
  * The crystal: rows of equal disks at spacing a, each contact compressed by
- * the overlap that carries p0, between the four walls; springs unloaded, so
- * that no contact is at the Coulomb limit. The inclusion at its centre is
+ * an overlap that carries some p0, between the four walls (check_lattice);
+ * springs unloaded, so that no contact is at the Coulomb limit. The inclusion at its centre is
  * the default one (same code as the twin runs).
  *
  * Its moduli. Under a homogeneous strain e every disk of a Bravais lattice is
@@ -41,42 +41,6 @@
 #include "solve.h"
 #include "stiffness.h"
 
-/* The crystal: nx disks per row, ny rows, every contact loaded by p0. */
-static void crystal(sim *s, int nx, int ny, double *spacing, double *phi)
-{
-    params p = params_default();
-    p.n = nx * ny;
-    p.r_ratio = 1.0;
-    p.top_mode = WALL_FIXED;
-    sim_init(s, &p);
-    char msg[256];
-    if (sim_derive(s, msg, sizeof msg))
-        util_die("%s", msg);
-    sim_setup_walls(s);
-    const double r = s->g.r[0];
-    /* Pressure p on the lattice: p = sqrt 3 f / a for bond force f. */
-    double a = 2.0 * r;
-    for (int it = 0; it < 50; it++)
-        a = 2.0 * r - p.pressure * a / (sqrt(3.0) * s->m.kn);
-    const double h = 0.5 * sqrt(3.0) * a;
-    for (int row = 0; row < ny; row++)
-        for (int c = 0; c < nx; c++) {
-            int k = row * nx + c;
-            s->g.x[k] = r + c * a + (row % 2 ? 0.5 * a : 0.0);
-            s->g.y[k] = r + row * h;
-        }
-    /* Walls touching the outer disks by the overlap that carries their row's
-     * push (about sqrt 3 f against a soft wall). */
-    const double f = p.pressure * a / sqrt(3.0), dw = sqrt(3.0) * f / s->walls[WALL_LEFT].k;
-    s->walls[WALL_LEFT].pos = dw;
-    s->walls[WALL_BOTTOM].pos = dw;
-    s->walls[WALL_RIGHT].pos = r + (nx - 1) * a + 0.5 * a + r - f / s->walls[WALL_RIGHT].k;
-    s->walls[WALL_TOP].pos = r + (ny - 1) * h + r - dw;
-    sim_start(s);
-    *spacing = a;
-    *phi = ESH_PI * r * r / (h * a);
-}
-
 /* Kelvin's point-force stress (tension positive) at x from the force F. */
 static void kelvin(double lam, double mu, double fx, double fy, double x, double y, double out[3])
 {
@@ -92,7 +56,7 @@ int main(void)
 {
     sim s;
     double a, phi;
-    crystal(&s, 128, 148, &a, &phi);
+    check_lattice(&s, 128, 148, 60.0, &a, &phi);
     const int n = s.g.n;
     char err[256];
     stiff_system S;
@@ -103,12 +67,12 @@ int main(void)
     config cf = config_default();
     inclusion inc;
     CHECK(inclusion_configure(&inc, &s, &cf, S.keep, err, sizeof err) == 0, "inclusion: %s", err);
-    double *f = util_alloc((size_t)S.ndof, sizeof(double)), *u = util_alloc((size_t)S.ndof, sizeof(double));
+    double *f = util_alloc((size_t)S.K.n, sizeof(double)), *u = util_alloc((size_t)S.K.n, sizeof(double));
     double fr, tr;
     CHECK(stiff_load(&S, &inc, f, &fr, &tr, err, sizeof err) == 0, "load: %s", err);
     solve_opts o = solve_opts_default();
     solve_result sr;
-    CHECK(solve_static(&S, f, u, &o, &sr, err, sizeof err) == 0, "solve: %s", err);
+    CHECK(solve_static(&S.K, f, u, &o, &sr, err, sizeof err) == 0, "solve: %s", err);
     printf("  |C| = %d, residual %.2e after %d GMRES steps\n", inc.nc, sr.residual, sr.iterations);
     double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
     double *dfn = util_alloc((size_t)S.nc, sizeof(double)), *dft = util_alloc((size_t)S.nc, sizeof(double));

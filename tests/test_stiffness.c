@@ -54,7 +54,7 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
     memcpy(nl->xix, sx, (size_t)np * sizeof(double));
     memcpy(nl->xiy, sy, (size_t)np * sizeof(double));
     s->p.mu = mu;
-    memset(G, 0, (size_t)S->ndof * sizeof(double));
+    memset(G, 0, (size_t)S->K.n * sizeof(double));
     for (int sl = 0; sl < np; sl++) {
         const int i = nl->own[sl], j = nl->nb[sl], a = g->id[i], b = g->id[j];
         /* The contact in S: only live ones count (removed grains stay put). */
@@ -146,10 +146,10 @@ static void unperturb(sim *s, const stiff_system *S, const int *slot, int q, dou
 /* K of S, dense (ndof x ndof). */
 static double *dense(const stiff_system *S)
 {
-    double *K = util_alloc((size_t)S->ndof * (size_t)S->ndof, sizeof(double));
-    for (int r = 0; r < S->ndof; r++)
-        for (long p = S->rowptr[r]; p < S->rowptr[r + 1]; p++)
-            K[(size_t)r * S->ndof + S->col[p]] += S->val[p];
+    double *K = util_alloc((size_t)S->K.n * (size_t)S->K.n, sizeof(double));
+    for (int r = 0; r < S->K.n; r++)
+        for (long p = S->K.rowptr[r]; p < S->K.rowptr[r + 1]; p++)
+            K[(size_t)r * S->K.n + S->K.col[p]] += S->K.val[p];
     return K;
 }
 
@@ -158,7 +158,7 @@ static void check_fd(sim *s, int rule)
     char err[256];
     stiff_system S;
     CHECK(stiff_build(&S, s, rule, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
-    const int nd = S.ndof;
+    const int nd = S.K.n;
     printf("  %s rule: %d grains kept of %d (%d rattlers), %ld live contacts, %ld at the Coulomb "
            "limit, %d free rotations, %d unknowns\n",
            rule == STIFF_FREE ? "free" : "stuck", S.kept, S.n, S.rattlers, S.nlive, S.nsliding,
@@ -262,13 +262,13 @@ static void check_response_fd(sim *s, int rule)
     cf.p.pressure = s->p.pressure;
     inclusion inc;
     CHECK(inclusion_configure(&inc, s, &cf, S.keep, err, sizeof err) == 0, "inclusion: %s", err);
-    const int n = S.n, nd = S.ndof;
+    const int n = S.n, nd = S.K.n;
     double *f = util_alloc((size_t)nd, sizeof(double)), *u = util_alloc((size_t)nd, sizeof(double));
     double fr, tr;
     CHECK(stiff_load(&S, &inc, f, &fr, &tr, err, sizeof err) == 0, "load: %s", err);
     solve_opts o = solve_opts_default();
     solve_result res;
-    int solved = solve_static(&S, f, u, &o, &res, err, sizeof err) == 0;
+    int solved = solve_static(&S.K, f, u, &o, &res, err, sizeof err) == 0;
     CHECK(solved, "solve: %s", err);
     if (!solved) {
         util_free(f);
@@ -378,12 +378,12 @@ static double *respond(const sim *s, const stiff_system *S, double alpha)
     char err[256];
     inclusion inc;
     CHECK(inclusion_configure(&inc, s, &cf, S->keep, err, sizeof err) == 0, "inclusion: %s", err);
-    double *f = util_alloc((size_t)S->ndof, sizeof(double)), *u = util_alloc((size_t)S->ndof, sizeof(double));
+    double *f = util_alloc((size_t)S->K.n, sizeof(double)), *u = util_alloc((size_t)S->K.n, sizeof(double));
     double fr, tr;
     CHECK(stiff_load(S, &inc, f, &fr, &tr, err, sizeof err) == 0, "load: %s", err);
     solve_opts o = solve_opts_default();
     solve_result res;
-    CHECK(solve_static(S, f, u, &o, &res, err, sizeof err) == 0, "solve: %s", err);
+    CHECK(solve_static(&S->K, f, u, &o, &res, err, sizeof err) == 0, "solve: %s", err);
     CHECK(res.residual <= 1e-12, "alpha %g: residual %.3g", alpha, res.residual);
     const int n = S->n;
     double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
@@ -443,11 +443,11 @@ static void check_indefinite(const sim *s)
     char err[256];
     stiff_system S;
     CHECK(stiff_build(&S, s, STIFF_STUCK, NULL, err, sizeof err) == 0, "stiff_build: %s", err);
-    double *f = util_alloc((size_t)S.ndof, sizeof(double)), *u = util_alloc((size_t)S.ndof, sizeof(double));
+    double *f = util_alloc((size_t)S.K.n, sizeof(double)), *u = util_alloc((size_t)S.K.n, sizeof(double));
     f[0] = 1.0;
     solve_opts o = solve_opts_default();
     solve_result res;
-    int rc = solve_static(&S, f, u, &o, &res, err, sizeof err);
+    int rc = solve_static(&S.K, f, u, &o, &res, err, sizeof err);
     int id = -1, comp = -1;
     if (res.bad_unknown >= 0)
         stiff_unknown(&S, res.bad_unknown, &id, &comp);

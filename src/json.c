@@ -1,0 +1,62 @@
+/* json.c: the small JSON writers of the summaries (json.h). */
+#include "json.h"
+
+#include <math.h>
+
+void json_num(FILE *f, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "%.15g", v);
+    else
+        fputs("null", f);
+}
+
+void json_arr(FILE *f, const double *v, int n)
+{
+    fputc('[', f);
+    for (int i = 0; i < n; i++) {
+        if (i)
+            fputs(", ", f);
+        json_num(f, v[i]);
+    }
+    fputc(']', f);
+}
+
+void json_iarr(FILE *f, const int *v, int n)
+{
+    fputc('[', f);
+    for (int i = 0; i < n; i++)
+        fprintf(f, i ? ", %d" : "%d", v[i]);
+    fputc(']', f);
+}
+
+/* A 2x2 tensor stored xx, xy, yx, yy as [[xx, xy], [yx, yy]]. */
+void json_tensor(FILE *f, const double *t)
+{
+    fputc('[', f);
+    json_arr(f, t, 2);
+    fputs(", ", f);
+    json_arr(f, t + 2, 2);
+    fputc(']', f);
+}
+
+void json_str(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\')
+            fprintf(f, "\\%c", ch);
+        else if (ch < 0x20)
+            fprintf(f, "\\u%04x", ch);
+        else
+            fputc(ch, f);
+    }
+    fputc('"', f);
+}
+
+void json_key(FILE *f, const char *indent, const char *key)
+{
+    fprintf(f, ",\n%s\"%s\": ", indent, key);
+}
+

@@ -1,0 +1,18 @@
+/* json.h: writing JSON by hand, a value at a time. Numbers are written with 15
+ * significant digits; NaN and infinities are written null. */
+#ifndef ESH_JSON_H
+#define ESH_JSON_H
+
+#include <stdio.h>
+
+void json_num(FILE *f, double v);
+void json_arr(FILE *f, const double *v, int n);
+void json_iarr(FILE *f, const int *v, int n);
+/* A 2x2 tensor stored xx, xy, yx, yy, written [[xx, xy], [yx, yy]]. */
+void json_tensor(FILE *f, const double *t);
+/* A string, quoted, with '"', '\\' and control characters escaped. */
+void json_str(FILE *f, const char *s);
+/* ",\n" INDENT "\"KEY\": ": the next key of an object already opened. */
+void json_key(FILE *f, const char *indent, const char *key);
+
+#endif

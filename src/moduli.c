@@ -1,0 +1,441 @@
+/* moduli.c: the moduli of a state from its stiffness matrix, the far field
+ * they predict, and `eshelby moduli` (moduli.h). */
+#define _POSIX_C_SOURCE 200809L
+#include "moduli.h"
+
+#include <complex.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+#include "inclusion.h"
+#include "json.h"
+#include "snapshot.h"
+#include "util.h"
+
+/* Distance of grain k from the nearest wall [L0]. */
+static double wall_distance(const stiff_system *S, int k)
+{
+    const double *w = S->wall_pos;
+    return fmin(fmin(S->x[k] - w[WALL_LEFT], w[WALL_RIGHT] - S->x[k]),
+                fmin(S->y[k] - w[WALL_BOTTOM], w[WALL_TOP] - S->y[k]));
+}
+
+int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_result *m,
+                   char *err, int errlen)
+{
+    memset(m, 0, sizeof *m);
+    m->width = w;
+    const int n = S->n, nd = S->K.n;
+    const double *wp = S->wall_pos;
+    const double xc = 0.5 * (wp[WALL_LEFT] + wp[WALL_RIGHT]), yc = 0.5 * (wp[WALL_BOTTOM] + wp[WALL_TOP]);
+    /* The interior's unknowns, renumbered; the frame's and the wall's prescribed. */
+    int *map = util_alloc((size_t)nd, sizeof(int));
+    for (int q = 0; q < nd; q++)
+        map[q] = -1;
+    int ni = 0;
+    for (int k = 0; k < n; k++) {
+        if (S->dof[k] < 0)
+            continue;
+        double dist = wall_distance(S, k);
+        if (dist < w) {
+            m->frame++;
+            continue;
+        }
+        m->interior++;
+        m->core += dist >= 2.0 * w;
+        for (int p = 0; p < S->nd[k]; p++)
+            map[S->dof[k] + p] = ni++;
+    }
+    m->core_area = (wp[WALL_RIGHT] - wp[WALL_LEFT] - 4.0 * w) * (wp[WALL_TOP] - wp[WALL_BOTTOM] - 4.0 * w);
+    if (m->interior == 0 || m->core == 0 || !(m->core_area > 0.0)) {
+        snprintf(err, (size_t)errlen, "a frame of width %g L0 leaves %d interior and %d core grains",
+                 w, m->interior, m->core);
+        util_free(map);
+        return -1;
+    }
+    stiff_matrix KI;
+    stiff_submatrix(&S->K, map, ni, &KI);
+    double *u = util_alloc((size_t)nd, sizeof(double)), *ku = util_alloc((size_t)nd, sizeof(double));
+    double *b = util_alloc((size_t)ni, sizeof(double)), *x = util_alloc((size_t)ni, sizeof(double));
+    double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
+    double *dfn = util_alloc((size_t)S->nc + 1, sizeof(double)), *dft = util_alloc((size_t)S->nc + 1, sizeof(double));
+    double *ds = util_alloc(3 * (size_t)n, sizeof(double));
+    int rc = 0;
+    const double t0 = util_now();
+    for (int e = 0; e < 3 && rc == 0; e++) {
+        /* Unit strain e: e_xx, e_yy, or the engineering shear g_xy. */
+        const double exx = e == 0, eyy = e == 1, exy = e == 2 ? 0.5 : 0.0;
+        memset(u, 0, (size_t)nd * sizeof(double));
+        for (int k = 0; k < n; k++) {
+            if (S->dof[k] < 0 || map[S->dof[k]] >= 0)
+                continue;
+            const double dx = S->x[k] - xc, dy = S->y[k] - yc;
+            u[S->dof[k]] = exx * dx + exy * dy;
+            u[S->dof[k] + 1] = exy * dx + eyy * dy;
+        }
+        stiff_multiply(&S->K, u, ku);
+        for (int q = 0; q < nd; q++)
+            if (map[q] >= 0)
+                b[map[q]] = -ku[q];
+        solve_result sr;
+        if (solve_static(&KI, b, x, o, &sr, err, errlen)) {
+            rc = -1;
+            break;
+        }
+        m->residual = fmax(m->residual, sr.residual);
+        m->iterations += sr.iterations;
+        for (int q = 0; q < nd; q++)
+            if (map[q] >= 0)
+                u[q] = x[map[q]];
+        double wdx;
+        stiff_response(S, u, disp, rot, &wdx, dfn, dft, ds);
+        double acc[3] = {0.0, 0.0, 0.0};
+        for (int k = 0; k < n; k++) {
+            if (S->dof[k] < 0 || wall_distance(S, k) < 2.0 * w)
+                continue;
+            const double a = ESH_PI * S->r[k] * S->r[k];
+            for (int c = 0; c < 3; c++)
+                acc[c] += ds[3 * k + c] * a;
+        }
+        /* Tension positive: minus the Love stress. */
+        for (int c = 0; c < 3; c++)
+            m->C[c][e] = -acc[c] / m->core_area;
+    }
+    m->seconds = util_now() - t0;
+    void *fr[] = {map, u, ku, b, x, disp, rot, dfn, dft, ds};
+    for (size_t k = 0; k < sizeof fr / sizeof fr[0]; k++)
+        util_free(fr[k]);
+    stiff_matrix_free(&KI);
+    if (rc == 0)
+        moduli_derive(m);
+    return rc;
+}
+
+void moduli_derive(moduli_result *m)
+{
+    const double (*C)[3] = m->C;
+    /* The isotropic projection: bulk lambda + mu = (C11 + C22 + 2 C12) / 4 and
+     * shear mu = (C11 + C22 - 2 C12 + 4 C66) / 8, exact for an isotropic C. */
+    const double c12 = 0.5 * (C[0][1] + C[1][0]);
+    const double bulk = 0.25 * (C[0][0] + C[1][1] + 2.0 * c12);
+    m->mu = 0.125 * (C[0][0] + C[1][1] - 2.0 * c12 + 4.0 * C[2][2]);
+    m->lambda = bulk - m->mu;
+    m->eps = 0.5 * (C[1][1] - C[0][0]);
+    m->eps_p = m->eps / (m->lambda + 2.0 * m->mu);
+    m->beta = (m->lambda + m->mu) / (m->lambda + 2.0 * m->mu);
+}
+
+/* The fourth-order tensor of a Voigt C (symmetrised), c[i][j][k][l]. */
+static void voigt_tensor(const double C[3][3], double c[2][2][2][2])
+{
+    const int vi[2][2] = {{0, 2}, {2, 1}}; /* (xx, xy; yx, yy) -> 0, 2, 2, 1 */
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            for (int k = 0; k < 2; k++)
+                for (int l = 0; l < 2; l++) {
+                    int p = vi[i][j], q = vi[k][l];
+                    c[i][j][k][l] = 0.5 * (C[p][q] + C[q][p]);
+                }
+}
+
+int moduli_predict(const double C[3][3], const double D[3], double R, double alpha, double p0,
+                   double phi, moduli_prediction *out)
+{
+    memset(out, 0, sizeof *out);
+    double c[2][2][2][2];
+    voigt_tensor(C, c);
+    const double d[2][2] = {{D[0], D[2]}, {D[2], D[1]}};
+    /* h(phi): the grains' deviator per unit of r^-2, from the Fourier-space
+     * stress along k = (cos phi, sin phi); then its even harmonics. */
+    enum { NPHI = 1024, MMAX = 64 };
+    double complex hm[MMAX + 1] = {0};
+    for (int s = 0; s < NPHI; s++) {
+        const double ph = 2.0 * ESH_PI * s / NPHI, k[2] = {cos(ph), sin(ph)};
+        double A[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+        for (int i = 0; i < 2; i++)
+            for (int kk = 0; kk < 2; kk++)
+                for (int j = 0; j < 2; j++)
+                    for (int l = 0; l < 2; l++)
+                        A[i][kk] += c[i][j][kk][l] * k[j] * k[l];
+        const double det = A[0][0] * A[1][1] - A[0][1] * A[1][0];
+        if (!(det > 0.0) || !(A[0][0] > 0.0))
+            return -1;
+        const double dk[2] = {d[0][0] * k[0] + d[0][1] * k[1], d[1][0] * k[0] + d[1][1] * k[1]};
+        const double v[2] = {(A[1][1] * dk[0] - A[0][1] * dk[1]) / det,
+                             (-A[1][0] * dk[0] + A[0][0] * dk[1]) / det};
+        double sig[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                for (int kk = 0; kk < 2; kk++)
+                    for (int l = 0; l < 2; l++)
+                        sig[i][j] += c[i][j][kk][l] * k[l] * v[kk];
+        /* Grains' Love deviator (compression positive, / phi), in g's units. */
+        const double h = -(sig[1][1] - sig[0][0]) / (phi * R * R * alpha * p0);
+        for (int m = 0; m <= MMAX; m += 2)
+            hm[m] += h * cexp(-I * m * ph) / NPHI;
+    }
+    /* e^{i m phi} -> i^|m| |m| e^{i m theta} / (2 pi r^2); g carries r^2. */
+    for (int m = 2; m <= ANALYZE_KMAX; m += 2) {
+        const double f = m * ((m / 2) % 2 ? -1.0 : 1.0) / ESH_PI;
+        out->b[m - 1] = f * creal(hm[m]);
+        out->a[m - 1] = -f * cimag(hm[m]);
+    }
+    for (int k = 0; k < ANALYZE_KMAX; k++)
+        out->c[k] = hypot(out->a[k], out->b[k]);
+    analyze_band_angles(out->a0, out->a, out->b, ANALYZE_KMAX, &out->bands);
+    return 0;
+}
+
+/* ---- the command ---------------------------------------------------------- */
+
+static const char MODULI_USAGE[] =
+    "usage: eshelby moduli [-c FILE.ini] [--set section.key=value ...] --from RUN.h5\n"
+    "                      (--strain EPS [--quiet-time] | --frame K) [-o MODULI.json] [--force] [-q]\n"
+    "The 2-D stiffness C of a snapshot's contact network (SPEC 10): the three homogeneous\n"
+    "strains imposed on a frame of grains within static.frame_width of the walls, the\n"
+    "interior solved with the static solver (rule static.sliding), the stress read in the\n"
+    "core; its isotropic part, anisotropy, and the far field it predicts for the dipole of\n"
+    "the inclusion of [inclusion]. Writes MODULI.json (default: RUN-moduli.json).\n";
+
+static void json_matrix3(FILE *f, const double C[3][3])
+{
+    fputc('[', f);
+    for (int r = 0; r < 3; r++) {
+        if (r)
+            fputs(", ", f);
+        json_arr(f, C[r], 3);
+    }
+    fputc(']', f);
+}
+
+static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_system *S,
+                       const moduli_result *m, const inclusion *inc, double phi, double dn,
+                       const moduli_prediction *p)
+{
+    fputs("{\n  \"eshelby_version\": ", f);
+    json_str(f, ESH_VERSION);
+    json_key(f, "  ", "git");
+    json_str(f, ESH_GIT);
+    json_key(f, "  ", "input");
+    json_str(f, c->from);
+    json_key(f, "  ", "frame");
+    fprintf(f, "%ld", sv->frame);
+    json_key(f, "  ", "eps_yy");
+    json_num(f, sv->eps_yy);
+    json_key(f, "  ", "friction_mu");
+    json_num(f, S->mu);
+    json_key(f, "  ", "sliding");
+    json_str(f, S->rule == STIFF_STUCK ? "stuck" : "free");
+    json_key(f, "  ", "conventions");
+    json_str(f, "tension-positive continuum stress (sxx, syy, sxy) = C (exx, eyy, 2 exy) [p0]");
+    json_key(f, "  ", "C");
+    json_matrix3(f, m->C);
+    const char *names[6] = {"C11", "C22", "C12", "C66", "C16", "C26"};
+    const double vals[6] = {m->C[0][0], m->C[1][1], 0.5 * (m->C[0][1] + m->C[1][0]), m->C[2][2],
+                            0.5 * (m->C[0][2] + m->C[2][0]), 0.5 * (m->C[1][2] + m->C[2][1])};
+    for (int k = 0; k < 6; k++) {
+        json_key(f, "  ", names[k]);
+        json_num(f, vals[k]);
+    }
+    json_key(f, "  ", "lambda");
+    json_num(f, m->lambda);
+    json_key(f, "  ", "mu");
+    json_num(f, m->mu);
+    json_key(f, "  ", "eps");
+    json_num(f, m->eps);
+    json_key(f, "  ", "eps_prime");
+    json_num(f, m->eps_p);
+    json_key(f, "  ", "beta");
+    json_num(f, m->beta);
+    json_key(f, "  ", "frame_width");
+    json_num(f, m->width);
+    json_key(f, "  ", "grains");
+    fprintf(f, "{\"n\": %d, \"kept\": %d, \"frame\": %d, \"interior\": %d, \"core\": %d}", S->n,
+            S->kept, m->frame, m->interior, m->core);
+    json_key(f, "  ", "core_area");
+    json_num(f, m->core_area);
+    json_key(f, "  ", "residual");
+    json_num(f, m->residual);
+    json_key(f, "  ", "seconds");
+    json_num(f, m->seconds);
+    json_key(f, "  ", "prediction");
+    fputs("{\n    \"R\": ", f);
+    json_num(f, inc->R);
+    json_key(f, "    ", "alpha");
+    json_num(f, c->cfg.inclusion.alpha);
+    json_key(f, "    ", "phi");
+    json_num(f, phi);
+    json_key(f, "    ", "D");
+    const double D4[4] = {inc->D[0], inc->D[2], inc->D[2], inc->D[1]};
+    json_tensor(f, D4);
+    json_key(f, "    ", "n_C");
+    fprintf(f, "%d", inc->nc);
+    json_key(f, "    ", "dn");
+    json_num(f, dn);
+    json_key(f, "    ", "a");
+    json_arr(f, p->a, ANALYZE_KMAX);
+    json_key(f, "    ", "b");
+    json_arr(f, p->b, ANALYZE_KMAX);
+    json_key(f, "    ", "harmonics");
+    json_arr(f, p->c, ANALYZE_KMAX);
+    json_key(f, "    ", "b2");
+    json_num(f, p->b[1]);
+    json_key(f, "    ", "b4");
+    json_num(f, p->b[3]);
+    json_key(f, "    ", "b6");
+    json_num(f, p->b[5]);
+    json_key(f, "    ", "band_angles_deg");
+    json_arr(f, p->bands.angle_deg, 4);
+    json_key(f, "    ", "band_angle_mean_deg");
+    json_num(f, p->bands.mean_deg);
+    fputs("\n  }\n}\n", f);
+}
+
+int moduli_main(int argc, char **argv)
+{
+    char **rest = util_alloc((size_t)argc + 3, sizeof(char *));
+    int nrest = 0;
+    snapshot_pick pk;
+    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "moduli", MODULI_USAGE)) {
+        util_free(rest);
+        return 2;
+    }
+    /* -o defaults to RUN-moduli.json beside the input. */
+    const char *from = NULL;
+    int has_out = 0;
+    for (int a = 1; a < nrest; a++) {
+        if (!strcmp(rest[a], "--from") && a + 1 < nrest)
+            from = rest[a + 1];
+        has_out |= !strcmp(rest[a], "-o") || !strcmp(rest[a], "--output");
+    }
+    char *def = NULL;
+    if (!has_out && from) {
+        def = cli_sibling(from, "-moduli.json");
+        rest[nrest++] = "-o";
+        rest[nrest++] = def;
+    }
+    cli c;
+    int rc = cli_parse(&c, nrest, rest, MODULI_USAGE, 1, 0);
+    util_free(rest);
+    if (rc) {
+        util_free(def);
+        cli_free(&c);
+        return rc < 0 ? 0 : rc;
+    }
+    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
+        fprintf(stderr, "eshelby moduli: --from RUN.h5 and one of --strain or --frame are needed\n%s",
+                MODULI_USAGE);
+        util_free(def);
+        cli_free(&c);
+        return 2;
+    }
+    struct stat st;
+    if (stat(c.output, &st) == 0 && !c.force) {
+        fprintf(stderr, "eshelby moduli: '%s' exists; --force replaces it\n", c.output);
+        util_free(def);
+        cli_free(&c);
+        return 2;
+    }
+    const config *cf = &c.cfg;
+    char err[512];
+    snapshot sv;
+    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, cf->inclusion.quiet_window, err,
+                      sizeof err)) {
+        fprintf(stderr, "eshelby moduli: %s\n", err);
+        util_free(def);
+        cli_free(&c);
+        return 2;
+    }
+    sim s;
+    stiff_system S;
+    inclusion inc;
+    memset(&S, 0, sizeof S);
+    memset(&inc, 0, sizeof inc);
+    rc = 2;
+    if (sv.st.n != cf->p.n) {
+        fprintf(stderr, "eshelby moduli: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n,
+                cf->p.n);
+        snapshot_free(&sv);
+        util_free(def);
+        cli_free(&c);
+        return 2;
+    }
+    if (snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) {
+        fprintf(stderr, "eshelby moduli: %s\n", err);
+        goto done;
+    }
+    const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
+    if (sv.nc == 0 || stiff_build(&S, &s, cf->stat.sliding, &rec, err, sizeof err)) {
+        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s': %s\n", sv.frame, c.from,
+                sv.nc ? err : "no contacts");
+        goto done;
+    }
+    rc = 1;
+    if (inclusion_configure(&inc, &s, cf, S.keep, err, sizeof err)) {
+        fprintf(stderr, "eshelby moduli: %s\n", err);
+        goto done;
+    }
+    solve_opts so = solve_opts_default();
+    so.tol = cf->stat.tol;
+    so.max_iter = cf->stat.max_iter;
+    so.ordering = cf->stat.ordering;
+    moduli_result m;
+    if (moduli_measure(&S, cf->stat.frame_width, &so, &m, err, sizeof err)) {
+        fprintf(stderr, "eshelby moduli: %s; nothing written\n", err);
+        goto done;
+    }
+    if (!(m.residual <= 1e-8)) {
+        fprintf(stderr, "eshelby moduli: relative residual %.3g above 1e-8; nothing written\n",
+                m.residual);
+        goto done;
+    }
+    const double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
+                              (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
+    const double dn = 0.5 * (inc.D[0] - inc.D[1]) / (ESH_PI * inc.R * inc.R * alpha * p0);
+    moduli_prediction pr;
+    if (alpha == 0.0 || moduli_predict(m.C, inc.D, inc.R, alpha, p0, phi, &pr)) {
+        fprintf(stderr, "eshelby moduli: %s; nothing written\n",
+                alpha == 0.0 ? "inclusion.alpha = 0 leaves nothing to predict"
+                             : "the measured C is not positive definite");
+        goto done;
+    }
+    char *tmp = util_alloc(strlen(c.output) + 8, 1);
+    sprintf(tmp, "%s.tmp", c.output);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        fprintf(stderr, "eshelby moduli: cannot create '%s'\n", tmp);
+        util_free(tmp);
+        goto done;
+    }
+    write_json(f, &c, &sv, &S, &m, &inc, phi, dn, &pr);
+    if (fclose(f) != 0 || rename(tmp, c.output) != 0) {
+        fprintf(stderr, "eshelby moduli: cannot write '%s'\n", c.output);
+        remove(tmp);
+        util_free(tmp);
+        goto done;
+    }
+    util_free(tmp);
+    printf("%s: snapshot %ld (eps_yy %.4e), sliding %s: C11 %.5g C22 %.5g C12 %.5g C66 %.5g "
+           "C16 %.3g C26 %.3g [p0]\n"
+           "  lambda %.5g, mu %.5g, eps' %.4g, beta %.4f; predicted b2 %.4f b4 %.4f b6 %.4f, band "
+           "angles %.2f %.2f %.2f %.2f (mean %.2f) deg; %.1f s\n",
+           c.output, sv.frame, sv.eps_yy, S.rule == STIFF_STUCK ? "stuck" : "free", m.C[0][0],
+           m.C[1][1], 0.5 * (m.C[0][1] + m.C[1][0]), m.C[2][2], 0.5 * (m.C[0][2] + m.C[2][0]),
+           0.5 * (m.C[1][2] + m.C[2][1]), m.lambda, m.mu, m.eps_p, m.beta, pr.b[1], pr.b[3],
+           pr.b[5], pr.bands.angle_deg[0], pr.bands.angle_deg[1], pr.bands.angle_deg[2],
+           pr.bands.angle_deg[3], pr.bands.mean_deg, S.assemble_s + m.seconds);
+    rc = 0;
+done:
+    inclusion_destroy(&inc);
+    stiff_destroy(&S);
+    sim_destroy(&s);
+    snapshot_free(&sv);
+    util_free(def);
+    cli_free(&c);
+    return rc;
+}

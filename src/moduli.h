@@ -1,0 +1,76 @@
+/* moduli.h: the elastic moduli of a state (SPEC 10) and the far field of the
+ * inclusion's dipole that they predict.
+ *
+ * Conventions. Strains are tension positive, e = (e_xx, e_yy, g_xy) with the
+ * engineering shear g_xy = 2 e_xy (Voigt). Stresses here are the continuum's,
+ * tension positive, s = (s_xx, s_yy, s_xy) = C e, C in p0 (forces per
+ * length): C11 = ds_xx / de_xx, C12 = ds_xx / de_yy, C66 = ds_xy / dg_xy,
+ * C16 = ds_xx / dg_xy, C26 = ds_yy / dg_xy. The grains' Love stresses of
+ * SPEC 7 are compression positive: s = -(Love stress). An isotropic medium has
+ * C11 = C22 = lambda + 2 mu, C12 = lambda, C66 = mu, C16 = C26 = 0.
+ *
+ * Measurement. Each of the three unit strains is imposed on the kept grains
+ * within w of a wall (the frame): u = e (x - x_c), no rotation. The other
+ * kept grains (the interior) are solved for, K_II u_I = -K_IF u_F, with the
+ * solver of the static response; the right wall, which touches only frame
+ * grains, drops out. The stress of the core, the rectangle 2 w inside the
+ * walls, is the sum of its grains' Love stress changes times their areas over
+ * the rectangle's area (SPEC 7's per-grain stresses average to the continuum
+ * stress over the area they tile).
+ *
+ * Prediction. In an infinite medium of stiffness C the force dipole D (force
+ * density -D . grad delta) has, in Fourier space, the stress
+ *   s^(k) = C : (k (x) A(k)^-1 D k),  A_ik = C_ijkl k_j k_l,
+ * a function of the direction of k alone; its e^{i m phi} harmonic becomes
+ * i^|m| |m| e^{i m theta} / (2 pi r^2) in real space (the Fourier transform
+ * of r^-2 harmonics). The analysed deviator of the grains,
+ *   g = (dsigma_yy - dsigma_xx) r^2 / (R^2 alpha* p0)
+ * (compression positive, per grain: continuum stress / phi), is then a
+ * series in theta alone; its harmonics to ANALYZE_KMAX are the prediction,
+ * exact for any C (no expansion in the anisotropy). */
+#ifndef ESH_MODULI_H
+#define ESH_MODULI_H
+
+#include "analyze.h"
+#include "solve.h"
+#include "stiffness.h"
+
+typedef struct {
+    double C[3][3];        /* Voigt stiffness, conventions above [p0] */
+    double lambda, mu;     /* Lame constants of C's isotropic part [p0] */
+    double eps;            /* SPEC 8 anisotropy (C22 - C11) / 2 [p0] */
+    double eps_p;          /* eps / (lambda + 2 mu) */
+    double beta;           /* (lambda + mu) / (lambda + 2 mu) */
+    double width;          /* frame width w [L0] */
+    int frame, interior, core; /* grains in each */
+    double core_area;      /* [L0^2] */
+    double residual;       /* the largest relative residual of the three solves */
+    int iterations;        /* GMRES steps, all three solves */
+    double seconds;        /* wall-clock time of the three solves [s] */
+} moduli_result;
+
+/* The moduli of S's state with a frame of width w [L0]. Returns 0, or -1
+ * with a message (no interior or core grains, or a failed solve). */
+int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_result *m,
+                   char *err, int errlen);
+
+/* The isotropic part of C (lambda, mu), eps, eps' and beta, from m->C. */
+void moduli_derive(moduli_result *m);
+
+typedef struct {
+    double a0, a[ANALYZE_KMAX], b[ANALYZE_KMAX]; /* harmonics of g (analyze.h) */
+    double c[ANALYZE_KMAX];                      /* c_k = sqrt(a_k^2 + b_k^2) */
+    analyze_bands bands;                         /* of the 8-harmonic series */
+} moduli_prediction;
+
+/* The far-field g of the dipole D = (D_xx, D_yy, D_xy) [p0 L0^2] in the
+ * medium C, for the analysis of a response with inclusion radius R [L0],
+ * strength alpha*, pressure p0 and packing fraction phi. Returns 0, or -1
+ * when C is not positive definite. */
+int moduli_predict(const double C[3][3], const double D[3], double R, double alpha, double p0,
+                   double phi, moduli_prediction *out);
+
+/* `eshelby moduli`: see static.h for the shape of the options. */
+int moduli_main(int argc, char **argv);
+
+#endif

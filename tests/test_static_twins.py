@@ -1,0 +1,199 @@
+"""The static response against the dynamic twins (issue 15, point 6d).
+
+Run as: test_static_twins.py ESHELBY_BINARY WORK_DIR [--reuse] [--report]
+        [--seeds K] [--frictions 2,0.6,0.2]
+
+For each friction and each seed 1..K (all kept, none picked): a packing of
+N = 4096 grains (`eshelby prepare`, seed k), a biaxial run at the paper's rate
+(2e-5 H0/T0) to eps_yy = 1.2e-5, and at its snapshot eps_yy = 1e-5:
+  - the dynamic twins, alpha* = 1e-2, default ramp and hold (0.2 + 0.2 T0),
+    with C restricted to the force-bearing grains (inclusion.force_bearing = 1),
+    the same C as the static response;
+  - the static response under both sliding rules (free, stuck).
+Profiles: g = (dsigma_yy - dsigma_xx) r^2 / (R^2 alpha* p0) binned in 72
+angular bins over 0.1 < r < 0.3 L0 (the band fit's profile, `eshelby
+analyze`). Per friction, the dynamic profile is the mean over the K seeds,
+its standard error the bins' standard deviation over seeds / sqrt(K); the
+static profile is the mean over the same K snapshots.
+
+Asserted at mu = 2 (few contacts slide at the beginning), stated before the
+run: K = 8 seeds, whose dynamic mean must have a standard error (RMS over the
+bins) below a fifth of its amplitude (RMS of the mean profile); the free
+static profile against the dynamic mean: correlation >= 0.9 and relative L2
+(|static - dynamic| / |dynamic|) <= 0.25. Printed, not asserted: the same for
+the stuck rule and for mu = 0.6 and 0.2, and the per-grain correlation of g
+between each static response and its own twins (pooled over the seeds):
+which rule the dynamics follow is a result (docs/RESULTS.md).
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+ESHELBY, WORK = sys.argv[1], sys.argv[2]
+ARGS = sys.argv[3:]
+REPORT = "--report" in ARGS
+REUSE = "--reuse" in ARGS
+
+
+def opt(name, default):
+    return ARGS[ARGS.index(name) + 1] if name in ARGS else default
+
+
+K = int(opt("--seeds", "8"))
+FRICTIONS = [float(m) for m in opt("--frictions", "2,0.6,0.2").split(",")]
+ASSERTED = 2.0
+N = 4096
+EPS = 1e-5
+FAILURES = []
+
+
+def check(cond, what):
+    ok = bool(cond) or REPORT
+    print(("  ok   " if cond else ("  --   " if REPORT else "  FAIL ")) + what, flush=True)
+    if not ok:
+        FAILURES.append(what)
+
+
+def path(name):
+    return os.path.join(WORK, name)
+
+
+def run(args, numerics_ok=False):
+    """Runs eshelby; a numerical failure (exit 1) of a static solve is
+    reported and tolerated when numerics_ok."""
+    t = time.time()
+    r = subprocess.run([ESHELBY] + args, capture_output=True, text=True)
+    if r.returncode == 1 and numerics_ok:
+        print("  (no static response: %s)" % r.stderr.strip().splitlines()[-1][:300], flush=True)
+    elif r.returncode != 0:
+        print(r.stdout, r.stderr)
+        raise SystemExit("eshelby %s failed (%d)" % (args[0], r.returncode))
+    return time.time() - t
+
+
+def make(name, args, numerics_ok=False):
+    if os.path.exists(path(name)):
+        return 0.0
+    return run(args + ["-o", path(name)], numerics_ok)
+
+
+def base(seed, mu):
+    return ["--set", "grains.n=%d" % N, "--set", "grains.seed=%d" % seed,
+            "--set", "contact.mu=%g" % mu, "-q"]
+
+
+def summary(h5):
+    out = h5[:-3] + ".json"
+    if not os.path.exists(out):
+        run(["analyze", h5, "-o", out, "--force", "--quiet"])
+    with open(out) as f:
+        return json.load(f)
+
+
+def profile(s):
+    return np.array([np.nan if v is None else v for v in s["fit_profile"]["values"]], float)
+
+
+def g_per_grain(h5):
+    with h5py.File(h5, "r") as f:
+        r = f["response"]
+        x, y = r["x"][:], r["y"][:]
+        ds = r["dstress"][:]
+        R, alpha = r.attrs["R"], r.attrs["alpha"]
+        p0 = r.attrs["p0"] if "p0" in r.attrs else 1.0
+    rr = np.hypot(x, y)
+    g = (ds[:, 1] - ds[:, 0]) * rr ** 2 / (R ** 2 * alpha * p0)
+    return g, (rr > 0.1) & (rr < 0.3)
+
+
+def compare(p, q):
+    m = np.isfinite(p) & np.isfinite(q)
+    corr = np.corrcoef(p[m], q[m])[0, 1]
+    rel = np.linalg.norm(p[m] - q[m]) / np.linalg.norm(q[m])
+    return corr, rel
+
+
+def main():
+    if not REUSE and os.path.isdir(WORK):
+        shutil.rmtree(WORK)
+    os.makedirs(WORK, exist_ok=True)
+    t0 = time.time()
+    seeds = list(range(1, K + 1))
+    for mu in FRICTIONS:
+        tm = {"prepare": 0.0, "biaxial": 0.0, "twins": 0.0, "static": 0.0}
+        dyn, sta = [], {"free": [], "stuck": []}
+        grains = {"free": ([], []), "stuck": ([], [])}
+        unsolved = {"free": 0, "stuck": 0}
+        for seed in seeds:
+            b = base(seed, mu)
+            tag = "%g-%d" % (mu, seed)
+            pack = "pack-%d.h5" % seed
+            tm["prepare"] += make(pack, ["prepare"] + base(seed, 0.6))
+            tm["biaxial"] += make("run-%s.h5" % tag,
+                                  ["biaxial", "--from", path(pack), "--set", "biaxial.target_strain=1.2e-5",
+                                   "--set", "biaxial.snapshot_strain=1e-5"] + b)
+            src = ["--from", path("run-%s.h5" % tag), "--strain", "%g" % EPS]
+            tm["twins"] += make("twins-%s.h5" % tag, ["inclusion"] + src + b +
+                                ["--set", "inclusion.force_bearing=1"])
+            d = summary(path("twins-%s.h5" % tag))
+            dyn.append(profile(d))
+            gd, ring = g_per_grain(path("twins-%s.h5" % tag))
+            for rule in ("free", "stuck"):
+                name = "static-%s-%s.h5" % (rule, tag)
+                tm["static"] += make(name, ["static"] + src + b + ["--set", "static.sliding=" + rule],
+                                     numerics_ok=True)
+                if not os.path.exists(path(name)):
+                    unsolved[rule] += 1
+                    continue
+                sta[rule].append(profile(summary(path(name))))
+                gs, _ = g_per_grain(path(name))
+                grains[rule][0].append(gs[ring])
+                grains[rule][1].append(gd[ring])
+        dyn = np.array(dyn)
+        mean = np.nanmean(dyn, axis=0)
+        se = np.nanstd(dyn, axis=0, ddof=1) / np.sqrt(len(seeds))
+        amp = np.sqrt(np.nanmean(mean ** 2))
+        se_rms = np.sqrt(np.nanmean(se ** 2))
+        print("mu %g, K = %d seeds, eps_yy = %g (times: prepare %.0f s, biaxial %.0f s, twins %.0f s, "
+              "static %.1f s)" % (mu, len(seeds), EPS, tm["prepare"], tm["biaxial"], tm["twins"],
+                                   tm["static"]), flush=True)
+        print("  dynamic mean: amplitude (RMS over bins) %.4f, standard error %.4f (%.2f of it)"
+              % (amp, se_rms, se_rms / amp))
+        for rule in ("free", "stuck"):
+            if not sta[rule]:
+                print("  static (%s): no snapshot solved (%d not positive definite)" % (rule, unsolved[rule]))
+                check(not (mu == ASSERTED and rule == "free"), "mu %g: the free static responses" % mu)
+                continue
+            smean = np.nanmean(np.array(sta[rule]), axis=0)
+            corr, rel = compare(smean, mean)
+            gs = np.concatenate(grains[rule][0])
+            gd = np.concatenate(grains[rule][1])
+            grain_corr = np.corrcoef(gs, gd)[0, 1]
+            print("  static (%s, %d of %d snapshots solved) against the dynamic mean: correlation "
+                  "%.3f, relative L2 %.3f; per-grain correlation %.3f (%d grains)"
+                  % (rule, len(sta[rule]), len(seeds), corr, rel, grain_corr, gs.size))
+            if mu == ASSERTED and rule == "free":
+                check(unsolved[rule] == 0, "mu %g: every free static response solved (%d not)"
+                      % (mu, unsolved[rule]))
+                check(se_rms <= 0.2 * amp, "mu %g: standard error of the dynamic mean %.3f <= 0.2 x "
+                      "its amplitude %.3f" % (mu, se_rms, amp))
+                check(corr >= 0.9, "mu %g: correlation of the free static and the dynamic profiles "
+                      "%.3f >= 0.9" % (mu, corr))
+                check(rel <= 0.25, "mu %g: relative L2 of the free static against the dynamic "
+                      "profile %.3f <= 0.25" % (mu, rel))
+    print("test_static_twins: %.0f s" % (time.time() - t0))
+    if FAILURES:
+        print("%d check(s) failed" % len(FAILURES))
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
