@@ -19,6 +19,7 @@
 
 #include "h5in.h"
 #include "json.h"
+#include "moduli.h"
 #include "params.h"
 #include "util.h"
 
@@ -705,7 +706,8 @@ void analyze_response_free(analyze_response *r)
 /* ---- JSON ---------------------------------------------------------------- */
 
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
-                        const char *input, const analyze_realisation *rs, int nr)
+                        const char *input, const analyze_realisation *rs, int nr,
+                        const analyze_prediction *pred)
 {
     const analyze_opts *o = &res->o;
     const int K = ANALYZE_KMAX, cb = o->class_bins;
@@ -817,6 +819,34 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
         }
         fputs("\n  ]", f);
     }
+    if (pred) {
+        fputs(",\n  \"prediction\": {\n    \"moduli\": ", f);
+        json_str(f, pred->source ? pred->source : "");
+        json_key(f, "    ", "C");
+        fputc('[', f);
+        for (int k = 0; k < 3; k++) {
+            fputs(k ? ", " : "", f);
+            json_arr(f, pred->C[k], 3);
+        }
+        fputc(']', f);
+        json_key(f, "    ", "a");
+        json_arr(f, pred->a, K);
+        json_key(f, "    ", "b");
+        json_arr(f, pred->b, K);
+        json_key(f, "    ", "harmonics");
+        json_arr(f, pred->c, K);
+        json_key(f, "    ", "b2");
+        json_num(f, pred->b[1]);
+        json_key(f, "    ", "b4");
+        json_num(f, pred->b[3]);
+        json_key(f, "    ", "b6");
+        json_num(f, pred->b[5]);
+        json_key(f, "    ", "band_angles_deg");
+        json_arr(f, pred->bands.angle_deg, 4);
+        json_key(f, "    ", "band_angle_mean_deg");
+        json_num(f, pred->bands.mean_deg);
+        fputs("\n  }", f);
+    }
     fputs("\n}\n", f);
 }
 
@@ -826,7 +856,7 @@ static const char ANALYZE_USAGE[] =
     "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [--quiet]\n"
     "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
-    "         [--collapse-rmax 0.35] [--fit-at-centres]\n"
+    "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
     "The angular analysis of an inclusion's response (SPEC 8): band angles and harmonics of\n"
     "the 8-harmonic fit over rmin < r < rmax [L0], and the radial collapse. Writes the JSON\n"
     "summary (default: RESPONSE with .h5 replaced by .json; --force replaces an existing one)\n"
@@ -835,7 +865,9 @@ static const char ANALYZE_USAGE[] =
     "centres, seeds or strains) are pooled: every grain's g = (dsyy - dsxx) r^2 / (R^2 alpha*\n"
     "p0) with its own file's R and alpha*, all grains in one fit; -o is then required.\n"
     "Each pooled file is also analysed alone (`realisations` in the summary), and one whose\n"
-    "fit leaves more than 3 times the median scatter of the files is flagged (three or more).\n";
+    "fit leaves more than 3 times the median scatter of the files is flagged (three or more).\n"
+    "--moduli MODULI.json (from `eshelby moduli`) adds the far field those moduli predict\n"
+    "for this response's dipole (`prediction`: harmonics and band angles).\n";
 
 /* Appends the grains of b to a, rescaled so that a's R and alpha* normalise
  * them as b's own would; D and n_C become averages over the pooled files. */
@@ -926,7 +958,7 @@ static void print_summary(const char *in, const char *out, const analyze_respons
 int analyze_main(int argc, char **argv)
 {
     analyze_opts o = analyze_opts_default();
-    const char *in = NULL, *out = NULL;
+    const char *in = NULL, *out = NULL, *moduli_path = NULL;
     const char **more = util_alloc((size_t)argc + 1, sizeof(char *));
     int nmore = 0;
     int force = 0, quiet = 0, problems = 0;
@@ -967,6 +999,13 @@ int analyze_main(int argc, char **argv)
                 problems++;
             } else {
                 out = argv[++i];
+            }
+        } else if (!strcmp(a, "--moduli")) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "eshelby analyze: %s needs a file name\n", a);
+                problems++;
+            } else {
+                moduli_path = argv[++i];
             }
         } else if (!strcmp(a, "--force")) {
             force = 1;
@@ -1028,6 +1067,15 @@ int analyze_main(int argc, char **argv)
         util_free(more);
         return 2;
     }
+    analyze_prediction pred, *pp = NULL;
+    if (moduli_path) {
+        if (moduli_read(moduli_path, pred.C, NULL, NULL, NULL, NULL, err, sizeof err)) {
+            fprintf(stderr, "eshelby analyze: --moduli: %s\n", err);
+            util_free(json);
+            util_free(more);
+            return 2;
+        }
+    }
     analyze_response r;
     if (analyze_read(in, &r, err, sizeof err) != 0) {
         fprintf(stderr, "eshelby analyze: %s\n", err);
@@ -1078,6 +1126,19 @@ int analyze_main(int argc, char **argv)
     const double median = analyze_flag_outliers(rs, nr);
     analyze_result res;
     int rc = 2;
+    if (moduli_path) {
+        /* The pooled files' mean dipole, R and alpha* of the first. */
+        const double D3[3] = {r.D[0], r.D[3], 0.5 * (r.D[1] + r.D[2])};
+        double C[3][3];
+        memcpy(C, pred.C, sizeof C);
+        if (!isfinite(r.phi) || moduli_predict(C, D3, r.R, r.alpha, r.p0, r.phi, &pred)) {
+            fprintf(stderr, "eshelby analyze: --moduli: %s\n",
+                    isfinite(r.phi) ? "its C is not positive definite" : "the response has no phi");
+            goto done_resp;
+        }
+        pred.source = moduli_path;
+        pp = &pred;
+    }
     if (analyze_run(&r, &o, &res, err, sizeof err) != 0) {
         fprintf(stderr, "eshelby analyze: '%s': %s\n", in, err);
         goto done_resp;
@@ -1089,7 +1150,7 @@ int analyze_main(int argc, char **argv)
     if (!f) {
         fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
     } else {
-        analyze_write_json(f, &r, &res, names, rs, nr);
+        analyze_write_json(f, &r, &res, names, rs, nr, pp);
         int bad = ferror(f);
         bad |= fclose(f) != 0;
         if (bad || rename(tmp, json) != 0) {
@@ -1099,6 +1160,11 @@ int analyze_main(int argc, char **argv)
             rc = res.fit_ok ? 0 : 1;
             if (!quiet)
                 print_summary(names, json, &r, &res, rs, nr);
+            if (!quiet && pp)
+                printf("  predicted from %s: b2 %.4g b4 %.4g b6 %.4g, band angles %.3f %.3f %.3f "
+                       "%.3f, mean %.3f\n", moduli_path, pp->b[1], pp->b[3], pp->b[5],
+                       pp->bands.angle_deg[0], pp->bands.angle_deg[1], pp->bands.angle_deg[2],
+                       pp->bands.angle_deg[3], pp->bands.mean_deg);
             for (int k = 0; k < nr; k++)
                 if (rs[k].outlier)
                     fprintf(stderr,
@@ -1124,14 +1190,15 @@ done_resp:
 
 static const char THEORY_USAGE[] =
     "usage: eshelby theory [--exx E --eyy E] [--lambda L --mu M [--eps E] [--dn DN] [--phi PHI]]\n"
-    "                      [--table FILE.csv]\n"
+    "                      [--moduli MODULI.json] [--table FILE.csv]\n"
     "The 2-D Eshelby far field (SPEC 8). f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos "
     "4theta\n"
     "for the eigenstrain e* = diag(exx, eyy) (default 0.5, -0.5): theta_E and the extrema.\n"
     "With the Lame moduli: the harmonics of an orthorhombic matrix (lambda_xxxx = L + 2M - E,\n"
     "lambda_yyyy = L + 2M + E), for a dipole DN = D_dev / (pi R^2 alpha* p0) (default 1) and\n"
-    "packing fraction PHI (default 1), and their band angles. --table writes theta_deg,f for\n"
-    "theta = 0..360 step 1 (replacing FILE).\n";
+    "packing fraction PHI (default 1), and their band angles. --moduli prints the exact far\n"
+    "field that the moduli measured by `eshelby moduli` predict for their state's dipole, beside\n"
+    "SPEC 8's first order. --table writes theta_deg,f for theta = 0..360 step 1 (replacing FILE).\n";
 
 int analyze_theory_main(int argc, char **argv)
 {
@@ -1146,13 +1213,21 @@ int analyze_theory_main(int argc, char **argv)
                {"--mu", &mu, NULL},        {"--eps", &eps, NULL},      {"--dn", &dn, NULL},
                {"--phi", &phi, NULL}};
     int moduli = 0;
+    const char *moduli_file = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         size_t k, nk = sizeof num / sizeof num[0];
         for (k = 0; k < nk; k++)
             if (!strcmp(a, num[k].name))
                 break;
-        if (k < nk) {
+        if (!strcmp(a, "--moduli")) {
+            if (i + 1 >= argc) {
+                fputs("eshelby theory: --moduli needs a file name\n", stderr);
+                problems++;
+            } else {
+                moduli_file = argv[++i];
+            }
+        } else if (k < nk) {
             if (i + 1 >= argc || parse_double(argv[i + 1], num[k].v)) {
                 fprintf(stderr, "eshelby theory: %s needs a number\n", a);
                 problems++;
@@ -1187,6 +1262,13 @@ int analyze_theory_main(int argc, char **argv)
             "eshelby theory: the harmonics need --lambda and --mu with mu > 0, lambda + 2 mu > 0, "
             "and phi > 0\n",
             stderr);
+        problems++;
+    }
+    double mC[3][3], mD[3], mR, malpha, mphi;
+    char err[512];
+    if (!problems && moduli_file &&
+        moduli_read(moduli_file, mC, mD, &mR, &malpha, &mphi, err, sizeof err)) {
+        fprintf(stderr, "eshelby theory: --moduli: %s\n", err);
         problems++;
     }
     if (problems) {
@@ -1226,6 +1308,32 @@ int analyze_theory_main(int argc, char **argv)
                an.b4, an.b2, an.b6);
         printf("  band angles of that series [deg]: %.4f %.4f %.4f %.4f, mean %.4f\n",
                ba.angle_deg[0], ba.angle_deg[1], ba.angle_deg[2], ba.angle_deg[3], ba.mean_deg);
+    }
+    if (moduli_file) {
+        analyze_prediction pr;
+        moduli_result mr;
+        memcpy(mr.C, mC, sizeof mC);
+        moduli_derive(&mr);
+        if (moduli_predict(mC, mD, mR, malpha, 1.0, mphi, &pr)) {
+            fprintf(stderr, "eshelby theory: --moduli: the C of '%s' is not positive definite\n",
+                    moduli_file);
+            return 2;
+        }
+        const double dm = 0.5 * (mD[0] - mD[1]) / (ESH_PI * mR * mR * malpha);
+        analyze_aniso fo;
+        analyze_theory_aniso(mr.lambda, mr.mu, mr.eps, dm, mphi, &fo);
+        printf("moduli of %s: C11 %.6g C22 %.6g C12 %.6g C66 %.6g C16 %.4g C26 %.4g [p0]\n",
+               moduli_file, mC[0][0], mC[1][1], 0.5 * (mC[0][1] + mC[1][0]), mC[2][2],
+               0.5 * (mC[0][2] + mC[2][0]), 0.5 * (mC[1][2] + mC[2][1]));
+        printf("  isotropic part lambda %.6g, mu %.6g; eps %.6g, eps' %.6g, beta %.6g; dipole dn "
+               "%.6g, phi %.6g\n", mr.lambda, mr.mu, mr.eps, mr.eps_p, mr.beta, dm, mphi);
+        printf("  exact far field: b2 %.6g b4 %.6g b6 %.6g (c_k:", pr.b[1], pr.b[3], pr.b[5]);
+        for (int k = 0; k < ANALYZE_KMAX; k++)
+            printf(" %.4g", pr.c[k]);
+        printf(")\n  band angles [deg]: %.4f %.4f %.4f %.4f, mean %.4f\n", pr.bands.angle_deg[0],
+               pr.bands.angle_deg[1], pr.bands.angle_deg[2], pr.bands.angle_deg[3],
+               pr.bands.mean_deg);
+        printf("  SPEC 8 to first order in eps': b2 %.6g b4 %.6g b6 %.6g\n", fo.b2, fo.b4, fo.b6);
     }
     if (table) {
         FILE *f = fopen(table, "w");

@@ -178,10 +178,21 @@ typedef struct {
  * resid; with fewer than three finite ones, flags none and returns NaN. */
 double analyze_flag_outliers(analyze_realisation *rs, int n);
 
+/* A far field predicted from moduli (moduli.h): the series of g and its bands. */
+typedef struct {
+    const char *source;                          /* the moduli file, or NULL */
+    double C[3][3];                              /* the Voigt stiffness used [p0] */
+    double a0, a[ANALYZE_KMAX], b[ANALYZE_KMAX]; /* harmonics of g */
+    double c[ANALYZE_KMAX];                      /* c_k = sqrt(a_k^2 + b_k^2) */
+    analyze_bands bands;                         /* of the 8-harmonic series */
+} analyze_prediction;
+
 /* The summary as JSON (fields: README, "Analysing an inclusion's response"); NaN is
- * written null. rs, nr: the pooled files analysed one by one (nr = 0 for one file). */
+ * written null. rs, nr: the pooled files analysed one by one (nr = 0 for one file).
+ * pred: a `prediction` block from moduli, or NULL. */
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
-                        const char *input, const analyze_realisation *rs, int nr);
+                        const char *input, const analyze_realisation *rs, int nr,
+                        const analyze_prediction *pred);
 
 /* eshelby analyze RESPONSE.h5 [-o SUMMARY.json] [--force] [options]: 0, 1 when
  * the band fit failed (the JSON is written), 2 on bad usage or input. */

@@ -2,6 +2,8 @@
 #include "json.h"
 
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 void json_num(FILE *f, double v)
 {
@@ -60,3 +62,23 @@ void json_key(FILE *f, const char *indent, const char *key)
     fprintf(f, ",\n%s\"%s\": ", indent, key);
 }
 
+
+int json_numbers(const char *text, const char *key, double *out, int n)
+{
+    char pat[96];
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    const char *p = strstr(text, pat);
+    if (!p)
+        return -1;
+    p += strlen(pat);
+    for (int k = 0; k < n; k++) {
+        while (*p == ' ' || *p == '\n' || *p == '[' || *p == ']' || *p == ',')
+            p++;
+        char *end;
+        out[k] = strtod(p, &end);
+        if (end == p)
+            return -1;
+        p = end;
+    }
+    return 0;
+}

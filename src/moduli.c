@@ -143,9 +143,10 @@ static void voigt_tensor(const double C[3][3], double c[2][2][2][2])
 }
 
 int moduli_predict(const double C[3][3], const double D[3], double R, double alpha, double p0,
-                   double phi, moduli_prediction *out)
+                   double phi, analyze_prediction *out)
 {
     memset(out, 0, sizeof *out);
+    memcpy(out->C, C, sizeof out->C);
     double c[2][2][2][2];
     voigt_tensor(C, c);
     const double d[2][2] = {{D[0], D[2]}, {D[2], D[1]}};
@@ -190,6 +191,50 @@ int moduli_predict(const double C[3][3], const double D[3], double R, double alp
     return 0;
 }
 
+int moduli_read(const char *path, double C[3][3], double D[3], double *R, double *alpha,
+                double *phi, char *err, int errlen)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(err, (size_t)errlen, "cannot read '%s'", path);
+        return -1;
+    }
+    size_t cap = 1 << 16, len = 0;
+    char *text = util_alloc(cap + 1, 1);
+    for (size_t got; (got = fread(text + len, 1, cap - len, f)) > 0;) {
+        len += got;
+        if (len == cap) {
+            text = util_realloc(text, cap + 1, 2 * cap + 1, 1);
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    text[len] = 0;
+    double c9[9], d4[4];
+    int bad = json_numbers(text, "C", c9, 9);
+    if (!bad && D)
+        bad = json_numbers(text, "D", d4, 4);
+    if (!bad && R)
+        bad = json_numbers(text, "R", R, 1);
+    if (!bad && alpha)
+        bad = json_numbers(text, "alpha", alpha, 1);
+    if (!bad && phi)
+        bad = json_numbers(text, "phi", phi, 1);
+    util_free(text);
+    if (bad) {
+        snprintf(err, (size_t)errlen, "'%s' is not an `eshelby moduli` file (no C, D, R, alpha, phi)",
+                 path);
+        return -1;
+    }
+    memcpy(C, c9, sizeof c9);
+    if (D) {
+        D[0] = d4[0];
+        D[1] = d4[3];
+        D[2] = 0.5 * (d4[1] + d4[2]);
+    }
+    return 0;
+}
+
 /* ---- the command ---------------------------------------------------------- */
 
 static const char MODULI_USAGE[] =
@@ -214,7 +259,7 @@ static void json_matrix3(FILE *f, const double C[3][3])
 
 static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_system *S,
                        const moduli_result *m, const inclusion *inc, double phi, double dn,
-                       const moduli_prediction *p)
+                       const analyze_prediction *p)
 {
     fputs("{\n  \"eshelby_version\": ", f);
     json_str(f, ESH_VERSION);
@@ -397,7 +442,7 @@ int moduli_main(int argc, char **argv)
                               (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
     const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
     const double dn = 0.5 * (inc.D[0] - inc.D[1]) / (ESH_PI * inc.R * inc.R * alpha * p0);
-    moduli_prediction pr;
+    analyze_prediction pr;
     if (alpha == 0.0 || moduli_predict(m.C, inc.D, inc.R, alpha, p0, phi, &pr)) {
         fprintf(stderr, "eshelby moduli: %s; nothing written\n",
                 alpha == 0.0 ? "inclusion.alpha = 0 leaves nothing to predict"

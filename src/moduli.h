@@ -57,18 +57,19 @@ int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_
 /* The isotropic part of C (lambda, mu), eps, eps' and beta, from m->C. */
 void moduli_derive(moduli_result *m);
 
-typedef struct {
-    double a0, a[ANALYZE_KMAX], b[ANALYZE_KMAX]; /* harmonics of g (analyze.h) */
-    double c[ANALYZE_KMAX];                      /* c_k = sqrt(a_k^2 + b_k^2) */
-    analyze_bands bands;                         /* of the 8-harmonic series */
-} moduli_prediction;
-
 /* The far-field g of the dipole D = (D_xx, D_yy, D_xy) [p0 L0^2] in the
  * medium C, for the analysis of a response with inclusion radius R [L0],
- * strength alpha*, pressure p0 and packing fraction phi. Returns 0, or -1
- * when C is not positive definite. */
+ * strength alpha*, pressure p0 and packing fraction phi (analyze.h's
+ * analyze_prediction; source left NULL). Returns 0, or -1 when C is not
+ * positive definite. */
 int moduli_predict(const double C[3][3], const double D[3], double R, double alpha, double p0,
-                   double phi, moduli_prediction *out);
+                   double phi, analyze_prediction *out);
+
+/* Reads C from a file written by `eshelby moduli`, and, when the other
+ * pointers are not NULL, the prediction's D (xx, yy, xy), R, alpha* and phi.
+ * Returns 0, or -1 with a message. */
+int moduli_read(const char *path, double C[3][3], double D[3], double *R, double *alpha,
+                double *phi, char *err, int errlen);
 
 /* `eshelby moduli`: see static.h for the shape of the options. */
 int moduli_main(int argc, char **argv);

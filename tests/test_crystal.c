@@ -38,6 +38,7 @@
 #include "analyze.h"
 #include "check.h"
 #include "inclusion.h"
+#include "moduli.h"
 #include "solve.h"
 #include "stiffness.h"
 
@@ -124,6 +125,13 @@ int main(void)
         printf(" %.4f", as.c[k]);
     printf("\n");
     CHECK_REL(as.b4, ac.b4, 0.05, "b_4 of the static response");
+    /* For scale (not a check): the far field of the point dipole D that the
+     * response approaches as r / R grows; here r / R = 4 to 10. */
+    double C[3][3] = {{lam + 2.0 * mu, lam, 0.0}, {lam, lam + 2.0 * mu, 0.0}, {0.0, 0.0, mu}};
+    analyze_prediction pr;
+    if (moduli_predict(C, inc.D, inc.R, cf.inclusion.alpha, 1.0, phi, &pr) == 0)
+        printf("  the point dipole's far field: b_4 %.5f (the forces themselves: %.5f)\n", pr.b[3],
+               ac.b4);
     for (int c = 0; c < as.nclass; c++) {
         const double lo = as.class_edges[c], hi = as.class_edges[c + 1];
         if (lo < ao.rmin - 1e-12 || hi > ao.rmax + 1e-12)

@@ -103,7 +103,7 @@ static void prediction(void)
     for (int k = 0; k < 2; k++) {
         double C[3][3];
         orthorhombic(lams[k], mus[k], 0.0, C);
-        moduli_prediction pr;
+        analyze_prediction pr;
         CHECK(moduli_predict(C, D, R, alpha, p0, phi, &pr) == 0, "prediction refused");
         const double beta = (lams[k] + mus[k]) / (lams[k] + 2.0 * mus[k]);
         CHECK_REL(pr.b[3], -2.0 * beta * dn / phi, 1e-6, "isotropic b_4 = -2 beta dn / phi");
