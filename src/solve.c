@@ -10,6 +10,11 @@
 
 #include "util.h"
 
+/* Where CHOLMOD's BLAS is OpenBLAS built with threads, it runs on one:
+ * results then do not depend on the BLAS's thread count, and the threads of
+ * this program stay its own. (Absent, the weak symbol is NULL.) */
+extern void openblas_set_num_threads(int) __attribute__((weak));
+
 solve_opts solve_opts_default(void)
 {
     return (solve_opts){.tol = 1e-12, .max_iter = 200, .restart = 30, .ordering = SOLVE_ORDER_AUTO};
@@ -96,6 +101,8 @@ int solve_static(const stiff_matrix *K, const double *f, double *u, const solve_
     if (fnorm == 0.0)
         return 0;
     double t0 = util_now();
+    if (openblas_set_num_threads)
+        openblas_set_num_threads(1);
     cholmod_common cm;
     cholmod_start(&cm);
     cm.print = 0;

@@ -6,7 +6,8 @@
  * Cholesky with a fill-reducing ordering; restarted GMRES, preconditioned on
  * the right by that factor, then solves K u = f itself (for a symmetric K it
  * is done after one step). Every sum runs in a fixed order and CHOLMOD runs
- * serially here, so the bits do not depend on the number of threads. */
+ * serially here (its BLAS too), so the bits do not depend on the number of
+ * threads; they do depend on the BLAS library installed. */
 #ifndef ESH_SOLVE_H
 #define ESH_SOLVE_H
 
