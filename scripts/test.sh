@@ -1,11 +1,17 @@
 #!/usr/bin/env bash
 # Builds the project and runs its tests.
 #   scripts/test.sh             Release build in build/, every test but the
-#                               long validations (label "validation")
+#                               validations (labels "validation" and "long")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
-#   scripts/test.sh --validation  Release build, the long validations: the
-#                               inclusion at N = 16384 and the quick study end
-#                               to end (about 25 minutes on two cores)
+#   scripts/test.sh --validation  Release build, the validations CI runs: the
+#                               quick study end to end and the static response
+#                               against the twins at mu = 2 (about 12 minutes
+#                               on two cores)
+#   scripts/test.sh --long      Release build, the long validations, not in CI
+#                               (label "long"): the inclusion at N = 16384 and
+#                               the static response against the twins at all
+#                               three frictions (about 35 to 45 minutes); run
+#                               and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests
 set -euo pipefail
@@ -16,8 +22,9 @@ case "${1:-}" in
   "") ;;
   --fast) mode=fast ;;
   --validation) mode=validation ;;
+  --long) mode=long ;;
   --sanitize) mode=sanitize ;;
-  *) echo "usage: scripts/test.sh [--fast | --sanitize | --validation]" >&2; exit 2 ;;
+  *) echo "usage: scripts/test.sh [--fast | --sanitize | --validation | --long]" >&2; exit 2 ;;
 esac
 
 bash scripts/install-deps.sh
@@ -35,6 +42,7 @@ else
   case "$mode" in
     fast) ctest --test-dir build -L fast --output-on-failure ;;
     validation) ctest --test-dir build -L validation --output-on-failure ;;
-    *) ctest --test-dir build -LE validation --output-on-failure ;;
+    long) ctest --test-dir build -L long --output-on-failure ;;
+    *) ctest --test-dir build -LE "validation|long" --output-on-failure ;;
   esac
 fi

@@ -37,12 +37,23 @@ add_test(NAME test_biaxial_py
 set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 600)
 include(analyze.cmake)
 # Validation of the inclusion at N = 16384 (issue 4): 21 to 33 minutes on two
-# cores, label "validation"; its two packings, runs and responses are written anew
-# to build/validation.
+# cores, label "long" (scripts/test.sh --long, not in CI); its two packings, runs
+# and responses are written anew to build/validation.
 add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
-set_tests_properties(test_inclusion_py PROPERTIES LABELS validation TIMEOUT 2700)
+set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 2700)
+# The static response against the dynamic twins (issue 15, 6d): N = 4096, seeds
+# 1..8. At mu = 2 (asserted) in CI, label "validation", about 6 minutes on two
+# cores; with mu = 0.6 and 0.2 as well (printed), label "long", about 10.
+add_test(NAME test_static_twins_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
+          ${CMAKE_BINARY_DIR}/static_twins --frictions 2)
+set_tests_properties(test_static_twins_py PROPERTIES LABELS validation TIMEOUT 2700)
+add_test(NAME test_static_twins_all_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
+          ${CMAKE_BINARY_DIR}/static_twins_all --frictions 2,0.6,0.2)
+set_tests_properties(test_static_twins_all_py PROPERTIES LABELS long TIMEOUT 3600)
 add_test(NAME test_run_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
           ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
