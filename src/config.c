@@ -136,6 +136,11 @@ static const cfg_key cfg_keys[] = {
      "bounds of the incremental response"},
     {"static", "ordering", CFG_CHOICE, C(stat.ordering), "", 0, 0, 2, 0, 0,
      "fill-reducing ordering of the Cholesky factorisation: auto (CHOLMOD's choice), amd, metis"},
+    {"static", "unstable", CFG_CHOICE, C(stat.unstable), "", 0, 0, 1, 0, 0,
+     "a factorisation that stops at a grain (K not positive definite there: a grain that rolls "
+     "or slides at no cost): error, or remove that grain and solve again, counted and listed"},
+    {"static", "max_removed", CFG_INT, C(stat.max_removed), "grains", 100, 1, 100000, 0, 0,
+     "with unstable = remove, grains removed at most before giving up"},
     {"static", "frame_width", CFG_REAL, C(stat.frame_width), "L0", 0.1, 0, 0.2, 1, 0,
      "moduli: the grains within this distance of a wall are the frame that imposes the strain; "
      "the core, where the stress is read, lies twice as far in"},
@@ -159,6 +164,7 @@ static const struct {
 } cfg_choices[] = {
     {"static", "sliding", "free|stuck"},
     {"static", "ordering", "auto|amd|metis"},
+    {"static", "unstable", "error|remove"},
 };
 
 static const char *choices_of(const cfg_key *k)

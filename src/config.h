@@ -64,6 +64,8 @@ typedef struct {
     struct {
         int sliding;             /* STIFF_FREE (default) or STIFF_STUCK (stiffness.h) */
         int ordering;            /* SOLVE_ORDER_AUTO (default), _AMD, _METIS (solve.h) */
+        int unstable;            /* STATIC_UNSTABLE_ERROR (default) or _REMOVE (static.h) */
+        int max_removed;         /* grains removed at most; default 100, range [1, 100000] */
         double frame_width;      /* moduli: frame of grains within this of a wall [L0];
                                     default 0.1, range (0, 0.2] */
         double tol;              /* GMRES relative residual; default 1e-12, range [1e-15, 1e-8] */

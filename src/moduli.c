@@ -14,6 +14,7 @@
 #include "inclusion.h"
 #include "json.h"
 #include "snapshot.h"
+#include "static.h"
 #include "util.h"
 
 /* Distance of grain k from the nearest wall [L0]. */
@@ -29,6 +30,7 @@ int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_
 {
     memset(m, 0, sizeof *m);
     m->width = w;
+    m->bad_grain = -1;
     const int n = S->n, nd = S->K.n;
     const double *wp = S->wall_pos;
     const double xc = 0.5 * (wp[WALL_LEFT] + wp[WALL_RIGHT]), yc = 0.5 * (wp[WALL_BOTTOM] + wp[WALL_TOP]);
@@ -84,6 +86,17 @@ int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_
         solve_result sr;
         if (solve_static(&KI, b, x, o, &sr, err, errlen)) {
             rc = -1;
+            for (int q = 0; q < nd && sr.bad_unknown >= 0; q++)
+                if (map[q] == sr.bad_unknown) {
+                    int comp;
+                    stiff_unknown(S, q, &m->bad_grain, &comp);
+                    rc = m->bad_grain >= 0 ? -2 : -1;
+                    if (rc == -2) {
+                        size_t l = strlen(err);
+                        snprintf(err + l, (size_t)errlen - l, " (the interior's, at grain %d)",
+                                 m->bad_grain);
+                    }
+                }
             break;
         }
         m->residual = fmax(m->residual, sr.residual);
@@ -259,7 +272,7 @@ static void json_matrix3(FILE *f, const double C[3][3])
 
 static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_system *S,
                        const moduli_result *m, const inclusion *inc, double phi, double dn,
-                       const analyze_prediction *p)
+                       const analyze_prediction *p, const int *removed, int nremoved)
 {
     fputs("{\n  \"eshelby_version\": ", f);
     json_str(f, ESH_VERSION);
@@ -301,6 +314,8 @@ static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_sy
     json_key(f, "  ", "grains");
     fprintf(f, "{\"n\": %d, \"kept\": %d, \"frame\": %d, \"interior\": %d, \"core\": %d}", S->n,
             S->kept, m->frame, m->interior, m->core);
+    json_key(f, "  ", "unstable_removed");
+    json_iarr(f, removed, nremoved);
     json_key(f, "  ", "core_area");
     json_num(f, m->core_area);
     json_key(f, "  ", "residual");
@@ -338,6 +353,33 @@ static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_sy
     json_key(f, "    ", "band_angle_mean_deg");
     json_num(f, p->bands.mean_deg);
     fputs("\n  }\n}\n", f);
+}
+
+/* What stiff_build_solve repeats: C on the kept grains (for D), the moduli. */
+typedef struct {
+    const config *cf;
+    const sim *s;
+    inclusion *inc;
+    moduli_result m;
+} moduli_ctx;
+
+static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int errlen)
+{
+    moduli_ctx *a = ctx;
+    inclusion_destroy(a->inc);
+    if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen))
+        return -1;
+    solve_opts so = solve_opts_default();
+    so.tol = a->cf->stat.tol;
+    so.max_iter = a->cf->stat.max_iter;
+    so.ordering = a->cf->stat.ordering;
+    int rc = moduli_measure(S, a->cf->stat.frame_width, &so, &a->m, err, errlen);
+    *bad_grain = a->m.bad_grain;
+    if (rc == 0 && !(a->m.residual <= 1e-8)) {
+        snprintf(err, (size_t)errlen, "relative residual %.3g above 1e-8", a->m.residual);
+        return -1;
+    }
+    return rc;
 }
 
 int moduli_main(int argc, char **argv)
@@ -400,6 +442,7 @@ int moduli_main(int argc, char **argv)
     inclusion inc;
     memset(&S, 0, sizeof S);
     memset(&inc, 0, sizeof inc);
+    int *removed = NULL, nremoved = 0;
     rc = 2;
     if (sv.st.n != cf->p.n) {
         fprintf(stderr, "eshelby moduli: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n,
@@ -413,31 +456,24 @@ int moduli_main(int argc, char **argv)
         fprintf(stderr, "eshelby moduli: %s\n", err);
         goto done;
     }
+    if (sv.nc == 0) {
+        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s' has no contacts\n", sv.frame, c.from);
+        goto done;
+    }
     const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
-    if (sv.nc == 0 || stiff_build(&S, &s, cf->stat.sliding, &rec, err, sizeof err)) {
-        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s': %s\n", sv.frame, c.from,
-                sv.nc ? err : "no contacts");
+    moduli_ctx mx = {.cf = cf, .s = &s, .inc = &inc};
+    const int max_removed = cf->stat.unstable == STATIC_UNSTABLE_REMOVE ? cf->stat.max_removed : 0;
+    removed = util_alloc((size_t)max_removed + 1, sizeof(int));
+    int r = stiff_build_solve(&S, &s, cf->stat.sliding, &rec, max_removed, attempt, &mx, removed,
+                              &nremoved, err, sizeof err);
+    if (r) {
+        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s': %s; nothing written\n", sv.frame,
+                c.from, err);
+        rc = r == -1 && S.K.n == 0 ? 2 : 1;
         goto done;
     }
     rc = 1;
-    if (inclusion_configure(&inc, &s, cf, S.keep, err, sizeof err)) {
-        fprintf(stderr, "eshelby moduli: %s\n", err);
-        goto done;
-    }
-    solve_opts so = solve_opts_default();
-    so.tol = cf->stat.tol;
-    so.max_iter = cf->stat.max_iter;
-    so.ordering = cf->stat.ordering;
-    moduli_result m;
-    if (moduli_measure(&S, cf->stat.frame_width, &so, &m, err, sizeof err)) {
-        fprintf(stderr, "eshelby moduli: %s; nothing written\n", err);
-        goto done;
-    }
-    if (!(m.residual <= 1e-8)) {
-        fprintf(stderr, "eshelby moduli: relative residual %.3g above 1e-8; nothing written\n",
-                m.residual);
-        goto done;
-    }
+    const moduli_result m = mx.m;
     const double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
                               (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
     const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
@@ -457,7 +493,7 @@ int moduli_main(int argc, char **argv)
         util_free(tmp);
         goto done;
     }
-    write_json(f, &c, &sv, &S, &m, &inc, phi, dn, &pr);
+    write_json(f, &c, &sv, &S, &m, &inc, phi, dn, &pr, removed, nremoved);
     if (fclose(f) != 0 || rename(tmp, c.output) != 0) {
         fprintf(stderr, "eshelby moduli: cannot write '%s'\n", c.output);
         remove(tmp);
@@ -481,6 +517,7 @@ done:
     sim_destroy(&s);
     snapshot_free(&sv);
     util_free(def);
+    util_free(removed);
     cli_free(&c);
     return rc;
 }

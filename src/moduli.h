@@ -47,10 +47,13 @@ typedef struct {
     double residual;       /* the largest relative residual of the three solves */
     int iterations;        /* GMRES steps, all three solves */
     double seconds;        /* wall-clock time of the three solves [s] */
+    int bad_grain;         /* where a failed factorisation stopped, or -1 */
 } moduli_result;
 
-/* The moduli of S's state with a frame of width w [L0]. Returns 0, or -1
- * with a message (no interior or core grains, or a failed solve). */
+/* The moduli of S's state with a frame of width w [L0]. Returns 0; -2 with a
+ * message and m->bad_grain when the interior's K is not positive definite
+ * (stiff_attempt's convention); -1 with a message for other failures (no
+ * interior or core grains). */
 int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_result *m,
                    char *err, int errlen);
 

@@ -81,6 +81,8 @@ static void static_group(hid_t file, const response *rp, int *bad)
     put_data(file, "/static/contacts/j", H5T_NATIVE_INT, st->nct, 1, st->cj, NULL, bad);
     put_data(file, "/static/contacts/dfn", H5T_NATIVE_DOUBLE, st->nct, 1, st->dfn, "p0 L0", bad);
     put_data(file, "/static/contacts/dft", H5T_NATIVE_DOUBLE, st->nct, 1, st->dft, "p0 L0", bad);
+    put_data(file, "/static/unstable_ids", H5T_NATIVE_INT, st->unstable, 1, st->unstable_ids, NULL,
+             bad);
     hid_t g = H5Gopen2(file, "/static", H5P_DEFAULT);
     put_text(g, "sliding", st->sliding, bad);
     const struct {
@@ -88,7 +90,8 @@ static void static_group(hid_t file, const response *rp, int *bad)
         int v;
     } ints[] = {{"grains_kept", st->kept},         {"rattlers", st->rattlers},
                 {"floating", st->floating},        {"free_rotations", st->free_rotations},
-                {"wall_unknown", st->wall_unknown}, {"iterations", st->iterations}};
+                {"wall_unknown", st->wall_unknown}, {"iterations", st->iterations},
+                {"unstable", st->unstable}};
     for (size_t k = 0; k < sizeof ints / sizeof ints[0]; k++)
         put_attr(g, ints[k].name, H5T_NATIVE_INT, 0, NULL, &ints[k].v, bad);
     const struct {

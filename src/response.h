@@ -15,7 +15,9 @@
  *   /static  (static responses only) attrs: sliding ("free" or "stuck"),
  *            grains_kept, rattlers, floating, free_rotations, wall_unknown
  *            (1: the right wall's x is an unknown), contacts, contacts_kept,
- *            sliding_contacts, residual (|K u - f| / |f|), iterations,
+ *            sliding_contacts, unstable (grains removed where the factorisation
+ *            stopped, static.unstable = remove; their ids in unstable_ids[]),
+ *            residual (|K u - f| / |f|), iterations,
  *            assemble_s, factor_s, solve_s, nnz_K, nnz_L, wall_dx [L0];
  *            datasets kept[n] (1: force-bearing grain), displacement[n,2]
  *            [L0], rotation[n] [rad], contacts/{i, j}[c] (ids of the kept
@@ -46,6 +48,8 @@ typedef struct {
     long nct;
     const int *ci, *cj;
     const double *dfn, *dft;        /* [p0 L0] */
+    int unstable;                   /* grains removed at a failed pivot (static.unstable) */
+    const int *unstable_ids;
 } response_static;
 
 typedef struct {

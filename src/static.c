@@ -70,6 +70,55 @@ static int output_ok(const cli *c)
     return ok ? 0 : 2;
 }
 
+/* What stiff_build_solve repeats: C on the kept grains, the load, the solve. */
+typedef struct {
+    const config *cf;
+    const sim *s;
+    inclusion *inc;
+    double *f, *u;
+    double force_rel, torque_rel;
+    solve_result sr;
+} attempt_ctx;
+
+static void name_grains(const stiff_system *S, int k, char *buf, int len);
+
+static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int errlen)
+{
+    attempt_ctx *a = ctx;
+    inclusion_destroy(a->inc);
+    util_free(a->f);
+    util_free(a->u);
+    a->f = util_alloc((size_t)S->K.n, sizeof(double));
+    a->u = util_alloc((size_t)S->K.n, sizeof(double));
+    if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen) ||
+        stiff_load(S, a->inc, a->f, &a->force_rel, &a->torque_rel, err, errlen))
+        return -1;
+    solve_opts so = solve_opts_default();
+    so.tol = a->cf->stat.tol;
+    so.max_iter = a->cf->stat.max_iter;
+    so.ordering = a->cf->stat.ordering;
+    char why[256];
+    if (solve_static(&S->K, a->f, a->u, &so, &a->sr, why, sizeof why)) {
+        if (a->sr.bad_unknown < 0) {
+            snprintf(err, (size_t)errlen, "%s", why);
+            return -1;
+        }
+        int comp;
+        stiff_unknown(S, a->sr.bad_unknown, bad_grain, &comp);
+        char who[512];
+        name_grains(S, a->sr.bad_unknown, who, sizeof who);
+        snprintf(err, (size_t)errlen, "%s: the factorisation stopped at %s", why, who);
+        return -2;
+    }
+    if (!(a->sr.residual <= STATIC_RESIDUAL_MAX)) {
+        snprintf(err, (size_t)errlen, "relative residual |K u - f| / |f| = %.3g after %d GMRES "
+                                      "steps, above %g", a->sr.residual, a->sr.iterations,
+                 STATIC_RESIDUAL_MAX);
+        return -1;
+    }
+    return 0;
+}
+
 /* Names the grain of unknown k and its kept partners. */
 static void name_grains(const stiff_system *S, int k, char *buf, int len)
 {
@@ -137,6 +186,7 @@ int static_main(int argc, char **argv)
     memset(&S, 0, sizeof S);
     memset(&inc, 0, sizeof inc);
     double *f = NULL, *u = NULL;
+    int *removed = NULL, nremoved = 0;
     if ((rc = snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) != 0) {
         fprintf(stderr, "eshelby static: %s\n", err);
         goto done;
@@ -147,45 +197,21 @@ int static_main(int argc, char **argv)
         goto done;
     }
     const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
-    if (stiff_build(&S, &s, cf->stat.sliding, &rec, err, sizeof err)) {
-        fprintf(stderr, "eshelby static: snapshot %ld of '%s': %s\n", sv.frame, c.from, err);
-        rc = 2;
+    attempt_ctx ax = {.cf = cf, .s = &s, .inc = &inc};
+    const int max_removed = cf->stat.unstable == STATIC_UNSTABLE_REMOVE ? cf->stat.max_removed : 0;
+    removed = util_alloc((size_t)max_removed + 1, sizeof(int));
+    rc = stiff_build_solve(&S, &s, cf->stat.sliding, &rec, max_removed, attempt, &ax, removed,
+                           &nremoved, err, sizeof err);
+    f = ax.f;
+    u = ax.u;
+    if (rc) {
+        fprintf(stderr, "eshelby static: snapshot %ld of '%s': %s%s; nothing written\n", sv.frame,
+                c.from, err, rc == -2 && max_removed ? " (static.max_removed grains removed)" : "");
+        rc = rc == -1 && S.K.n == 0 ? 2 : 1;
         goto done;
     }
-    if (inclusion_configure(&inc, &s, cf, S.keep, err, sizeof err)) {
-        fprintf(stderr, "eshelby static: %s\n", err);
-        rc = 1;
-        goto done;
-    }
-    f = util_alloc((size_t)S.K.n, sizeof(double));
-    u = util_alloc((size_t)S.K.n, sizeof(double));
-    double force_rel, torque_rel;
-    if (stiff_load(&S, &inc, f, &force_rel, &torque_rel, err, sizeof err)) {
-        fprintf(stderr, "eshelby static: %s\n", err);
-        rc = 1;
-        goto done;
-    }
-    solve_opts so = solve_opts_default();
-    so.tol = cf->stat.tol;
-    so.max_iter = cf->stat.max_iter;
-    so.ordering = cf->stat.ordering;
-    solve_result sr;
-    if (solve_static(&S.K, f, u, &so, &sr, err, sizeof err)) {
-        char who[512] = "";
-        if (sr.bad_unknown >= 0)
-            name_grains(&S, sr.bad_unknown, who, sizeof who);
-        fprintf(stderr, "eshelby static: %s%s%s; nothing written\n", err,
-                *who ? ": the factorisation stopped at " : "", who);
-        rc = 1;
-        goto done;
-    }
-    if (!(sr.residual <= STATIC_RESIDUAL_MAX)) {
-        fprintf(stderr, "eshelby static: relative residual |K u - f| / |f| = %.3g after %d GMRES "
-                        "steps, above %g; nothing written\n", sr.residual, sr.iterations,
-                STATIC_RESIDUAL_MAX);
-        rc = 1;
-        goto done;
-    }
+    const double force_rel = ax.force_rel, torque_rel = ax.torque_rel;
+    const solve_result sr = ax.sr;
     const int n = S.n;
     double *disp = util_alloc(2 * (size_t)n, sizeof(double)), *rot = util_alloc((size_t)n, sizeof(double));
     double *dfn = util_alloc((size_t)S.nc + 1, sizeof(double)), *dft = util_alloc((size_t)S.nc + 1, sizeof(double));
@@ -217,7 +243,7 @@ int static_main(int argc, char **argv)
                           .factor_s = sr.factor_s, .solve_s = sr.solve_s, .nnz_k = S.K.nnz,
                           .nnz_l = sr.nnz_l, .wall_dx = wall_dx, .kept_mask = S.keep,
                           .disp = disp, .rot = rot, .nct = nk, .ci = ki, .cj = kj, .dfn = kfn,
-                          .dft = kft};
+                          .dft = kft, .unstable = nremoved, .unstable_ids = removed};
     response rp = {.inc = &inc, .sv = &sv, .c = &c, .n = n, .radius = sv.st.radius,
                    .r_mean = s.m.r_mean, .mu = s.p.mu, .p0 = s.p.pressure, .pos0 = sv.st.pos,
                    .st0 = st0, .st1 = st1, .alpha = cf->inclusion.alpha, .phi = phi,
@@ -230,14 +256,15 @@ int static_main(int argc, char **argv)
         if (!c.quiet)
             fprintf(stderr,
                     "eshelby static: snapshot %ld (step %ld, eps_yy %.4e) of %s; sliding %s\n"
-                    "  grains kept %d of %d (rattlers %d, floating %d, free rotations %d); "
+                    "  grains kept %d of %d (rattlers %d, floating %d, unstable removed %d, free "
+                    "rotations %d); "
                     "contacts kept %ld of %ld (%ld at the Coulomb limit)\n"
                     "  |C| = %d (%d pairs dropped with a grain that bears no force); net force "
                     "%.1e, torque %.1e of the load\n"
                     "  %d unknowns, K %ld entries, L %ld; residual %.2e after %d GMRES steps; "
                     "assembly %.2f s, factorisation %.2f s, solve %.2f s\n",
                     sv.frame, sv.st.step, sv.eps_yy, c.from, rs.sliding, S.kept, n, S.rattlers,
-                    S.floating, S.free_rotations, S.nlive, S.nc, S.nsliding, inc.nc, inc.dropped,
+                    S.floating, nremoved, S.free_rotations, S.nlive, S.nc, S.nsliding, inc.nc, inc.dropped,
                     force_rel, torque_rel, S.K.n, S.K.nnz, sr.nnz_l, sr.residual, sr.iterations,
                     S.assemble_s, sr.factor_s, sr.solve_s);
         printf("%s: static response of %d grains to sigma* = alpha* p0 (%g, %g; %g, %g), alpha* = "
@@ -259,6 +286,7 @@ int static_main(int argc, char **argv)
 done:
     util_free(f);
     util_free(u);
+    util_free(removed);
     inclusion_destroy(&inc);
     stiff_destroy(&S);
     sim_destroy(&s);

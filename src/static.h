@@ -9,4 +9,8 @@
  * usage or input; nothing is written unless 0. */
 int static_main(int argc, char **argv);
 
+/* static.unstable: a factorisation that stops at a grain is an error, or that
+ * grain is removed and the solve repeated (at most static.max_removed). */
+enum { STATIC_UNSTABLE_ERROR = 0, STATIC_UNSTABLE_REMOVE = 1 };
+
 #endif

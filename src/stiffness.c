@@ -158,21 +158,28 @@ static void adjacency(long nc, const int *ci, const int *cj, int n, long **start
  * then the clusters that touch no wall. keep[] by id; returns the rattlers and
  * the floating grains. */
 static void prune(int n, long nc, const int *ci, const int *cj, const unsigned char *walls,
-                  unsigned char *keep, int *rattlers, int *floating)
+                  const unsigned char *exclude, unsigned char *keep, int *rattlers, int *floating)
 {
     long *start, *adj;
     adjacency(nc, ci, cj, n, &start, &adj);
     int *cnt = util_alloc((size_t)n, sizeof(int));
     int *queue = util_alloc((size_t)n + 1, sizeof(int));
-    int qh = 0, qt = 0;
+    int qh = 0, qt = 0, excluded = 0;
     for (int k = 0; k < n; k++) {
         cnt[k] = (int)(start[k + 1] - start[k]) + popcount4(walls[k]);
         keep[k] = 1;
-        if (cnt[k] < 2) {
+        if (exclude && exclude[k]) {
+            keep[k] = 0;
+            queue[qt++] = k;
+            excluded++;
+        }
+    }
+    /* The excluded grains' contacts go first; then every grain short of two. */
+    for (int k = 0; k < n; k++)
+        if (keep[k] && cnt[k] < 2) {
             keep[k] = 0;
             queue[qt++] = k;
         }
-    }
     while (qh < qt) {
         int k = queue[qh++];
         for (long e = start[k]; e < start[k + 1]; e++) {
@@ -184,7 +191,7 @@ static void prune(int n, long nc, const int *ci, const int *cj, const unsigned c
             }
         }
     }
-    *rattlers = qt;
+    *rattlers = qt - excluded;
     /* Clusters of kept grains, by breadth-first search from the lowest id. */
     int nfloat = 0;
     unsigned char *seen = util_alloc((size_t)n, 1);
@@ -231,7 +238,7 @@ int stiff_force_bearing(const sim *s, unsigned char *keep)
     S.mu = s->p.mu;
     network(&S, s, NULL);
     int rattlers, floating;
-    prune(S.n, S.nc, S.ci, S.cj, S.walls, keep, &rattlers, &floating);
+    prune(S.n, S.nc, S.ci, S.cj, S.walls, NULL, keep, &rattlers, &floating);
     stiff_destroy(&S);
     return s->g.n - rattlers - floating;
 }
@@ -466,6 +473,12 @@ static void assemble(stiff_system *S, const long *start, const long *adj)
 int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec, char *err,
                 int errlen)
 {
+    return stiff_build_excluding(S, s, rule, rec, NULL, err, errlen);
+}
+
+int stiff_build_excluding(stiff_system *S, const sim *s, int rule, const stiff_record *rec,
+                          const unsigned char *exclude, char *err, int errlen)
+{
     const double t0 = util_now();
     memset(S, 0, sizeof *S);
     S->n = s->g.n;
@@ -476,8 +489,10 @@ int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec
     S->rs = s->m.r_mean;
     network(S, s, rec);
     S->keep = util_alloc((size_t)S->n, 1);
-    prune(S->n, S->nc, S->ci, S->cj, S->walls, S->keep, &S->rattlers, &S->floating);
-    S->kept = S->n - S->rattlers - S->floating;
+    prune(S->n, S->nc, S->ci, S->cj, S->walls, exclude, S->keep, &S->rattlers, &S->floating);
+    for (int k = 0; exclude && k < S->n; k++)
+        S->excluded += exclude[k] != 0;
+    S->kept = S->n - S->rattlers - S->floating - S->excluded;
     for (long c = 0; c < S->nc; c++) {
         S->live[c] = S->keep[S->ci[c]] && S->keep[S->cj[c]];
         S->nlive += S->live[c];
@@ -488,6 +503,7 @@ int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec
                  "no grain bears force: %ld touching pairs among %d grains, %d rattlers, %d in "
                  "clusters that touch no wall",
                  S->nc, S->n, S->rattlers, S->floating);
+        stiff_destroy(S);
         return -1;
     }
     long *start, *adj;
@@ -498,6 +514,30 @@ int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec
     util_free(adj);
     S->assemble_s = util_now() - t0;
     return 0;
+}
+
+int stiff_build_solve(stiff_system *S, const sim *s, int rule, const stiff_record *rec,
+                      int max_removed, stiff_attempt attempt, void *ctx, int *removed,
+                      int *nremoved, char *err, int errlen)
+{
+    unsigned char *exclude = util_alloc((size_t)s->g.n, 1);
+    *nremoved = 0;
+    int rc;
+    for (;;) {
+        if (stiff_build_excluding(S, s, rule, rec, exclude, err, errlen)) {
+            rc = -1;
+            break;
+        }
+        int bad = -1;
+        rc = attempt(S, ctx, &bad, err, errlen);
+        if (rc != -2 || bad < 0 || *nremoved >= max_removed)
+            break;
+        exclude[bad] = 1;
+        removed[(*nremoved)++] = bad;
+        stiff_destroy(S);
+    }
+    util_free(exclude);
+    return rc;
 }
 
 void stiff_destroy(stiff_system *S)

@@ -91,6 +91,7 @@ typedef struct {
     /* force-bearing grains */
     unsigned char *keep;   /* by id */
     int kept, rattlers, floating;
+    int excluded;          /* grains removed by the caller (stiff_build_excluding) */
     int free_rotations;    /* rotations fixed at zero: one per cluster that can turn as gears */
     long nlive, nsliding;  /* live contacts, of which at the Coulomb limit */
     /* unknowns */
@@ -109,6 +110,28 @@ typedef struct {
 int stiff_build(stiff_system *S, const sim *s, int rule, const stiff_record *rec, char *err,
                 int errlen);
 void stiff_destroy(stiff_system *S);
+
+/* stiff_build with the grains of exclude[id] != 0 removed first (counted in
+ * excluded), before the pruning, which may then remove more. */
+int stiff_build_excluding(stiff_system *S, const sim *s, int rule, const stiff_record *rec,
+                          const unsigned char *exclude, char *err, int errlen);
+
+/* A computation on a built system: 0 done; -2 when a factorisation found K
+ * (or part of it) not positive definite, with *bad_grain the grain where it
+ * stopped (-1: the wall or unknown); -1 for any other failure. */
+typedef int (*stiff_attempt)(stiff_system *S, void *ctx, int *bad_grain, char *err, int errlen);
+
+/* Builds S and runs attempt on it. When the attempt stops at a grain and
+ * fewer than max_removed grains have been removed, that grain is removed
+ * (removed[*nremoved++], ids; the array holds max_removed), S rebuilt
+ * without it (the pruning may follow) and the attempt repeated: an explicit,
+ * counted treatment of grains whose incremental equilibrium is unstable
+ * (static.unstable = remove). max_removed = 0 makes any such stop an error.
+ * Returns the last attempt's status, or -1 when building fails; S is left
+ * built (or empty after a failed build): stiff_destroy it either way. */
+int stiff_build_solve(stiff_system *S, const sim *s, int rule, const stiff_record *rec,
+                      int max_removed, stiff_attempt attempt, void *ctx, int *removed,
+                      int *nremoved, char *err, int errlen);
 
 /* Only the pruning: keep[id] = 1 for the force-bearing grains of the sim's
  * state (grains with two contacts or more, walls included, removed over and

@@ -29,7 +29,10 @@ check is printed and the script exits 1 at the end.
    between the frictionless right wall and one neighbour, which can roll up
    the wall against the negative stiffness of the turning normal forces; K is
    not positive definite there: exit 1, the message names a grain and its
-   partners, nothing written.
+   partners, nothing written. With static.unstable = remove the grains where
+   the factorisation stops are removed one by one and it solves: exit 0, the
+   count in /static unstable (>= 1) and their ids in unstable_ids, kept +
+   rattlers + floating + unstable = N, residual <= 1e-10.
 """
 import hashlib
 import json
@@ -281,6 +284,21 @@ def main():
           and not os.path.exists(out8 + ".tmp"),
           "snapshot %d, K not positive definite: exit %d == 1, the grain named, nothing written: %s"
           % (UNSOLVABLE, rc, first(err)))
+
+    out9 = w("unstable_removed.h5")
+    rc, _, err, _ = run(esh, stat + ["--frame", str(UNSOLVABLE), "-o", out9, "--set", "static.unstable=remove"])
+    ok = rc == 0 and os.path.exists(out9)
+    if ok:
+        with h5py.File(out9, "r") as f:
+            a = f["static"].attrs
+            nu, ids = int(a["unstable"]), f["static/unstable_ids"][:]
+            total = int(a["grains_kept"]) + int(a["rattlers"]) + int(a["floating"]) + nu
+            res = a["residual"]
+    check(ok and nu >= 1 and len(ids) == nu and total == N and res <= 1e-10,
+          "snapshot %d with static.unstable=remove: exit %d == 0, %s grains removed (ids %s), "
+          "kept + rattlers + floating + unstable = %s == %d, residual %s <= 1e-10"
+          % (UNSOLVABLE, rc, nu if ok else "-", list(ids) if ok else "-", total if ok else "-", N,
+             "%.1e" % res if ok else "-"))
 
     print("total %.1f s" % (time.time() - t_all))
     print("test_static: %d failures" % len(FAILS))
