@@ -46,9 +46,15 @@ void cells_build(cells *c, const grains *g, double h_min)
     c->xlo = xlo;
     c->ylo = ylo;
     double nxd = floor((xhi - xlo) / h_min) + 1.0, nyd = floor((yhi - ylo) / h_min) + 1.0;
-    if (nxd > 65535.0 || nyd > 65535.0)
-        util_die("cell grid of %.0f x %.0f cells is too large: grains are spread over "
-                 "[%g, %g] x [%g, %g]", nxd, nyd, xlo, xhi, ylo, yhi);
+    /* The Morton key space is a power of two squared, held in an int: at most
+     * 8192 cells a side (2^26 keys, 256 MiB of offsets). The most grains a
+     * configuration allows (2^26) fill about 6000 a side at the packing's
+     * density, so a larger grid means that grains have flown apart. */
+    if (nxd > CELLS_SIDE_MAX || nyd > CELLS_SIDE_MAX)
+        util_die("cell grid of %.0f x %.0f cells exceeds %d a side: grains are spread over "
+                 "[%g, %g] x [%g, %g] L0, far beyond a packing (the simulation has blown up; "
+                 "look at walls.mass, walls.pressure and numerics.c_dt)",
+                 nxd, nyd, CELLS_SIDE_MAX, xlo, xhi, ylo, yhi);
     c->nx = (int)nxd;
     c->ny = (int)nyd;
     int side = 1;

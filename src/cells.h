@@ -8,6 +8,9 @@
 
 #include <stdint.h>
 
+/* The largest grid side cells_build accepts (cells.c says why). */
+#define CELLS_SIDE_MAX 8192
+
 #include "grains.h"
 
 typedef struct {
