@@ -1060,6 +1060,13 @@ int analyze_main(int argc, char **argv)
         memcpy(json, in, n);
         strcpy(json + n, ".json");
     }
+    for (int k = -1; k < nmore; k++)
+        if (util_same_file(json, k < 0 ? in : more[k])) {
+            fprintf(stderr, "eshelby analyze: '%s' is an input; choose another output\n", json);
+            util_free(json);
+            util_free(more);
+            return 2;
+        }
     struct stat st;
     if (!force && stat(json, &st) == 0) {
         fprintf(stderr, "eshelby analyze: '%s' exists; --force replaces it\n", json);

@@ -132,6 +132,11 @@ int cli_claim_output(const cli *c, const char *const *exts, int next)
     int taken = 0;
     for (int k = 0; k < next; k++) {
         char *p = cli_sibling(c->output, exts[k]);
+        if (c->from && util_same_file(p, c->from)) {
+            fprintf(stderr, "eshelby %s: '%s' is the input; choose another output\n", c->cmd, p);
+            util_free(p);
+            return 2;
+        }
         struct stat st;
         if (stat(p, &st) == 0) {
             if (c->force) {

@@ -420,6 +420,12 @@ int moduli_main(int argc, char **argv)
         cli_free(&c);
         return 2;
     }
+    if (util_same_file(c.output, c.from)) {
+        fprintf(stderr, "eshelby moduli: '%s' is the input; choose another output\n", c.output);
+        util_free(def);
+        cli_free(&c);
+        return 2;
+    }
     struct stat st;
     if (stat(c.output, &st) == 0 && !c.force) {
         fprintf(stderr, "eshelby moduli: '%s' exists; --force replaces it\n", c.output);

@@ -40,18 +40,11 @@ static const char STATIC_USAGE[] =
 /* The residual above which no result is written. */
 #define STATIC_RESIDUAL_MAX 1e-8
 
-/* Whether two paths name the same file (both exist and share device and inode). */
-static int same_file(const char *a, const char *b)
-{
-    struct stat sa, sb;
-    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-}
-
 /* The output may be written: not the input, absent or --force, in a folder we
  * can write. Returns 0, or 2 after saying why. */
 static int output_ok(const cli *c)
 {
-    if (same_file(c->output, c->from)) {
+    if (util_same_file(c->output, c->from)) {
         fprintf(stderr, "eshelby static: the output '%s' is the input; choose another name\n", c->output);
         return 2;
     }

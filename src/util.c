@@ -11,6 +11,7 @@
 
 #include <omp.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 
 void util_die(const char *fmt, ...)
 {
@@ -101,4 +102,10 @@ double util_now(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int util_same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }

@@ -27,6 +27,10 @@ void util_free(void *p);
  * sums, so the result does not depend on the thread count. */
 void util_scan(int *a, int n);
 
+/* Whether two paths name one file: both exist with the same device and inode
+ * (another spelling or a hard link of it). */
+int util_same_file(const char *a, const char *b);
+
 /* Wall-clock seconds from a monotonic clock. */
 double util_now(void);
 

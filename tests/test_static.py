@@ -33,6 +33,9 @@ check is printed and the script exits 1 at the end.
    the factorisation stops are removed one by one and it solves: exit 0, the
    count in /static unstable (>= 1) and their ids in unstable_ids, kept +
    rattlers + floating + unstable = N, residual <= 1e-10.
+9. The input as output is refused by every command that reads a run, even with
+   --force (biaxial, inclusion, moduli, and analyze for its response): exit 2,
+   the input byte for byte unchanged.
 """
 import hashlib
 import json
@@ -299,6 +302,16 @@ def main():
           "kept + rattlers + floating + unstable = %s == %d, residual %s <= 1e-10"
           % (UNSOLVABLE, rc, nu if ok else "-", list(ids) if ok else "-", total if ok else "-", N,
              "%.1e" % res if ok else "-"))
+
+    for what, args, victim in (
+            ("biaxial", ["biaxial", "--from", run_h5, "-o", run_h5, "--force"] + BASE, run_h5),
+            ("inclusion", ["inclusion", "--from", run_h5, "--frame", "0", "-o", run_h5, "--force"] + BASE, run_h5),
+            ("moduli", ["moduli", "--from", run_h5, "--frame", "0", "-o", run_h5, "--force"] + BASE, run_h5),
+            ("analyze", ["analyze", s, "-o", s, "--force"], s)):
+        before = sha(victim)
+        rc, _, err, _ = run(esh, args)
+        check(rc == 2 and "input" in err and sha(victim) == before,
+              "%s with its input as output --force: exit %d == 2, input unchanged: %s" % (what, rc, first(err)))
 
     print("total %.1f s" % (time.time() - t_all))
     print("test_static: %d failures" % len(FAILS))
