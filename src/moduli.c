@@ -369,10 +369,7 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
     inclusion_destroy(a->inc);
     if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen))
         return -1;
-    solve_opts so = solve_opts_default();
-    so.tol = a->cf->stat.tol;
-    so.max_iter = a->cf->stat.max_iter;
-    so.ordering = a->cf->stat.ordering;
+    const solve_opts so = static_solve_opts(a->cf);
     int rc = moduli_measure(S, a->cf->stat.frame_width, &so, &a->m, err, errlen);
     *bad_grain = a->m.bad_grain;
     if (rc == 0 && !(a->m.residual <= 1e-8)) {

@@ -63,6 +63,15 @@ static int output_ok(const cli *c)
     return ok ? 0 : 2;
 }
 
+solve_opts static_solve_opts(const config *cf)
+{
+    solve_opts so = solve_opts_default();
+    so.tol = cf->stat.tol;
+    so.max_iter = cf->stat.max_iter;
+    so.ordering = cf->stat.ordering;
+    return so;
+}
+
 /* What stiff_build_solve repeats: C on the kept grains, the load, the solve. */
 typedef struct {
     const config *cf;
@@ -73,7 +82,23 @@ typedef struct {
     solve_result sr;
 } attempt_ctx;
 
-static void name_grains(const stiff_system *S, int k, char *buf, int len);
+/* Names the grain of unknown k and its kept partners. */
+static void name_grains(const stiff_system *S, int k, char *buf, int len)
+{
+    int id, comp;
+    stiff_unknown(S, k, &id, &comp);
+    if (id < 0) {
+        snprintf(buf, (size_t)len, "the right wall");
+        return;
+    }
+    int o = snprintf(buf, (size_t)len, "grain %d (%s; its force-bearing partners:", id,
+                     comp == 0 ? "u_x" : comp == 1 ? "u_y" : "rotation");
+    for (long c = 0; c < S->nc && o < len - 16; c++)
+        if (S->live[c] && (S->ci[c] == id || S->cj[c] == id))
+            o += snprintf(buf + o, (size_t)(len - o), " %d", S->ci[c] == id ? S->cj[c] : S->ci[c]);
+    if (o < len - 2)
+        snprintf(buf + o, (size_t)(len - o), ")");
+}
 
 static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int errlen)
 {
@@ -86,10 +111,7 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
     if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen) ||
         stiff_load(S, a->inc, a->f, &a->force_rel, &a->torque_rel, err, errlen))
         return -1;
-    solve_opts so = solve_opts_default();
-    so.tol = a->cf->stat.tol;
-    so.max_iter = a->cf->stat.max_iter;
-    so.ordering = a->cf->stat.ordering;
+    const solve_opts so = static_solve_opts(a->cf);
     char why[256];
     if (solve_static(&S->K, a->f, a->u, &so, &a->sr, why, sizeof why)) {
         if (a->sr.bad_unknown < 0) {
@@ -110,24 +132,6 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
         return -1;
     }
     return 0;
-}
-
-/* Names the grain of unknown k and its kept partners. */
-static void name_grains(const stiff_system *S, int k, char *buf, int len)
-{
-    int id, comp;
-    stiff_unknown(S, k, &id, &comp);
-    if (id < 0) {
-        snprintf(buf, (size_t)len, "the right wall");
-        return;
-    }
-    int o = snprintf(buf, (size_t)len, "grain %d (%s; its force-bearing partners:", id,
-                     comp == 0 ? "u_x" : comp == 1 ? "u_y" : "rotation");
-    for (long c = 0; c < S->nc && o < len - 16; c++)
-        if (S->live[c] && (S->ci[c] == id || S->cj[c] == id))
-            o += snprintf(buf + o, (size_t)(len - o), " %d", S->ci[c] == id ? S->cj[c] : S->ci[c]);
-    if (o < len - 2)
-        snprintf(buf + o, (size_t)(len - o), ")");
 }
 
 int static_main(int argc, char **argv)
