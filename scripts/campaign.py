@@ -15,6 +15,11 @@ Stages, each one command of eshelby or of this script:
                              peak) and the series of strains for the band-angle curve
   inclusion/mu<M>/<label>    twin runs at one state or strain of the series
   analyze/mu<M>/<label>      band angles, harmonics, collapse (JSON)
+  static/mu<M>/<label>/<rule>  the static (linear) response of the same snapshot,
+                             sliding contacts free or stuck, and its analysis
+  moduli/mu<M>/<label>       the anisotropic moduli of that snapshot and the far
+                             field they predict; these two also at the denser
+                             series d1, d2, ... (every static_every), without twins
   report                     every figure, report.html, report.md, summary.json
 
 A stage is skipped when its stamp (OUT/.stamps/) says it finished with the same
@@ -25,6 +30,7 @@ other run side by side, splitting the cores between them (results do not depend
 on the thread count).
 """
 import argparse
+import fnmatch
 import hashlib
 import json
 import os
@@ -50,6 +56,9 @@ EXPERIMENT_KEYS = {
                          "(the paper slows the loading by 100)"),
     "late_quiet_time": (bool, True, None, None, "after the beginning, pick the nearest snapshot "
                         "without a kinetic-energy peak"),
+    "static_every": (float, 5e-4, 0.0, 0.1, "spacing in eps_yy of the denser series d1, d2, ... "
+                     "from the beginning to the maximum stress, for the static response and "
+                     "the moduli only (no twins); 0: none; at least biaxial.snapshot_strain"),
     "cores": (int, 0, 0, 4096, "cores to use; 0: all of this machine's"),
 }
 
@@ -182,6 +191,19 @@ class Hasher:
         os.replace(tmp, self.path)
 
 
+def twin_digest(path):
+    """SHA-256 of a states file less its denser series: what the stages that read
+    one pick depend on, so that a change of static_every redoes no inclusion; and
+    byte for byte the states file that studies made before the denser series
+    wrote, so that their stamps stay good."""
+    with open(path) as f:
+        d = json.load(f)
+    for lab in d.pop("dense", []):
+        d["picks"].pop(lab, None)
+    d.pop("static_every", None)
+    return hashlib.sha256(json.dumps(d, indent=1).encode()).hexdigest()
+
+
 def fmt_time(s):
     s = int(round(s))
     if s < 60:
@@ -197,7 +219,11 @@ def fmt_time(s):
 # leaves it done (analyze, states and report read only their input files).
 PHYSICS = ("grains", "contact", "walls", "numerics")
 CONFIG_USED = {"prepare": PHYSICS + ("prepare",), "biaxial": PHYSICS + ("biaxial",),
-               "inclusion": PHYSICS + ("biaxial", "inclusion")}
+               "inclusion": PHYSICS + ("biaxial", "inclusion"),
+               "static": PHYSICS + ("inclusion", "static"), "moduli": PHYSICS + ("inclusion", "static")}
+# static.sliding for contacts at the Coulomb limit: the two bounds of the
+# incremental response, one static stage each.
+RULES = ("free", "stuck")
 
 
 def mu_tag(mu):
@@ -205,10 +231,14 @@ def mu_tag(mu):
 
 
 class Stage:
-    def __init__(self, sid, deps, outputs, kind, cost=0.0):
+    def __init__(self, sid, deps, outputs, kind, cost=0.0, failed=None):
         self.id, self.deps, self.outputs, self.kind = sid, deps, outputs, kind
         self.cost = cost  # estimated particle-steps (0: negligible)
-        self.mu = self.label = None
+        self.mu = self.label = self.rule = None
+        # static and moduli: the record written instead of the outputs when the
+        # command exits 1 (a stiffness that is not positive definite is a result)
+        self.failed = failed
+        self.provisional = False  # of a denser series guessed before its states are found
 
 
 class Study:
@@ -224,6 +254,13 @@ class Study:
         self.n = int(self.config_value("grains", "n"))
         self.labels = ["beginning", "max_density", "max_stress"] + \
             ["s%d" % (k + 1) for k in range(self.exp["series"])]
+        self.every = self.exp["static_every"]
+        snap = float(self.config_value("biaxial", "snapshot_strain"))
+        if 0 < self.every < snap:
+            raise ExperimentError("%s: [experiment] static_every = %g is below biaxial.snapshot_strain "
+                                  "= %g: strains of the denser series would share a snapshot"
+                                  % (self.exp_path, self.every, snap))
+        self.costs = {}
         self.stages = self.build()
 
     # the configuration: the experiment file minus [experiment], checked by eshelby
@@ -247,6 +284,21 @@ class Study:
     def path(self, *parts):
         return os.path.join(self.out, *parts)
 
+    def dense_labels(self, mu):
+        """The labels of the denser series (d1, d2, ...) and whether they are a
+        guess: the states file names them; before it is written, every
+        static_every up to the target strain (at most that many), replaced
+        when the states are found (Runner.replan)."""
+        try:
+            with open(self.path(mu_tag(mu), "states.json")) as f:
+                return list(json.load(f)["dense"]), False
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+        if not self.every:
+            return [], False
+        top = float(self.config_value("biaxial", "target_strain")) - self.exp["beginning_strain"]
+        return ["d%d" % (k + 1) for k in range(max(0, int(top / self.every + 1e-9)))], True
+
     def build(self):
         st = [Stage("prepare", [], [self.path("packing.h5")], "prepare")]
         for mu in self.exp["frictions"]:
@@ -259,17 +311,47 @@ class Study:
                           "inclusion")
                 a = Stage("analyze/%s/%s" % (t, lab), [i.id], [self.path(t, "inc-%s.json" % lab)],
                           "analyze")
-                st += [i, a]
+                i.label = a.label = lab
+                st += [i, a] + self.static_stages(t, lab, s.id)
+            dense, guess = self.dense_labels(mu)
+            for lab in dense:
+                for x in self.static_stages(t, lab, s.id):
+                    x.provisional = guess
+                    st.append(x)
             for x in st:
                 if x.mu is None and x.id != "prepare":
                     x.mu = mu
-        for x in st:
-            if x.kind in ("inclusion", "analyze"):
-                x.label = x.id.rsplit("/", 1)[1]
-        deps = [x.id for x in st if x.kind == "analyze"] + [x.id for x in st if x.kind == "states"]
+        deps = [x.id for x in st if x.kind in ("analyze", "static", "moduli")] + \
+            [x.id for x in st if x.kind == "states"]
         st.append(Stage("report", deps, [self.path("report.html"), self.path("report.md"),
                                         self.path("summary.json")], "report"))
+        for x in st:
+            x.cost = self.costs.get(x.kind, 0.0)
         return {x.id: x for x in st}
+
+    def static_stages(self, t, lab, states):
+        """The static response under each rule (analysed in the same stage)
+        and the moduli, at one label: seconds each, no twins."""
+        st = []
+        for rule in RULES:
+            base = self.path(t, "static-%s-%s" % (rule, lab))
+            x = Stage("static/%s/%s/%s" % (t, lab, rule), [states], [base + ".h5", base + ".json"],
+                      "static", failed=base + ".failed.json")
+            x.rule = rule
+            st.append(x)
+        base = self.path(t, "moduli-%s" % lab)
+        st.append(Stage("moduli/%s/%s" % (t, lab), [states], [base + ".json"], "moduli",
+                        failed=base + ".failed.json"))
+        for x in st:
+            x.label = lab
+        return st
+
+    def written(self, x):
+        """The files a finished stage leaves: its outputs, or the record of its
+        exit status 1."""
+        if x.failed and os.path.exists(x.failed):
+            return [x.failed]
+        return x.outputs
 
     # the command of a stage, once its inputs exist
     def command(self, x, resume=False):
@@ -285,19 +367,27 @@ class Study:
         if x.kind == "states":
             return [sys.executable, os.path.abspath(__file__), "--states",
                     self.path(mu_tag(x.mu), "biaxial.h5"), str(self.exp["beginning_strain"]),
-                    str(self.exp["series"]), x.outputs[0]]
+                    str(self.exp["series"]), x.outputs[0], str(self.every)]
         if x.kind == "inclusion":
-            with open(self.path(mu_tag(x.mu), "states.json")) as f:
-                states = json.load(f)
-            pick = states["picks"][x.label]
-            cmd = [e, "inclusion"] + cfg + ["--set", "contact.mu=%g" % x.mu,
-                                            "--from", self.path(mu_tag(x.mu), "biaxial.h5"),
-                                            "--strain", repr(pick["strain"])]
+            cmd = [e, "inclusion"] + cfg + ["--set", "contact.mu=%g" % x.mu] + self.snapshot_args(x)
             if x.label != "beginning":
                 cmd += ["--set", "inclusion.rate_factor=%g" % self.exp["late_rate_factor"]]
                 if self.exp["late_quiet_time"]:
                     cmd.append("--quiet-time")
             return cmd + ["-o", x.outputs[0], "--force", "-q"]
+        if x.kind in ("static", "moduli"):
+            # the snapshot the inclusion of this label starts from (no rate factor:
+            # nothing moves); exit status 1 is recorded by --tolerate
+            cmd = [e, x.kind] + cfg + ["--set", "contact.mu=%g" % x.mu]
+            if x.rule:
+                cmd += ["--set", "static.sliding=" + x.rule]
+            cmd += self.snapshot_args(x)
+            if x.label != "beginning" and self.exp["late_quiet_time"]:
+                cmd.append("--quiet-time")
+            cmd += ["-o", x.outputs[0], "--force", "-q"]
+            if x.kind == "static":
+                cmd += ["--then", e, "analyze", x.outputs[0], "-o", x.outputs[1], "--force", "--quiet"]
+            return [sys.executable, os.path.abspath(__file__), "--tolerate", x.failed, "--"] + cmd
         if x.kind == "analyze":
             return [e, "analyze", self.path(mu_tag(x.mu), "inc-%s.h5" % x.label),
                     "-o", x.outputs[0], "--force", "--quiet"]
@@ -305,11 +395,16 @@ class Study:
             return [sys.executable, os.path.join(HERE, "report.py"), self.out]
         raise ValueError(x.kind)
 
+    def snapshot_args(self, x):
+        with open(self.path(mu_tag(x.mu), "states.json")) as f:
+            pick = json.load(f)["picks"][x.label]
+        return ["--from", self.path(mu_tag(x.mu), "biaxial.h5"), "--strain", repr(pick["strain"])]
+
     def inputs(self, x):
         files = []
         for d in x.deps:
-            files += self.stages[d].outputs
-        if x.kind == "inclusion":
+            files += self.written(self.stages[d])
+        if x.kind in ("inclusion", "static", "moduli"):
             files = [self.path(mu_tag(x.mu), "biaxial.h5")] + files
         if x.kind == "report":
             files = [self.path("study.json")] + files + [
@@ -318,20 +413,26 @@ class Study:
 
     def study_json(self):
         return json.dumps({"name": self.exp["name"], "n": self.n, "frictions": self.exp["frictions"],
-                           "labels": self.labels, "beginning_strain": self.exp["beginning_strain"]},
+                           "labels": self.labels, "beginning_strain": self.exp["beginning_strain"],
+                           "static_every": self.every, "rules": list(RULES)},
                           indent=1) + "\n"
 
     def key(self, x, hasher):
         """What a stage's result depends on: its command (threads and --force
         aside), the configuration and the contents of its inputs."""
         cmd = self.command(x)
+        if x.failed:
+            # the wrapper aside: what it runs is what the result depends on
+            cmd = [os.path.basename(a) if a == self.eshelby else a for a in cmd[cmd.index("--") + 1:]]
         cmd = [a for a in cmd if a not in ("--force", "-q", "--quiet")]
         cmd = [a.replace(self.out, "OUT", 1) if a.startswith(self.out) else a for a in cmd]
         cmd[0] = os.path.basename(cmd[0])
         if x.kind in ("states", "report"):
             cmd[1] = os.path.basename(cmd[1])
             cmd.append(hasher(cmd[1] if os.path.isabs(cmd[1]) else os.path.join(HERE, cmd[1])))
-        ins = {os.path.relpath(p, self.out): hasher(p) for p in self.inputs(x)}
+        picks_only = x.kind in ("inclusion", "static", "moduli")  # one pick, in the command
+        ins = {os.path.relpath(p, self.out): twin_digest(p) if picks_only and p.endswith("states.json")
+               else hasher(p) for p in self.inputs(x)}
         cfg = self.config_sections(CONFIG_USED.get(x.kind, ()))
         h = hashlib.sha256(json.dumps([cmd, cfg, ins], sort_keys=True).encode())
         return h.hexdigest()
@@ -355,15 +456,16 @@ class Study:
                 stamp = json.load(f)
             if stamp["key"] != self.key(x, hasher):
                 return False
-            return all(stamp["outputs"].get(os.path.relpath(p, self.out)) == hasher(p)
-                       for p in x.outputs)
+            outs = self.written(x)
+            return set(stamp["outputs"]) == {os.path.relpath(p, self.out) for p in outs} and \
+                all(stamp["outputs"][os.path.relpath(p, self.out)] == hasher(p) for p in outs)
         except (OSError, ValueError, KeyError):
             return False
 
     def write_stamp(self, x, hasher, seconds, threads):
         stamp = {"stage": x.id, "key": self.key(x, hasher), "seconds": seconds, "threads": threads,
                  "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                 "outputs": {os.path.relpath(p, self.out): hasher(p) for p in x.outputs}}
+                 "outputs": {os.path.relpath(p, self.out): hasher(p) for p in self.written(x)}}
         tmp = self.stamp_path(x) + ".tmp"
         with open(tmp, "w") as f:
             json.dump(stamp, f, indent=1)
@@ -379,12 +481,21 @@ class Study:
         # Preparation steps measured at N = 2048, 4096 and 65536 (PERFORMANCE.md):
         # about 1.6e5 (N / 2048)^0.39. The wall takes about a fifth of the
         # top wall's travel, so reaching eps_yy needs 1.2 eps_yy / rate of time.
-        costs = {"prepare": 1.6e5 * (n / 2048) ** 0.39 * n,
-                 "biaxial": 1.2 * target / rate / dt * n,
-                 "inclusion": 2 * hold / dt * n}
+        self.costs = {"prepare": 1.6e5 * (n / 2048) ** 0.39 * n,
+                      "biaxial": 1.2 * target / rate / dt * n,
+                      "inclusion": 2 * hold / dt * n,
+                      "static": STATIC_COST * (n / 4096) ** 0.8,
+                      "moduli": STATIC_COST * (n / 4096) ** 0.8}
         for x in self.stages.values():
-            x.cost = costs.get(x.kind, 0.0)
+            x.cost = self.costs.get(x.kind, 0.0)
 
+
+# A static response with its analysis, or the moduli, in particle-steps at the
+# probe's speed (25 to 40 M/s on one thread here): CPU time measured 0.2 to 0.4 s
+# at N = 4096 (105 such stages of the quick study in 28 s), 0.8 to 1.0 s at
+# 16384, the processes' start and the loading of the snapshot included; so
+# about 0.4 s at 4096, as N^0.8 at these sizes.
+STATIC_COST = 1e7
 
 # ---- running ------------------------------------------------------------------
 
@@ -408,8 +519,9 @@ def plan_wall_time(study, todo, speed, cores):
     speed particle-steps/s per thread and 90% efficiency per extra thread."""
     done, running, t, left = set(x.id for x in study.stages.values() if x.id not in todo), {}, 0.0, \
         [study.stages[s] for s in todo]
+    chain = chain_costs(study.stages)
     while left or running:
-        ready = sorted((x for x in left if all(d in done for d in x.deps)), key=lambda x: -x.cost)
+        ready = sorted((x for x in left if all(d in done for d in x.deps)), key=lambda x: -chain[x.id])
         free = cores - sum(th for _, th in running.values())
         for i, x in enumerate(ready):
             if free <= 0:
@@ -425,6 +537,23 @@ def plan_wall_time(study, todo, speed, cores):
         t = running.pop(sid)[0]
         done.add(sid)
     return t
+
+
+def chain_costs(stages):
+    """Each stage's cost plus that of the costliest chain of stages after it:
+    the order to start ready stages in (the biaxial tests, then the states that
+    open the twins, before the stages of seconds)."""
+    after = {i: [] for i in stages}
+    for x in stages.values():
+        for d in x.deps:
+            after[d].append(x.id)
+    memo = {}
+
+    def chain(i):
+        if i not in memo:
+            memo[i] = stages[i].cost + max((chain(j) for j in after[i]), default=0.0)
+        return memo[i]
+    return {i: chain(i) for i in stages}
 
 
 def last_line(path):
@@ -464,10 +593,14 @@ class Runner:
     def run(self, only=None, estimate_only=False):
         s = self.s
         self.setup()
-        wanted = set(only) if only else set(s.stages)
-        for w in wanted:
-            if w not in s.stages:
+        wanted = set()
+        for w in only or ["*"]:
+            # a pattern (static/mu0.2/*) names every stage it matches
+            hits = fnmatch.filter(s.stages, w) if any(c in w for c in "*?[") else \
+                [w] if w in s.stages else []
+            if not hits:
                 raise ExperimentError("no stage %s (stages: eshelby run %s --list)" % (w, s.exp_path))
+            wanted.update(hits)
         # stages already done (checked in order, so a stale input redoes what follows)
         done, todo = set(), []
         for x in s.stages.values():
@@ -499,7 +632,7 @@ class Runner:
                      % (s.exp["name"], len(todo), len(s.stages)))
         if estimate_only:
             return 0
-        return self.schedule(todo, done, est)
+        return self.schedule(todo, done, est, grow=not only)
 
     def safe_valid(self, x):
         try:
@@ -507,7 +640,37 @@ class Runner:
         except (OSError, ValueError, KeyError):
             return False
 
-    def schedule(self, todo, done, est):
+    def replan(self, left, todo, grow):
+        """A states stage finished: the graph is built again with the denser
+        series its file names (the guess before it is dropped); the new stages
+        join the work when the whole study runs."""
+        s = self.s
+        old = set(s.stages)
+        s.stages = s.build()
+        new = [i for i in s.stages if i not in old] if grow else []
+        left[:] = [s.stages[x.id] for x in left if x.id in s.stages] + [s.stages[i] for i in new]
+        todo[:] = [i for i in todo if i in s.stages] + new
+
+    def keep_valid(self, ready, checked, left, todo, done, grow):
+        """Stages whose inputs, once made again, are those of their stamp are
+        done without running (a states file written anew with the same picks
+        keeps the twins). Each ready stage is checked once; true when some
+        were kept."""
+        kept = []
+        for x in ready:
+            if x.id not in checked:
+                checked.add(x.id)
+                if self.safe_valid(x):
+                    kept.append(x)
+        for x in kept:
+            done.add(x.id)
+            self.say("kept %-30s (its inputs are those of its stamp)" % x.id)
+        left[:] = [y for y in left if y.id not in done]
+        if any(x.kind == "states" for x in kept):
+            self.replan(left, todo, grow)
+        return bool(kept)
+
+    def schedule(self, todo, done, est, grow=True):
         s, t0 = self.s, time.time()
 
         def on_term(signum, frame):
@@ -515,12 +678,16 @@ class Runner:
         signal.signal(signal.SIGTERM, on_term)
         signal.signal(signal.SIGINT, on_term)  # even where the shell started us ignoring it
         left = [s.stages[i] for i in todo]
-        failed, last_news = [], time.time()
+        failed, last_news, checked = [], time.time(), set()
+        chain = chain_costs(s.stages)
         try:
             while left or self.procs:
-                # the longest first: the biaxial tests are the critical path
-                ready = sorted((x for x in left if all(d in done for d in x.deps)),
-                               key=lambda x: -x.cost)
+                ready = [x for x in left if all(d in done for d in x.deps)]
+                if self.keep_valid(ready, checked, left, todo, done, grow):
+                    chain = chain_costs(s.stages)
+                    continue
+                # the longest chain first: the biaxial tests are the critical path
+                ready.sort(key=lambda x: -chain[x.id])
                 free = s.cores - sum(p[2] for p in self.procs.values())
                 for i, x in enumerate(ready):
                     if free <= 0:
@@ -545,10 +712,16 @@ class Runner:
                     log.close()
                     x = s.stages[sid]
                     took = time.time() - started
-                    if p.returncode == 0 and all(os.path.exists(o) for o in x.outputs):
+                    if p.returncode == 0 and all(os.path.exists(o) for o in s.written(x)):
                         s.write_stamp(x, self.hasher, took, th)
                         self.hasher.save()
                         done.add(sid)
+                        if x.kind == "states":
+                            self.replan(left, todo, grow)
+                            chain = chain_costs(s.stages)
+                        if x.failed and os.path.exists(x.failed):
+                            self.say("  %s: %s (recorded in %s)" % (sid, failure_of(x.failed),
+                                                                   os.path.relpath(x.failed, s.out)))
                         el = time.time() - t0
                         eta = ""
                         if self.speed:
@@ -624,9 +797,10 @@ class Runner:
 
 # ---- states from a biaxial time series -------------------------------------
 
-def find_states(run, beginning, series, out):
-    """The three states and the series, as strains, from the time series; each
-    also given as the snapshot the inclusion will start from (nearest in eps_yy)."""
+def find_states(run, beginning, series, out, every=0.0):
+    """The three states, the series and the denser series (every `every` of
+    eps_yy after the beginning, up to the maximum stress: "dense"), as strains,
+    from the time series; each also given as the snapshot nearest in eps_yy."""
     import h5py
     import numpy as np
     with h5py.File(run, "r") as f:
@@ -655,6 +829,10 @@ def find_states(run, beginning, series, out):
     top = picks["max_stress"]
     for k in range(series):
         picks["s%d" % (k + 1)] = beginning + (top - beginning) * (k + 1) / (series + 1)
+    dense = []
+    while every > 0 and beginning + (len(dense) + 1) * every <= top * (1 + 1e-12):
+        dense.append("d%d" % (len(dense) + 1))
+        picks[dense[-1]] = beginning + len(dense) * every
     snap_eps = np.interp(snap_steps, steps, eyy)
     res = {"run": os.path.basename(run), "peak_sigma_yy": float(smooth[i_top]),
            "eps_yy_at_peak": float(eyy[i_top]), "max_eps_v": float(ev[i_dense]),
@@ -666,10 +844,70 @@ def find_states(run, beginning, series, out):
                              "snapshot_eps_yy": float(snap_eps[j]),
                              "sliding_fraction": float(slide[row]), "coordination": float(z[row]),
                              "sigma_yy": float(syy[row]), "eps_v": float(ev[row])}
+    # after the picks, so that the file less these is a states file of before (twin_digest)
+    res["static_every"], res["dense"] = every, dense
     tmp = out + ".tmp"
     with open(tmp, "w") as f:
         json.dump(res, f, indent=1)
     os.replace(tmp, out)
+    return 0
+
+
+# ---- static and moduli: exit status 1 is a result ------------------------------
+
+def failure_reason(text):
+    """Why a static or moduli command exited 1, in a few words, from its stderr."""
+    if "not positive definite" in text:
+        return "not positive definite"
+    lines = [l.strip() for l in text.splitlines() if l.strip()]
+    return lines[-1].split(": ", 1)[-1] if lines else "exit status 1"
+
+
+def failure_of(path):
+    try:
+        with open(path) as f:
+            return json.load(f)["reason"]
+    except (OSError, ValueError, KeyError):
+        return "exit status 1"
+
+
+def tolerate(failed, argv):
+    """`--tolerate FAILED -- CMD [--then CMD2]`: CMD, then CMD2. When CMD exits 1
+    (eshelby static or moduli: a stiffness that is not positive definite, a
+    mechanism of the contact network, at some states), FAILED records why
+    (from its stderr) in place of the outputs, and the stage is done; any other
+    failure is passed on. Outputs (-o) of an earlier run are removed first, so
+    that the files left are this run's."""
+    cmds = [[]]
+    for a in argv:
+        if a == "--then":
+            cmds.append([])
+        else:
+            cmds[-1].append(a)
+    outs = [c[c.index("-o") + 1] for c in cmds if "-o" in c]
+    for path in [failed] + outs:
+        if os.path.exists(path):
+            os.remove(path)
+    p = subprocess.run(cmds[0], stderr=subprocess.PIPE, text=True)
+    sys.stderr.write(p.stderr)
+    if p.returncode > 1 or p.returncode < 0:
+        return p.returncode
+    if p.returncode == 0:
+        for c in cmds[1:]:
+            r = subprocess.call(c)
+            if r:
+                return r
+        return 0
+    for path in outs:
+        if os.path.exists(path):
+            os.remove(path)
+    res = {"failed": True, "exit_status": 1, "program": os.path.basename(cmds[0][0]) + " " + cmds[0][1],
+           "reason": failure_reason(p.stderr), "message": p.stderr.strip()}
+    tmp = failed + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(res, f, indent=1)
+    os.replace(tmp, failed)
+    print("exit status 1 (%s): recorded in %s" % (res["reason"], failed))
     return 0
 
 
@@ -678,23 +916,28 @@ def find_states(run, beginning, series, out):
 def write_slurm(study, folder, cpus):
     """A submit script: one job for the preparation, a job array for the
     biaxial tests (one task per friction, each also finding its states), one for
-    the inclusions (one task per friction and state), one for the analyses and
-    one for the report, chained with afterok dependencies."""
+    the inclusions (one task per friction and state), one for the analyses, one
+    for the static responses and moduli (one task per friction: all its labels,
+    side by side on the task's cores; their number is known once the states
+    are) and one for the report, chained with afterok dependencies."""
     os.makedirs(folder, exist_ok=True)
     st = study.stages.values()
-    groups = [("prepare", ["prepare"]),
-              ("biaxial", ["biaxial/%s,states/%s" % (mu_tag(m), mu_tag(m)) for m in study.exp["frictions"]]),
-              ("inclusion", [x.id for x in st if x.kind == "inclusion"]),
-              ("analyze", [x.id for x in st if x.kind == "analyze"]),
-              ("report", ["report"])]
+    fr = [mu_tag(m) for m in study.exp["frictions"]]
+    # (name, tasks, the jobs it waits for)
+    groups = [("prepare", ["prepare"], []),
+              ("biaxial", ["biaxial/%s,states/%s" % (t, t) for t in fr], ["prepare"]),
+              ("static", ["static/%s/*,moduli/%s/*" % (t, t) for t in fr], ["biaxial"]),
+              ("inclusion", [x.id for x in st if x.kind == "inclusion"], ["biaxial"]),
+              ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"]),
+              ("report", ["report"], ["analyze", "static"])]
     exp = os.path.abspath(study.exp_path)
     out = os.path.abspath(study.out)
     lines = ["#!/bin/bash",
              "# The campaign %s as Slurm jobs: sh %s/submit.sh (sbatch options: SBATCH_* variables," % (
                  study.exp["name"], folder),
              "# or edit the #SBATCH lines of the job scripts). Written by eshelby run --slurm.",
-             "set -euo pipefail", 'cd "$(dirname "$0")"', "dep="]
-    for name, tasks in groups:
+             "set -euo pipefail", 'cd "$(dirname "$0")"']
+    for name, tasks, after in groups:
         threads = 1 if name in ("analyze", "report") else cpus
         script = os.path.join(folder, "%s.sbatch" % name)
         with open(script, "w") as f:
@@ -703,13 +946,14 @@ def write_slurm(study, folder, cpus):
                         study.exp["name"], name, threads, out, name))
             if len(tasks) > 1:
                 f.write("#SBATCH --array=0-%d\n" % (len(tasks) - 1))
-            f.write("set -euo pipefail\ntasks=(%s)\n" % " ".join(tasks))
+            f.write("set -euo pipefail\ntasks=(%s)\n" % " ".join(shlex.quote(t) for t in tasks))
             f.write("export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-%d}\n" % threads)
             f.write("exec %s run %s --output %s --cores \"$OMP_NUM_THREADS\" --only "
                     "\"${tasks[${SLURM_ARRAY_TASK_ID:-0}]}\"\n" % (
                         shlex.quote(study.eshelby), shlex.quote(exp), shlex.quote(out)))
-        lines.append('id=$(sbatch --parsable ${dep:+--dependency=afterok:$dep} %s.sbatch)' % name)
-        lines.append('id=${id%%;*}; echo "%s: job $id"; dep=$id' % name)
+        dep = " --dependency=afterok:" + ":".join("$job_" + a for a in after) if after else ""
+        lines.append('job_%s=$(sbatch --parsable%s %s.sbatch)' % (name, dep, name))
+        lines.append('job_%s=${job_%s%%%%;*}; echo "%s: job $job_%s"' % (name, name, name, name))
     os.makedirs(os.path.join(out, "logs"), exist_ok=True)
     sub = os.path.join(folder, "submit.sh")
     with open(sub, "w") as f:
@@ -739,7 +983,10 @@ def keys_doc():
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     if argv and argv[0] == "--states":
-        return find_states(argv[1], float(argv[2]), int(argv[3]), argv[4])
+        return find_states(argv[1], float(argv[2]), int(argv[3]), argv[4],
+                           float(argv[5]) if len(argv) > 5 else 0.0)
+    if argv and argv[0] == "--tolerate" and len(argv) > 3 and argv[2] == "--":
+        return tolerate(argv[1], argv[3:])
     if argv and argv[0] == "--keys":
         sys.stdout.write(keys_doc())
         return 0
@@ -753,7 +1000,9 @@ def main(argv=None):
     ap.add_argument("--data", required=True, help=argparse.SUPPRESS)
     ap.add_argument("--output", metavar="DIR", help="output folder (default: [experiment] output)")
     ap.add_argument("--cores", type=int, default=0, metavar="K", help="cores to use (default: all)")
-    ap.add_argument("--only", metavar="STAGE[,STAGE]", help="run these stages only (their inputs must exist)")
+    ap.add_argument("--only", metavar="STAGE[,STAGE]",
+                    help="run these stages only (their inputs must exist); shell patterns such as "
+                    "'static/mu0.6/*' name every stage they match")
     ap.add_argument("--list", action="store_true", help="list the stages and whether each is done")
     ap.add_argument("--estimate", action="store_true", help="print the estimated time and stop")
     ap.add_argument("--slurm", metavar="DIR", help="write Slurm job scripts and submit.sh to DIR, and stop")
@@ -771,12 +1020,18 @@ def main(argv=None):
         r = Runner(study, a.quiet, max(1.0, a.news))
         if a.list:
             r.setup()
-            done = set()
+            done, guessed = set(), {}
             for x in study.stages.values():
+                if x.provisional:  # not known before the states: one line per friction
+                    guessed.setdefault(x.mu, set()).add(x.label)
+                    continue
                 ok = all(d in done for d in x.deps) and r.safe_valid(x)
                 if ok:
                     done.add(x.id)
                 print("%-32s %s" % (x.id, "done" if ok else "to run"))
+            for mu, labs in guessed.items():
+                print("%-32s static and moduli at up to %d strains every %g, found by states/%s"
+                      % ("static,moduli/%s/d*" % mu_tag(mu), len(labs), study.every, mu_tag(mu)))
             return 0
         return r.run(a.only.split(",") if a.only else None, a.estimate)
     except ExperimentError as e:

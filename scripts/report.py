@@ -4,11 +4,13 @@
   /usr/bin/python3 scripts/report.py OUT
 
 OUT is the study's folder. Writes OUT/figures/ (the paper's Figs. 2, 3, 5, 6, 7,
-8 and 9 as PNG), OUT/report.html (one self-contained page: the figures are
-embedded), OUT/report.md (the same, with the figures as links) and
-OUT/summary.json (every number of the report). Every number comes from the
-JSON summaries of `eshelby analyze`, the states files and the biaxial time
-series; none is typed in.
+8 and 9 as PNG, and per friction Figs. 8 and 9 extended: the band angle and the
+harmonics b2, b4, b6 against eps_yy for the twins, the static response under
+both sliding rules and the prediction of the moduli), OUT/report.html (one
+self-contained page: the figures are embedded), OUT/report.md (the same, with
+the figures as links) and OUT/summary.json (every number of the report). Every
+number comes from the JSON summaries of `eshelby analyze` and `eshelby moduli`,
+the states files and the biaxial time series; none is typed in.
 """
 import base64
 import html
@@ -25,6 +27,21 @@ from plot_inclusion import plt, np, DPI, fmt  # noqa: E402
 STATE_TITLES = {"beginning": "beginning", "max_density": "maximum density",
                 "max_stress": "maximum stress"}
 STATES = ("beginning", "max_density", "max_stress")
+RULES = ("free", "stuck")
+NPD = "not positive definite"
+
+
+def read_result(base):
+    """BASE.json, or what BASE.failed.json says when the command exited 1
+    ({"failed": reason}); None when neither is there (a study made before
+    the static stages)."""
+    for path, failed in ((base + ".failed.json", True), (base + ".json", False)):
+        if os.path.exists(path):
+            with open(path) as f:
+                d = json.load(f)
+            return {"failed": d.get("reason", "exit status 1"), "message": d.get("message")} \
+                if failed else d
+    return None
 
 
 def load(out):
@@ -42,8 +59,61 @@ def load(out):
         with pi.open_h5(os.path.join(out, tag, "biaxial.h5")) as f:
             o = f["observables"]
             series = {k: np.asarray(o[k]["value"][()]) for k in ("eps_yy", "eps_v", "sigma_yy")}
-        runs.append({"mu": mu, "tag": tag, "states": states, "inc": inc, "series": series})
+        run = {"mu": mu, "tag": tag, "states": states, "inc": inc, "series": series}
+        run["static"] = static_rows(out, study, run)
+        runs.append(run)
     return study, runs
+
+
+def measured(s):
+    """Band angles and the cos harmonics b2, b4, b6 of an analysis summary."""
+    if s is None or "failed" in s:
+        return s
+    b = s["fourier"]["b"]
+    return {"eps_yy": s["eps_yy"], "band_angles_deg": s["band_angles_deg"],
+            "band_angle_mean_deg": s["band_angle_mean_deg"],
+            "band_angle_sem_deg": s["band_angle_sem_deg"], "harmonics": s["harmonics"],
+            "b2": b[1], "b4": b[3], "b6": b[5], "b6_over_b4": ratio(b[5], b[3])}
+
+
+def predicted(m):
+    """The moduli of a state and the far field they predict for the dipole."""
+    if m is None or "failed" in m:
+        return m
+    p = m["prediction"]
+    res = {k: m[k] for k in ("eps_yy", "C", "C11", "C22", "C12", "C66", "C16", "C26", "lambda",
+                             "mu", "eps", "eps_prime", "beta")}
+    res["C11_over_C22"] = ratio(m["C11"], m["C22"])
+    res["prediction"] = {k: p[k] for k in ("band_angles_deg", "band_angle_mean_deg", "harmonics",
+                                           "b2", "b4", "b6")}
+    res["prediction"]["b6_over_b4"] = ratio(p["b6"], p["b4"])
+    return res
+
+
+def ratio(a, b):
+    return None if a is None or not b else a / b
+
+
+def static_rows(out, study, run):
+    """Per label, the twin states and the denser series in the order of their
+    strains: the static response under each rule, the moduli and (at the twin
+    states) the twins' response. None everywhere for a study without them."""
+    rows = []
+    picks = run["states"]["picks"]
+    labels = study["labels"] + run["states"].get("dense", [])
+    for lab in sorted(labels, key=lambda l: picks[l]["strain"]):
+        r = {"state": lab, "strain": picks[lab]["strain"], "twins": lab in study["labels"],
+             "moduli": predicted(read_result(os.path.join(out, run["tag"], "moduli-%s" % lab))),
+             "dynamic": measured(run["inc"][lab]) if lab in run["inc"] else None}
+        for rule in RULES:
+            r["static_" + rule] = measured(read_result(os.path.join(
+                out, run["tag"], "static-%s-%s" % (rule, lab))))
+        # the snapshot's strain (with --quiet-time not always the nearest)
+        known = [r[k]["eps_yy"] for k in ("moduli", "static_free", "static_stuck", "dynamic")
+                 if r[k] and "failed" not in r[k]]
+        r["eps_yy"] = known[0] if known else picks[lab]["snapshot_eps_yy"]
+        rows.append(r)
+    return rows
 
 
 def colours(n):
@@ -119,6 +189,108 @@ def fig_angles(runs, path):
     plt.close(fig)
 
 
+# the curves of the extended Figs. 8 and 9: (row key, legend, style)
+SOURCES = (("dynamic", "twins (dynamic)", dict(fmt="o", color="k", ms=5, capsize=3, zorder=3)),
+           ("static_free", "static, sliding free", dict(fmt="s-", color="tab:blue", ms=3.5, lw=1)),
+           ("static_stuck", "static, sliding stuck", dict(fmt="D-", color="tab:orange", ms=3.5, lw=1)),
+           ("moduli", "predicted by the moduli", dict(fmt="--", color="tab:green", lw=1.5)))
+
+
+def value(entry, key):
+    """A number of a row's entry (NaN for a gap: failed, missing, no twins)."""
+    if entry is None or "failed" in entry:
+        return np.nan
+    v = entry.get(key, entry.get("prediction", {}).get(key))  # the moduli's prediction
+    return np.nan if v is None else v
+
+
+def draw_series(ax, rows, key, err=None):
+    """One curve per source against eps_yy [%]; a failed entry is a gap, with a
+    cross at the foot of the axes. Returns the failures as (source, why, label)."""
+    e = 100 * np.array([r["eps_yy"] for r in rows])
+    fails = []
+    for k, (src, name, style) in enumerate(SOURCES):
+        y = np.array([value(r[src], key) for r in rows], dtype=float)
+        keep = np.isfinite(y) if src == "dynamic" else np.ones(len(rows), bool)  # twins: points
+        st = dict(style)
+        if src == "dynamic" and err:
+            st["yerr"] = np.array([value(r[src], err) for r in rows], dtype=float)[keep]
+        if np.isfinite(y).any():
+            ax.errorbar(e[keep], y[keep], label=name, **st)
+        bad = [i for i, r in enumerate(rows) if r[src] and "failed" in r[src]]
+        if bad:
+            ax.plot(e[bad], np.full(len(bad), 0.04 * k - 0.01), "x", color=style["color"], ms=6,
+                    transform=ax.get_xaxis_transform(), clip_on=False)
+            fails += [(name, rows[i][src]["failed"], rows[i]["state"]) for i in bad]
+    ax.set_xlabel(r"$\varepsilon_{yy}$ [%]")
+    ax.grid(True, alpha=0.3)
+    return fails
+
+
+def fail_note(fails):
+    """The caption's note on the gaps: which curve lacks which states, and why."""
+    by = {}
+    for name, why, lab in fails:
+        if lab not in by.setdefault((name, why), []):
+            by[(name, why)].append(lab)
+    if not by:
+        return ""
+    return " Gaps (crosses at the foot): " + "; ".join(
+        "%s at %s (%s)" % (name, ", ".join(labs), why) for (name, why), labs in by.items()) + "."
+
+
+def fig_static_angles(run, path):
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    fails = draw_series(ax, run["static"], "band_angle_mean_deg", err="band_angle_sem_deg")
+    ax.axhline(45.0, color="0.3", lw=0.8, ls=":")
+    ax.set_ylabel("band angle [deg] (mean of four)")
+    ax.set_title(r"band angle, $\mu_m$ = %g: twins, static response, moduli" % run["mu"])
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return fails
+
+
+def clip_twins(ax, rows, key):
+    """Limits from the static responses and the prediction: the twins, late in
+    a fast test, can be a hundred times larger (noise of the dynamics) and
+    would hide them; a twin beyond the limits is a triangle at the edge."""
+    ref = [v for r in rows for src in ("static_free", "static_stuck", "moduli")
+           for v in [value(r[src], key)] if np.isfinite(v)]
+    if not ref:
+        return
+    e = 100 * np.array([r["eps_yy"] for r in rows])
+    y = np.array([value(r["dynamic"], key) for r in rows], dtype=float)
+    scale = max(abs(v) for v in ref) or 1.0
+    vals = ref + [v for v in y if abs(v) <= 3 * scale]  # twins of the same order shown
+    pad = 0.1 * (max(vals) - min(vals)) + 0.05 * scale
+    lo, hi = min(vals) - pad, max(vals) + pad
+    for side, mark in ((hi, "^"), (lo, "v")):
+        out = np.isfinite(y) & ((y > hi) if mark == "^" else (y < lo))
+        if out.any():  # an empty line would still count at (0, 0) in the layout
+            ax.plot(e[out], np.full(out.sum(), side), mark, color="k", mfc="white", ms=7,
+                    clip_on=False)
+    ax.set_ylim(lo, hi)
+
+
+def fig_static_harmonics(run, path):
+    fig, axes = plt.subplots(3, 1, figsize=(6.5, 8.5), sharex=True)
+    for ax, k in zip(axes, (2, 4, 6)):
+        fails = draw_series(ax, run["static"], "b%d" % k)
+        clip_twins(ax, run["static"], "b%d" % k)
+        ax.axhline(0.0, color="0.4", lw=0.6)
+        ax.set_ylabel("$b_%d$ (per $\\alpha^* p_0$)" % k)
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    axes[0].set_title(r"harmonics $b_2, b_4, b_6$, $\mu_m$ = %g" % run["mu"])
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return fails
+
+
 def figures(out, study, runs):
     fd = os.path.join(out, "figures")
     os.makedirs(fd, exist_ok=True)
@@ -152,6 +324,19 @@ def figures(out, study, runs):
         label=[r"$\mu_m$ = %g" % r["mu"] for r in runs], signed=False,
         out=add("fig9-harmonics.png", "Fig. 9: the harmonic amplitudes c_k at the beginning, "
                 "per friction.")))
+    for run in runs:
+        if not run["static"] or all(r["moduli"] is None for r in run["static"]):
+            continue  # a study made before the static stages
+        name = "fig8x-angles-%s.png" % run["tag"]
+        note = fail_note(fig_static_angles(run, os.path.join(fd, name)))
+        add(name, "Fig. 8 extended, mu = %g: the band angle against eps_yy for the twins (error "
+            "bars: standard error of the four), the static response with sliding contacts free "
+            "and stuck, and the angle the moduli predict." % run["mu"] + note)
+        name = "fig9x-harmonics-%s.png" % run["tag"]
+        note = fail_note(fig_static_harmonics(run, os.path.join(fd, name)))
+        add(name, "Fig. 9 extended, mu = %g: the harmonics b2, b4, b6 against eps_yy, for the "
+            "same four; a twins' value beyond the axes (noisy late in a fast test) is a "
+            "triangle at their edge." % run["mu"] + note)
     return figs
 
 
@@ -177,7 +362,8 @@ def numbers(out, study, runs):
                                  "eps_yy_at_peak": st["eps_yy_at_peak"],
                                  "max_eps_v": st["max_eps_v"],
                                  "eps_yy_at_max_eps_v": st["eps_yy_at_max_eps_v"],
-                                 "states": rows})
+                                 "states": rows, "static_every": st.get("static_every"),
+                                 "static_series": run["static"]})
     return res
 
 
@@ -206,7 +392,47 @@ def tables(res):
                 f(r["b4_over_D"], "%.3f"), f(r["sliding_fraction"], "%.3f"),
                 f(r["coordination"], "%.3f")))
         out.append(("mu = %g" % fr["mu"], t))
+        if any(r["moduli"] is not None for r in fr.get("static_series", [])):
+            out.append(static_table(fr))
     return out
+
+
+def cell(entry, key, spec, sem=None):
+    """A table cell: the value, the reason of a failure, or - where there is none."""
+    if entry is None:
+        return "-"
+    if "failed" in entry:
+        return entry["failed"]
+    v = f(value(entry, key), spec)
+    return v + (" +- " + f(value(entry, sem), spec) if sem else "")
+
+
+def static_table(fr):
+    t = ["| state | eps_yy | C11 / C22 | eps' | predicted angle [deg] | static free angle | static "
+         "stuck angle | dynamic angle | b6/b4 predicted | b6/b4 static free | b6/b4 static stuck "
+         "| b6/b4 dynamic |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    failed = False
+    for r in fr["static_series"]:
+        m = r["moduli"]
+        failed |= any(r[k] is not None and "failed" in r[k]
+                      for k in ("moduli", "static_free", "static_stuck"))
+        t.append("| %s | %s%% | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            STATE_TITLES.get(r["state"], r["state"]), f(100 * r["eps_yy"], "%.4f"),
+            cell(m, "C11_over_C22", "%.3f"), cell(m, "eps_prime", "%.3f"),
+            cell(m, "band_angle_mean_deg", "%.1f"),
+            cell(r["static_free"], "band_angle_mean_deg", "%.1f"),
+            cell(r["static_stuck"], "band_angle_mean_deg", "%.1f"),
+            cell(r["dynamic"], "band_angle_mean_deg", "%.1f", sem="band_angle_sem_deg"),
+            cell(m, "b6_over_b4", "%.3f"), cell(r["static_free"], "b6_over_b4", "%.3f"),
+            cell(r["static_stuck"], "b6_over_b4", "%.3f"), cell(r["dynamic"], "b6_over_b4", "%.3f")))
+    note = ["The moduli are those with sliding contacts free; the angles are the means of the "
+            "four bands; - : no twins at the denser series (d1, d2, ... every %s of eps_yy)."
+            % f(fr.get("static_every"), "%g")]
+    if failed:
+        note.append("%s: `eshelby static` or `eshelby moduli` exited with status 1, the "
+                    "stiffness matrix of the contact network not being positive definite (a "
+                    "mechanism): no value, a gap in the figures." % NPD)
+    return ("mu = %g: static response and moduli" % fr["mu"], t, note)
 
 
 def md_table_to_html(lines):
@@ -220,15 +446,20 @@ def md_table_to_html(lines):
 def write(out, study, figs, res):
     when = time.strftime("%Y-%m-%d %H:%M")
     intro = ("Study **%s**: N = %d grains, frictions %s; the inclusion at the three states "
-             "of each biaxial test and at %d more strains for the band-angle curve. "
-             "Written by `eshelby run` (eshelby %s, git %s) on %s from the JSON summaries in "
-             "this folder; the configuration of every stage is config.ini, and summary.json "
-             "holds it with every number below." % (
+             "of each biaxial test and at %d more strains for the band-angle curve; at each of "
+             "them%s, the static response (sliding contacts free and stuck) and the moduli "
+             "with the far field they predict. Written by `eshelby run` (eshelby %s, git %s) on "
+             "%s from the JSON summaries in this folder; the configuration of every stage is "
+             "config.ini, and summary.json holds it with every number below." % (
                  study["name"], study["n"], ", ".join("%g" % m for m in study["frictions"]),
-                 len(study["labels"]) - 3, res["eshelby_version"], res["git"], when))
+                 len(study["labels"]) - 3, " and every %g of eps_yy up to the maximum stress"
+                 % study["static_every"] if study.get("static_every") else "",
+                 res["eshelby_version"], res["git"], when))
     md = ["# %s" % study["name"], "", intro, ""]
-    for title, t in tables(res):
+    for title, t, *note in tables(res):
         md += ["## " + title, ""] + t + [""]
+        for n in note[0] if note else []:
+            md += [n, ""]
     md += ["## Figures", ""]
     for p, cap in figs:
         md += ["![%s](%s)" % (cap, p), "", cap, ""]
@@ -240,8 +471,9 @@ def write(out, study, figs, res):
          "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}img{max-width:100%}</style>",
          "</head><body>", "<h1>%s</h1>" % html.escape(study["name"]),
          "<p>%s</p>" % html.escape(intro).replace("**", "")]
-    for title, t in tables(res):
+    for title, t, *note in tables(res):
         h += ["<h2>%s</h2>" % html.escape(title), md_table_to_html(t)]
+        h += ["<p>%s</p>" % html.escape(n).replace("`", "") for n in (note[0] if note else [])]
     h.append("<h2>Figures</h2>")
     for p, cap in figs:
         with open(os.path.join(out, p), "rb") as fi:

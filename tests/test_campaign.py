@@ -3,11 +3,17 @@
 
   /usr/bin/python3 tests/test_campaign.py ESHELBY [WORKDIR] [--reuse]
 
-1. `eshelby run quick` (4096 grains, frictions 0.2, 0.6 and 2), stopped by
-   SIGTERM 20 s into its biaxial tests, exits 130 with their checkpoints; the
-   same command again keeps the packing, resumes those tests and writes the
-   report, with all seven figures embedded in report.html and linked from
-   report.md. (A resumed run is bitwise the uninterrupted one: test_biaxial.)
+1. `eshelby run quick` (4096 grains, frictions 0.2, 0.6 and 2; here with
+   static_every = 2e-3 instead of 5e-4, a denser series of 8 strains instead of
+   35, to keep the test short), stopped by SIGTERM 20 s into its biaxial tests,
+   exits 130 with their checkpoints; the same command again keeps the packing,
+   resumes those tests and writes the report, with all thirteen figures (the
+   seven of the paper, and per friction the extended Figs. 8 and 9) embedded in
+   report.html and linked from report.md. (A resumed run is bitwise the
+   uninterrupted one: test_biaxial.) At every state, strain of the series and
+   strain of the denser series, both static responses and the moduli are there
+   (or the record of their exit status 1: at this loading rate some states are
+   not positive definite), each in summary.json and in the report's tables.
 2. Its numbers: at the beginning, each friction's b4 is negative, its mean band
    angle within 45 +- 20 degrees, and the three frictions' average within
    45 +- 12. At 4096 grains one packing's angles at the beginning scatter by
@@ -20,14 +26,22 @@
    summary.json.
 3. A rerun skips every stage and finishes in seconds.
 4. A changed output is caught: an analysis summary edited by hand is redone,
-   and so is the report after it, and nothing else.
-5. A changed configuration redoes what depends on it: another
+   and nothing else; the report after it is kept, the analysis having
+   written the same file again (its inputs are those of its stamp).
+5. Exit status 1 of a static stage is a result: campaign.py run directly with a
+   stand-in eshelby (a script named eshelby, so the stamps hold, that exits 1
+   with the solver's message for one static response and 3 for one moduli,
+   and runs the real one otherwise) records the static stage as not positive
+   definite and counts it done, while the moduli's exit 3 fails the study
+   (exit 1) and holds the report back; without the exit 3 only the moduli and
+   the report run, and the report shows the gap.
+6. A changed configuration redoes what depends on it: another
    late_rate_factor leaves prepare and biaxial done and the late inclusions
    to run.
-6. Slurm: the submit script, run against a stand-in sbatch that executes each
+7. Slurm: the submit script, run against a stand-in sbatch that executes each
    job (each array task in turn) and honours afterok, redoes the removed
-   analyses and the report through `eshelby run --only`.
-7. A bad experiment file is refused with file:line and exit status 2, before
+   analyses, a removed static response and the report through `eshelby run --only`.
+8. A bad experiment file is refused with file:line and exit status 2, before
    anything is written.
 """
 import json
@@ -62,9 +76,11 @@ for a in "$@"; do
 done
 id=$(( $(ls "$state" | wc -l) + 100 ))
 echo "$dep $script" >> "$state.calls"
-if [ -n "$dep" ] && [ "$(cat "$state/$dep" 2>/dev/null)" != ok ]; then
-  echo failed > "$state/$id"; echo "$id"; exit 0
-fi
+for d in ${dep//:/ }; do
+  if [ "$(cat "$state/$d" 2>/dev/null)" != ok ]; then
+    echo failed > "$state/$id"; echo "$id"; exit 0
+  fi
+done
 range=$(sed -n 's/^#SBATCH --array=\(.*\)/\1/p' "$script")
 lo=${range%%-*} hi=${range##*-}
 [ -z "$range" ] && lo=0 hi=0
@@ -75,6 +91,80 @@ done
 echo $result > "$state/$id"
 echo "$id"
 """
+
+
+# A stand-in for eshelby: a command whose argument is $ESH_FAIL1 exits 1 with the
+# message of eshelby static on a mechanism, one whose argument is $ESH_FAIL3
+# exits 3; everything else is the real eshelby.
+STANDIN = r"""#!/bin/bash
+for a in "$@"; do
+  if [ -n "${ESH_FAIL1:-}" ] && [ "$a" = "$ESH_FAIL1" ]; then
+    echo "eshelby static: K is not positive definite: the factorisation stopped at grain 7" \
+         "(rotation; its force-bearing partners: 8 9); nothing written" >&2
+    exit 1
+  fi
+  if [ -n "${ESH_FAIL3:-}" ] && [ "$a" = "$ESH_FAIL3" ]; then
+    echo "eshelby moduli: a stand-in failure" >&2
+    exit 3
+  fi
+done
+exec %(real)s "$@"
+"""
+
+LABELS = ["beginning", "max_density", "max_stress", "s1", "s2"]
+FRICTIONS = ("mu0.2", "mu0.6", "mu2")
+
+
+def result_files(out, mu, lab):
+    """Whether each static and moduli result of a label is there: its outputs,
+    or the record of exit status 1 alone."""
+    ok = []
+    for base, exts in ((os.path.join(out, mu, "static-free-" + lab), (".h5", ".json")),
+                       (os.path.join(out, mu, "static-stuck-" + lab), (".h5", ".json")),
+                       (os.path.join(out, mu, "moduli-" + lab), (".json",))):
+        made = all(os.path.exists(base + e) for e in exts)
+        failed = os.path.exists(base + ".failed.json")
+        ok.append(made != failed and (made or not any(os.path.exists(base + e) for e in exts)))
+    return all(ok)
+
+
+def entry_ok(e, key):
+    """A result (a number at key, or in its prediction) or the record of its failure."""
+    if e is None or "failed" in e:
+        return e is not None
+    v = e.get(key, e.get("prediction", {}).get(key))
+    return isinstance(v, (int, float)) and bool(np.isfinite(v))
+
+
+def check_static(out, summ, md, html):
+    """The static responses and moduli of every friction and label, on disk,
+    in summary.json and in the report."""
+    fails = 0
+    for mu, fr in zip(FRICTIONS, summ["frictions"]):
+        st = json.load(open(os.path.join(out, mu, "states.json")))
+        labs = LABELS + st["dense"]
+        want = int((st["picks"]["max_stress"]["strain"] - 1e-5) / 2e-3 + 1e-9)
+        check(st["dense"] == ["d%d" % k for k in range(1, want + 1)],
+              "%s: the denser series every 2e-3 up to the maximum stress: %s" % (mu, st["dense"]))
+        missing = [l for l in labs if not result_files(out, mu, l)]
+        check(not missing, "%s: static free, static stuck and moduli at all %d labels (missing: %s)"
+              % (mu, len(labs), missing))
+        rows = {r["state"]: r for r in fr["static_series"]}
+        good = sorted(rows) == sorted(labs) and all(
+            entry_ok(r["static_free"], "band_angle_mean_deg") and
+            entry_ok(r["static_stuck"], "b4") and entry_ok(r["moduli"], "C11") and
+            entry_ok(r["moduli"], "band_angle_mean_deg") and
+            (r["dynamic"] is not None) == (l in LABELS) for l, r in rows.items())
+        n = sum(1 for r in rows.values() for k in ("static_free", "static_stuck", "moduli")
+                if "failed" in r[k])
+        fails += n
+        check(good, "%s: summary.json holds the static responses and moduli of the %d labels "
+              "(%d of %d not positive definite)" % (mu, len(rows), n, 3 * len(rows)))
+        check("## mu = %g: static response and moduli" % fr["mu"] in md and
+              "static response and moduli" in html, "%s: the table of the static responses and "
+              "moduli is in both reports" % mu)
+    check(fails == 0 or "| not positive definite |" in md and "not positive definite" in html,
+          "the reports show 'not positive definite' for the %d results that exited 1" % fails)
 
 
 def main():
@@ -90,11 +180,16 @@ def main():
         shutil.rmtree(work)
     os.makedirs(work, exist_ok=True)
     t0 = time.time()
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    quick = open(os.path.join(src, "data", "experiments", "quick.ini")).read()
+    exp0 = os.path.join(work, "quick.ini")
+    with open(exp0, "w") as f:
+        f.write(quick.replace("static_every = 5e-4", "static_every = 2e-3"))
 
     # 1. the whole study, stopped by SIGTERM during the biaxial tests and rerun
     first = os.path.join(work, "first.log")
     with open(first, "w") as f:
-        p = subprocess.Popen([esh, "run", "quick", "--output", out], stdout=f, stderr=subprocess.STDOUT)
+        p = subprocess.Popen([esh, "run", exp0, "--output", out], stdout=f, stderr=subprocess.STDOUT)
     stop_at = None
     while p.poll() is None:
         time.sleep(0.5)
@@ -110,7 +205,7 @@ def main():
     check(rc == 130 and "interrupted" in log and len(ckpts) >= 2,
           "SIGTERM 20 s into the biaxial tests: exit %d, checkpoints of %s" % (rc, ckpts))
     check(re.search(r"estimated \d", log) is not None, "an estimated time is printed before the run")
-    rc, log, took = run([esh, "run", "quick", "--output", out])
+    rc, log, took = run([esh, "run", exp0, "--output", out])
     print(log)
     check(rc == 0, "the rerun finishes the study (%.0f s)" % took)
     check(log.count("(resumed from its checkpoint)") == len(ckpts) and "start prepare" not in log,
@@ -120,10 +215,13 @@ def main():
     html = open(os.path.join(out, "report.html")).read()
     md = open(os.path.join(out, "report.md")).read()
     figs = summ["figures"]
-    check(len(figs) == 7 and all(os.path.getsize(os.path.join(out, p)) > 10000 for p in figs),
-          "seven figures, each a PNG over 10 kB: %s" % ", ".join(os.path.basename(p) for p in figs))
-    check(html.count("data:image/png;base64,") == 7, "report.html embeds the seven figures")
+    check(len(figs) == 13 and all(os.path.getsize(os.path.join(out, p)) > 10000 for p in figs) and
+          all("figures/fig%s-%s.png" % (k, m) in figs for k in ("8x-angles", "9x-harmonics")
+              for m in FRICTIONS),
+          "thirteen figures, each a PNG over 10 kB: %s" % ", ".join(os.path.basename(p) for p in figs))
+    check(html.count("data:image/png;base64,") == 13, "report.html embeds the thirteen figures")
     check(all("](%s)" % p in md for p in figs), "report.md links every figure")
+    check_static(out, summ, md, html)
 
     # 2. the numbers
     fr = {x["mu"]: x for x in summ["frictions"]}
@@ -149,7 +247,7 @@ def main():
           % ", ".join("%.3f" % p for p in peaks))
 
     # 3. a rerun does nothing
-    rc, log, took = run([esh, "run", "quick", "--output", out])
+    rc, log, took = run([esh, "run", exp0, "--output", out])
     check(rc == 0 and "every stage is done" in log and took < 30,
           "a rerun skips every stage (%.1f s): %s" % (took, log.strip().splitlines()[-1]))
 
@@ -157,17 +255,57 @@ def main():
     js = os.path.join(out, "mu0.6", "inc-max_stress.json")
     with open(js, "a") as f:
         f.write(" ")
-    rc, log, took = run([esh, "run", "quick", "--output", out])
+    rc, log, took = run([esh, "run", exp0, "--output", out])
     started = sorted(re.findall(r"start (\S+)", log))
-    check(rc == 0 and started == ["analyze/mu0.6/max_stress", "report"],
-          "an edited summary redoes its analysis and the report only: %s" % started)
+    check(rc == 0 and started == ["analyze/mu0.6/max_stress"] and re.search(r"kept report ", log),
+          "an edited summary redoes its analysis only, and the report is kept: %s" % started)
 
-    # 5. a changed configuration
+    # 5. exit status 1 of a static stage is recorded, any other failure is not
+    rows = {r["state"]: r for r in {x["mu"]: x for x in summ["frictions"]}[0.6]["static_series"]}
+    lab1 = next(l for l in LABELS if "failed" not in rows[l]["static_stuck"])
+    lab3 = next(l for l in LABELS if "failed" not in rows[l]["moduli"])
+    base1 = os.path.join(out, "mu0.6", "static-stuck-" + lab1)
+    json3 = os.path.join(out, "mu0.6", "moduli-%s.json" % lab3)
+    os.remove(base1 + ".json")
+    os.remove(json3)
+    standin = os.path.join(work, "standin", "eshelby")  # named eshelby: the stamps hold
+    os.makedirs(os.path.dirname(standin), exist_ok=True)
+    with open(standin, "w") as f:
+        f.write(STANDIN % {"real": esh})
+    os.chmod(standin, 0o755)
+    direct = [sys.executable, os.path.join(src, "scripts", "campaign.py"), exp0, "--eshelby", standin,
+              "--data", os.path.join(src, "data"), "--output", out]
+    rc, log, took = run(direct, env=dict(os.environ, ESH_FAIL1=base1 + ".h5", ESH_FAIL3=json3))
+    rec = json.load(open(base1 + ".failed.json")) if os.path.exists(base1 + ".failed.json") else {}
+    check(rc == 1 and "FAILED moduli/mu0.6/%s (exit status 3)" % lab3 in log and
+          "start report" not in log, "a moduli stage that exits 3 fails the study (exit %d) and "
+          "holds the report back" % rc)
+    check(rec.get("reason") == "not positive definite" and "grain 7" in rec.get("message", "") and
+          not os.path.exists(base1 + ".h5") and not os.path.exists(base1 + ".json") and
+          "done static/mu0.6/%s/stuck" % lab1 in log,
+          "a static stage that exits 1 is done, with %s.failed.json saying why: %s"
+          % (os.path.basename(base1), rec.get("reason")))
+    rc, log, took = run(direct, env=dict(os.environ, ESH_FAIL1=base1 + ".h5"))
+    started = sorted(re.findall(r"start (\S+)", log))
+    check(rc == 0 and started == ["moduli/mu0.6/%s" % lab3, "report"],
+          "the rerun redoes the failed moduli and the report, and keeps the recorded static "
+          "stage: %s" % started)
+    with open(os.path.join(out, "summary.json")) as f:
+        row = {r["state"]: r for r in {x["mu"]: x for x in json.load(f)["frictions"]}[0.6][
+            "static_series"]}[lab1]
+    md = open(os.path.join(out, "report.md")).read()
+    check(row["static_stuck"].get("failed") == "not positive definite" and
+          row["static_free"] and "| not positive definite |" in md and
+          re.search(r"Fig\. 8 extended, mu = 0\.6:[^\n]*static, sliding stuck at [^(]*%s" % lab1, md),
+          "summary.json and report.md show the gap at mu 0.6, %s, static stuck" % lab1)
+    rc, log, took = run([esh, "run", exp0, "--output", out])
+    check(rc == 0 and "every stage is done" in log, "with the real eshelby too, the record stands")
+
+    # 6. a changed configuration
     exp = os.path.join(work, "quick-slower.ini")
-    quick = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data",
-                              "experiments", "quick.ini")).read()
     with open(exp, "w") as f:
-        f.write(quick.replace("late_rate_factor = 100", "late_rate_factor = 50"))
+        f.write(quick.replace("late_rate_factor = 100", "late_rate_factor = 50")
+                .replace("static_every = 5e-4", "static_every = 2e-3"))
     rc, log, took = run([esh, "run", exp, "--output", out, "--list"])
     todo = sorted(l.split()[0] for l in log.splitlines() if l.endswith("to run"))
     late = [l for l in todo if l.startswith("inclusion/") and not l.endswith("/beginning")]
@@ -177,12 +315,16 @@ def main():
           "late_rate_factor 50: prepare, biaxial and the beginning stay done; %d stages to run, "
           "%d of them late inclusions" % (len(todo), len(late)))
 
-    # 6. Slurm, with a stand-in sbatch
+    # 7. Slurm, with a stand-in sbatch
     for mu in ("mu0.2", "mu2"):
         os.remove(os.path.join(out, mu, "inc-s1.json"))
     os.remove(os.path.join(out, "report.html"))
+    redo = next(os.path.join(out, "mu2", "static-free-%s.json" % r["state"])
+                for r in {x["mu"]: x for x in summ["frictions"]}[2.0]["static_series"]
+                if "failed" not in r["static_free"])
+    os.remove(redo)
     slurm = os.path.join(work, "slurm")
-    rc, log, _ = run([esh, "run", "quick", "--output", out, "--slurm", slurm])
+    rc, log, _ = run([esh, "run", exp0, "--output", out, "--slurm", slurm])
     check(rc == 0 and os.path.exists(os.path.join(slurm, "submit.sh")), "--slurm writes submit.sh")
     fake = os.path.join(work, "bin")
     os.makedirs(fake, exist_ok=True)
@@ -196,16 +338,21 @@ def main():
     rc, log, took = run(["bash", os.path.join(slurm, "submit.sh")], env=env)
     calls = open(state + ".calls").read().split("\n")
     results = [open(os.path.join(state, j)).read().strip() for j in sorted(os.listdir(state))]
-    check(rc == 0 and len(results) == 5 and all(r == "ok" for r in results),
-          "five Slurm jobs (prepare, biaxial, inclusion, analyze, report), all ok: %s" % results)
-    check(all(c.split()[0].isdigit() for c in calls[1:5]), "each job after the first depends on the one before")
-    check(os.path.exists(os.path.join(out, "report.html")) and
+    check(rc == 0 and len(results) == 6 and all(r == "ok" for r in results),
+          "six Slurm jobs (prepare, biaxial, static, inclusion, analyze, report), all ok: %s" % results)
+    deps = {os.path.basename(c.split()[-1]): c.split()[0] for c in calls if len(c.split()) == 2}
+    check(deps == {"biaxial.sbatch": "100", "static.sbatch": "101", "inclusion.sbatch": "101",
+                   "analyze.sbatch": "103", "report.sbatch": "104:102"},
+          "each job waits for what it needs: the static responses and inclusions for the biaxial "
+          "tests, the report for the analyses and the static responses: %s" % deps)
+    check(os.path.exists(os.path.join(out, "report.html")) and os.path.exists(redo) and
           all(os.path.exists(os.path.join(out, mu, "inc-s1.json")) for mu in ("mu0.2", "mu2")),
-          "the Slurm chain redid the removed analyses and the report (%.0f s)" % took)
-    rc, log, took = run([esh, "run", "quick", "--output", out])
+          "the Slurm chain redid the removed analyses, %s and the report (%.0f s)"
+          % (os.path.basename(redo), took))
+    rc, log, took = run([esh, "run", exp0, "--output", out])
     check("every stage is done" in log, "after the Slurm chain every stage is done")
 
-    # 7. a bad experiment file
+    # 8. a bad experiment file
     bad = os.path.join(work, "bad.ini")
     with open(bad, "w") as f:
         f.write("[experiment]\nfrictions = 0.2, -1\nseries = many\n[grains]\nn = 1\n")

@@ -9,10 +9,14 @@
 3. The states of a synthetic biaxial time series: the maximum density at the
    maximum of eps_v, the maximum stress where the smoothed sigma_yy first comes
    within 1% of its peak (on a plateau, its start), the series evenly spaced
-   between the beginning and the maximum stress, each with its nearest snapshot.
-4. `--list` names every stage of the quick study, all to run, and writes no
+   between the beginning and the maximum stress, each with its nearest snapshot;
+   the denser series (static and moduli only) every static_every from the
+   beginning up to the maximum stress.
+4. `--list` names every stage of the quick study, all to run, with one line per
+   friction for the denser series its states will name, and writes no
    simulation output; `--slurm` writes job scripts that bash accepts, with one
-   array task per friction, per inclusion and per analysis.
+   array task per friction, per inclusion and per analysis, and one per
+   friction for the static responses and moduli.
 5. Bad experiment files: every problem at once with file:line, exit status 2,
    no output folder.
 """
@@ -75,7 +79,7 @@ def main():
     syn = os.path.join(work, "run.h5")
     synthetic_run(syn)
     sj = os.path.join(work, "states.json")
-    rc, out, _ = run([sys.executable, campaign, "--states", syn, "1e-5", "3", sj])
+    rc, out, _ = run([sys.executable, campaign, "--states", syn, "1e-5", "3", sj, "5e-4"])
     st = json.load(open(sj)) if rc == 0 else {"picks": {}}
     p = st["picks"]
     check(rc == 0 and abs(p["max_density"]["strain"] - 0.001) < 1.5e-5,
@@ -92,19 +96,33 @@ def main():
           abs(p["max_stress"]["snapshot_eps_yy"] - 0.004) < 1e-12,
           "nearest snapshot of the maximum stress: %s" % p.get("max_stress", {}).get("nearest_snapshot"))
     check(rc == 0 and abs(st["peak_sigma_yy"] - 2.0) < 0.01, "peak stress %.4f" % st.get("peak_sigma_yy", 0))
+    # every 5e-4 from 1e-5 while at most the maximum stress (0.00392 to 0.004): d1 .. d7
+    dense = st.get("dense", [])
+    got = [p.get(d, {}).get("strain") for d in dense]
+    check(rc == 0 and dense == ["d%d" % k for k in range(1, 8)] and
+          np.allclose(got, [1e-5 + 5e-4 * k for k in range(1, 8)], rtol=1e-12) and
+          all("nearest_snapshot" in p[d] for d in dense),
+          "denser series every 5e-4 up to the maximum stress: %s" % dense)
 
     # 4. --list and --slurm
     out_dir = os.path.join(work, "quick")
     rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--list"])
     lines = out.strip().splitlines()
-    check(rc == 0 and len(lines) == 1 + 3 * (2 + 2 * 5) + 1 and all(l.endswith("to run") for l in lines),
-          "--list: %d stages of the quick study, all to run" % len(lines))
+    # per friction: biaxial, states and at five labels the twins, their analysis,
+    # two static responses and the moduli; the denser series: a line per friction
+    guessed = [l for l in lines if "found by states/" in l]
+    check(rc == 0 and len(lines) == 1 + 3 * (2 + 5 * 5) + 1 + 3 and len(guessed) == 3 and
+          all(l.endswith("to run") for l in lines if l not in guessed),
+          "--list: %d stages of the quick study, all to run, and the denser series of each "
+          "friction to be found" % (len(lines) - len(guessed)))
+    check(rc == 0 and "static/mu0.6/max_stress/stuck" in out and "moduli/mu2/s2" in out,
+          "--list names the static and moduli stages")
     check(not os.path.exists(os.path.join(out_dir, "packing.h5")), "--list writes no simulation output")
     slurm = os.path.join(work, "slurm")
     rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
     scripts = sorted(os.listdir(slurm)) if os.path.isdir(slurm) else []
     check(rc == 0 and scripts == ["analyze.sbatch", "biaxial.sbatch", "inclusion.sbatch",
-                                  "prepare.sbatch", "report.sbatch", "submit.sh"],
+                                  "prepare.sbatch", "report.sbatch", "static.sbatch", "submit.sh"],
           "--slurm writes %s" % scripts)
     syntax = [run(["bash", "-n", os.path.join(slurm, s)])[0] for s in scripts]
     check(all(r == 0 for r in syntax), "bash -n accepts every script")
@@ -112,8 +130,15 @@ def main():
     check("#SBATCH --array=0-2" in arrays.get("biaxial.sbatch", "") and
           "#SBATCH --array=0-14" in arrays.get("inclusion.sbatch", "") and
           "#SBATCH --array=0-14" in arrays.get("analyze.sbatch", "") and
+          "#SBATCH --array=0-2" in arrays.get("static.sbatch", "") and
+          "'static/mu0.6/*,moduli/mu0.6/*'" in arrays.get("static.sbatch", "") and
           "--array" not in arrays.get("prepare.sbatch", "--array"),
-          "array tasks: 3 biaxial tests, 15 inclusions, 15 analyses, one preparation")
+          "array tasks: 3 biaxial tests, 15 inclusions, 15 analyses, 3 of static responses and "
+          "moduli, one preparation")
+    sub = arrays.get("submit.sh", "")
+    check("--dependency=afterok:$job_biaxial static.sbatch" in sub and
+          "--dependency=afterok:$job_analyze:$job_static report.sbatch" in sub,
+          "submit.sh: the static job after the biaxial tests, the report after it and the analyses")
 
     # 5. bad experiment files
     with open(bad, "w") as f:
@@ -122,11 +147,17 @@ def main():
     check(rc == 2 and "each friction once" in out and not os.path.exists(os.path.join(work, "b1")),
           "a friction twice is refused")
     with open(bad, "w") as f:
-        f.write("[experiment]\nseries = -1\ncores = x\nlate_quiet_time = maybe\nfoo = 1\n")
+        f.write("[experiment]\nseries = -1\ncores = x\nlate_quiet_time = maybe\nfoo = 1\n"
+                "static_every = 0.5\n")
     rc, out, _ = run([esh, "run", bad, "--output", os.path.join(work, "b2")])
-    check(rc == 2 and all("bad.ini:%d:" % k in out for k in (2, 3, 4, 5)) and
-          "[0, 100]" in out and not os.path.exists(os.path.join(work, "b2")),
-          "four bad keys, four file:line messages with the range, exit 2")
+    check(rc == 2 and all("bad.ini:%d:" % k in out for k in (2, 3, 4, 5, 6)) and
+          "[0, 100]" in out and "[0, 0.1]" in out and not os.path.exists(os.path.join(work, "b2")),
+          "five bad keys, five file:line messages with the range, exit 2")
+    with open(bad, "w") as f:
+        f.write("[experiment]\nstatic_every = 1e-5\n")
+    rc, out, _ = run([esh, "run", bad, "--output", os.path.join(work, "b3")])
+    check(rc == 2 and "biaxial.snapshot_strain" in out and not os.path.exists(os.path.join(work, "b3")),
+          "static_every below the snapshots' spacing is refused")
     rc, out, _ = run([esh, "run", os.path.join(work, "none.ini")])
     check(rc == 2 and "quick" in out and "paper" in out,
           "a missing experiment is refused, naming the shipped ones")
