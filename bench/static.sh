@@ -7,7 +7,8 @@
 #
 # RUN.h5 must have been made with the default configuration but grains.n and
 # contact.mu (pass them in ESH_SET, e.g. ESH_SET="--set contact.mu=2"). Writes
-# bench/results/static-<host>.json (hyperfine's) and prints a table.
+# bench/results/static-<host>.jsonl (one line per size and thread count) and
+# prints a table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=$1 frame=$2 tiles=$3
