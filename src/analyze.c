@@ -705,6 +705,26 @@ void analyze_response_free(analyze_response *r)
 
 /* ---- JSON ---------------------------------------------------------------- */
 
+void analyze_write_prediction(FILE *f, const analyze_prediction *p, const char *indent)
+{
+    json_key(f, indent, "a");
+    json_arr(f, p->a, ANALYZE_KMAX);
+    json_key(f, indent, "b");
+    json_arr(f, p->b, ANALYZE_KMAX);
+    json_key(f, indent, "harmonics");
+    json_arr(f, p->c, ANALYZE_KMAX);
+    json_key(f, indent, "b2");
+    json_num(f, p->b[1]);
+    json_key(f, indent, "b4");
+    json_num(f, p->b[3]);
+    json_key(f, indent, "b6");
+    json_num(f, p->b[5]);
+    json_key(f, indent, "band_angles_deg");
+    json_arr(f, p->bands.angle_deg, 4);
+    json_key(f, indent, "band_angle_mean_deg");
+    json_num(f, p->bands.mean_deg);
+}
+
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
                         const char *input, const analyze_realisation *rs, int nr,
                         const analyze_prediction *pred)
@@ -829,22 +849,7 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
             json_arr(f, pred->C[k], 3);
         }
         fputc(']', f);
-        json_key(f, "    ", "a");
-        json_arr(f, pred->a, K);
-        json_key(f, "    ", "b");
-        json_arr(f, pred->b, K);
-        json_key(f, "    ", "harmonics");
-        json_arr(f, pred->c, K);
-        json_key(f, "    ", "b2");
-        json_num(f, pred->b[1]);
-        json_key(f, "    ", "b4");
-        json_num(f, pred->b[3]);
-        json_key(f, "    ", "b6");
-        json_num(f, pred->b[5]);
-        json_key(f, "    ", "band_angles_deg");
-        json_arr(f, pred->bands.angle_deg, 4);
-        json_key(f, "    ", "band_angle_mean_deg");
-        json_num(f, pred->bands.mean_deg);
+        analyze_write_prediction(f, pred, "    ");
         fputs("\n  }", f);
     }
     fputs("\n}\n", f);

@@ -187,6 +187,10 @@ typedef struct {
     analyze_bands bands;                         /* of the 8-harmonic series */
 } analyze_prediction;
 
+/* The prediction's fields a, b, harmonics, b2, b4, b6, band_angles_deg and
+ * band_angle_mean_deg, each as ",\n" INDENT "key": value, into an open object. */
+void analyze_write_prediction(FILE *f, const analyze_prediction *p, const char *indent);
+
 /* The summary as JSON (fields: README, "Analysing an inclusion's response"); NaN is
  * written null. rs, nr: the pooled files analysed one by one (nr = 0 for one file).
  * pred: a `prediction` block from moduli, or NULL. */

@@ -97,6 +97,7 @@ void cli_free(cli *c)
 {
     util_free(c->sets);
     util_free(c->command_line);
+    util_free(c->owned_output);
     free(c->config_text);
     memset(c, 0, sizeof *c);
 }

@@ -19,6 +19,7 @@ typedef struct {
     config cfg;               /* loaded and checked */
     char *config_text;        /* cfg as INI text (config_write) */
     char *command_line;
+    char *owned_output;       /* a default output name made for the command, or NULL */
 } cli;
 
 /* Parses argv (argv[0] is the command's name). `allowed` lists the options

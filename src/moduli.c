@@ -336,22 +336,7 @@ static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_sy
     fprintf(f, "%d", inc->nc);
     json_key(f, "    ", "dn");
     json_num(f, dn);
-    json_key(f, "    ", "a");
-    json_arr(f, p->a, ANALYZE_KMAX);
-    json_key(f, "    ", "b");
-    json_arr(f, p->b, ANALYZE_KMAX);
-    json_key(f, "    ", "harmonics");
-    json_arr(f, p->c, ANALYZE_KMAX);
-    json_key(f, "    ", "b2");
-    json_num(f, p->b[1]);
-    json_key(f, "    ", "b4");
-    json_num(f, p->b[3]);
-    json_key(f, "    ", "b6");
-    json_num(f, p->b[5]);
-    json_key(f, "    ", "band_angles_deg");
-    json_arr(f, p->bands.angle_deg, 4);
-    json_key(f, "    ", "band_angle_mean_deg");
-    json_num(f, p->bands.mean_deg);
+    analyze_write_prediction(f, p, "    ");
     fputs("\n  }\n}\n", f);
 }
 
@@ -381,64 +366,28 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
 
 int moduli_main(int argc, char **argv)
 {
-    char **rest = util_alloc((size_t)argc + 3, sizeof(char *));
-    int nrest = 0;
-    snapshot_pick pk;
-    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "moduli", MODULI_USAGE)) {
-        util_free(rest);
-        return 2;
-    }
-    /* -o defaults to RUN-moduli.json beside the input. */
-    const char *from = NULL;
-    int has_out = 0;
-    for (int a = 1; a < nrest; a++) {
-        if (!strcmp(rest[a], "--from") && a + 1 < nrest)
-            from = rest[a + 1];
-        has_out |= !strcmp(rest[a], "-o") || !strcmp(rest[a], "--output");
-    }
-    char *def = NULL;
-    if (!has_out && from) {
-        def = cli_sibling(from, "-moduli.json");
-        rest[nrest++] = "-o";
-        rest[nrest++] = def;
-    }
     cli c;
-    int rc = cli_parse(&c, nrest, rest, MODULI_USAGE, 1, 0);
-    util_free(rest);
-    if (rc) {
-        util_free(def);
-        cli_free(&c);
-        return rc < 0 ? 0 : rc;
-    }
-    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
-        fprintf(stderr, "eshelby moduli: --from RUN.h5 and one of --strain or --frame are needed\n%s",
-                MODULI_USAGE);
-        util_free(def);
-        cli_free(&c);
-        return 2;
-    }
+    snapshot_pick pk;
+    int rc = snapshot_command(argc, argv, "moduli", MODULI_USAGE, "-moduli.json", &c, &pk);
+    if (rc)
+        return rc;
     if (util_same_file(c.output, c.from)) {
         fprintf(stderr, "eshelby moduli: '%s' is the input; choose another output\n", c.output);
-        util_free(def);
         cli_free(&c);
         return 2;
     }
     struct stat st;
     if (stat(c.output, &st) == 0 && !c.force) {
         fprintf(stderr, "eshelby moduli: '%s' exists; --force replaces it\n", c.output);
-        util_free(def);
         cli_free(&c);
         return 2;
     }
     const config *cf = &c.cfg;
     char err[512];
     snapshot sv;
-    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, cf->inclusion.quiet_window, err,
-                      sizeof err)) {
-        fprintf(stderr, "eshelby moduli: %s\n", err);
-        util_free(def);
+    if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
         cli_free(&c);
-        return 2;
+        return rc;
     }
     sim s;
     stiff_system S;
@@ -447,14 +396,6 @@ int moduli_main(int argc, char **argv)
     memset(&inc, 0, sizeof inc);
     int *removed = NULL, nremoved = 0;
     rc = 2;
-    if (sv.st.n != cf->p.n) {
-        fprintf(stderr, "eshelby moduli: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n,
-                cf->p.n);
-        snapshot_free(&sv);
-        util_free(def);
-        cli_free(&c);
-        return 2;
-    }
     if (snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) {
         fprintf(stderr, "eshelby moduli: %s\n", err);
         goto done;
@@ -519,7 +460,6 @@ done:
     stiff_destroy(&S);
     sim_destroy(&s);
     snapshot_free(&sv);
-    util_free(def);
     util_free(removed);
     cli_free(&c);
     return rc;

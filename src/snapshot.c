@@ -198,6 +198,61 @@ int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_
     return 0;
 }
 
+int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
+                     const char *default_ext, cli *c, snapshot_pick *pk)
+{
+    memset(c, 0, sizeof *c);
+    char **rest = util_alloc((size_t)argc + 3, sizeof(char *));
+    int nrest = 0;
+    if (snapshot_take_args(argc, argv, rest, &nrest, pk, cmd, usage)) {
+        util_free(rest);
+        return 2;
+    }
+    const char *from = NULL;
+    int has_out = 0;
+    for (int a = 1; a < nrest; a++) {
+        if (!strcmp(rest[a], "--from") && a + 1 < nrest)
+            from = rest[a + 1];
+        has_out |= !strcmp(rest[a], "-o") || !strcmp(rest[a], "--output");
+    }
+    char *def = NULL;
+    if (default_ext && !has_out && from) {
+        def = cli_sibling(from, default_ext);
+        rest[nrest++] = "-o";
+        rest[nrest++] = def;
+    }
+    int rc = cli_parse(c, nrest, rest, usage, 1, 0);
+    util_free(rest);
+    if (rc == 0 && (!c->from || (pk->have_eps == (pk->frame >= 0)))) {
+        fprintf(stderr, "eshelby %s: --from RUN.h5 and one of --strain or --frame are needed\n%s",
+                cmd, usage);
+        rc = 2;
+    }
+    c->owned_output = def; /* c->output may point at it */
+    if (rc) {
+        cli_free(c);
+        return rc < 0 ? 0 : rc;
+    }
+    return 0;
+}
+
+int snapshot_load_for(snapshot *sv, const cli *c, const snapshot_pick *pk)
+{
+    char err[512];
+    if (snapshot_load(sv, c->from, pk->frame, pk->eps, pk->quiet, c->cfg.inclusion.quiet_window, err,
+                      sizeof err)) {
+        fprintf(stderr, "eshelby %s: %s\n", c->cmd, err);
+        return 2;
+    }
+    if (sv->st.n != c->cfg.p.n) {
+        fprintf(stderr, "eshelby %s: '%s' holds %d grains but grains.n = %d\n", c->cmd, c->from,
+                sv->st.n, c->cfg.p.n);
+        snapshot_free(sv);
+        return 2;
+    }
+    return 0;
+}
+
 /* Loads the springs of the snapshot into the list's history, by ids. */
 static void springs_to_history(sim *s, const snapshot *sv)
 {

@@ -6,6 +6,7 @@
 #ifndef ESH_SNAPSHOT_H
 #define ESH_SNAPSHOT_H
 
+#include "cli.h"
 #include "h5in.h"
 #include "sim.h"
 
@@ -43,6 +44,19 @@ typedef struct {
  * Returns 0, or 2 after printing "eshelby CMD: what is wrong" and the usage. */
 int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,
                        const char *cmd, const char *usage);
+
+/* The front of a command that reads one snapshot (static, moduli): the
+ * snapshot options (above), the rest through cli_parse, which must give
+ * --from and one of --strain or --frame. When -o is absent and
+ * default_ext is not NULL, the output is FROM with ".h5" replaced by it.
+ * Returns 0 with c parsed (cli_free it), or the exit status (0 after --help)
+ * with c freed. */
+int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
+                     const char *default_ext, cli *c, snapshot_pick *pk);
+
+/* snapshot_load of the snapshot c and pk name, checked against grains.n of
+ * c's configuration. Returns 0, or 2 after printing why. */
+int snapshot_load_for(snapshot *sv, const cli *c, const snapshot_pick *pk);
 
 /* Initialises s from params p (n and everything else as configured) and
  * restores the snapshot into it: grains, walls, the right wall's speed, the

@@ -136,26 +136,11 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
 
 int static_main(int argc, char **argv)
 {
-    char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
-    int nrest = 0;
-    snapshot_pick pk;
-    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "static", STATIC_USAGE)) {
-        util_free(rest);
-        return 2;
-    }
     cli c;
-    int rc = cli_parse(&c, nrest, rest, STATIC_USAGE, 1, 0);
-    util_free(rest);
-    if (rc) {
-        cli_free(&c);
-        return rc < 0 ? 0 : rc;
-    }
-    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
-        fprintf(stderr, "eshelby static: --from RUN.h5 and one of --strain or --frame are needed\n%s",
-                STATIC_USAGE);
-        cli_free(&c);
-        return 2;
-    }
+    snapshot_pick pk;
+    int rc = snapshot_command(argc, argv, "static", STATIC_USAGE, NULL, &c, &pk);
+    if (rc)
+        return rc;
     if ((rc = output_ok(&c)) != 0) {
         cli_free(&c);
         return rc;
@@ -164,18 +149,9 @@ int static_main(int argc, char **argv)
     const config *cf = &c.cfg;
     char err[1024];
     snapshot sv;
-    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, cf->inclusion.quiet_window, err,
-                      sizeof err)) {
-        fprintf(stderr, "eshelby static: %s\n", err);
+    if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
         cli_free(&c);
-        return 2;
-    }
-    if (sv.st.n != cf->p.n) {
-        fprintf(stderr, "eshelby static: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n,
-                cf->p.n);
-        snapshot_free(&sv);
-        cli_free(&c);
-        return 2;
+        return rc;
     }
     sim s;
     stiff_system S;
