@@ -44,8 +44,9 @@ add_test(NAME test_inclusion_py
           ${CMAKE_BINARY_DIR}/validation)
 set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 2700)
 # The static response against the dynamic twins (issue 15, 6d): N = 4096, seeds
-# 1..8. At mu = 2 (asserted) in CI, label "validation", about 6 minutes on two
-# cores; with mu = 0.6 and 0.2 as well (printed), label "long", about 10.
+# 1..16, two side by side. At mu = 2 (asserted) in CI, label "validation", about
+# 8 minutes on two cores; with mu = 0.6 and 0.2 as well (printed), label "long",
+# about 20.
 add_test(NAME test_static_twins_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/static_twins --frictions 2)

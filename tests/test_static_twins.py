@@ -17,19 +17,24 @@ its standard error the bins' standard deviation over seeds / sqrt(K); the
 static profile is the mean over the same K snapshots.
 
 Asserted at mu = 2 (few contacts slide at the beginning), stated before the
-run: K = 8 seeds, whose dynamic mean must have a standard error (RMS over the
+run: K = 16 seeds, whose dynamic mean must have a standard error (RMS over the
 bins) below a fifth of its amplitude (RMS of the mean profile); the free
 static profile against the dynamic mean: correlation >= 0.9 and relative L2
-(|static - dynamic| / |dynamic|) <= 0.25. Printed, not asserted: the same for
+(|static - dynamic| / |dynamic|) <= 0.25. (K: a first run with seeds 1..8 gave
+a standard error of 0.25 of the amplitude, correlation 0.986 and relative L2
+0.182; the error falls as 1 / sqrt(K), so 16 seeds for 0.18.) The seeds run
+side by side, one thread each. Printed, not asserted: the same for
 the stuck rule and for mu = 0.6 and 0.2, and the per-grain correlation of g
 between each static response and its own twins (pooled over the seeds):
 which rule the dynamics follow is a result (docs/RESULTS.md).
 """
+import concurrent.futures
 import json
 import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 
 import h5py
@@ -45,7 +50,9 @@ def opt(name, default):
     return ARGS[ARGS.index(name) + 1] if name in ARGS else default
 
 
-K = int(opt("--seeds", "8"))
+K = int(opt("--seeds", "16"))
+WORKERS = max(1, min(K, os.cpu_count() or 1))
+ENV = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="passive")
 FRICTIONS = [float(m) for m in opt("--frictions", "2,0.6,0.2").split(",")]
 ASSERTED = 2.0
 N = 4096
@@ -68,7 +75,7 @@ def run(args, numerics_ok=False):
     """Runs eshelby; a numerical failure (exit 1) of a static solve is
     reported and tolerated when numerics_ok."""
     t = time.time()
-    r = subprocess.run([ESHELBY] + args, capture_output=True, text=True)
+    r = subprocess.run([ESHELBY] + args, capture_output=True, text=True, env=ENV)
     if r.returncode == 1 and numerics_ok:
         print("  (no static response: %s)" % r.stderr.strip().splitlines()[-1][:300], flush=True)
     elif r.returncode != 0:
@@ -119,35 +126,57 @@ def compare(p, q):
     return corr, rel
 
 
+def realise(seed, times, lock):
+    """Every file of one seed, all frictions (its packing is shared): the
+    biaxial run, the twins and both static responses. Seconds per stage are
+    added to times[mu]."""
+    def took(mu, stage, seconds):
+        with lock:
+            times[mu][stage] += seconds
+    pack = "pack-%d.h5" % seed
+    took(FRICTIONS[0], "prepare", make(pack, ["prepare"] + base(seed, 0.6)))
+    for mu in FRICTIONS:
+        b, tag = base(seed, mu), "%g-%d" % (mu, seed)
+        took(mu, "biaxial", make("run-%s.h5" % tag,
+                                 ["biaxial", "--from", path(pack), "--set", "biaxial.target_strain=1.2e-5",
+                                  "--set", "biaxial.snapshot_strain=1e-5"] + b))
+        src = ["--from", path("run-%s.h5" % tag), "--strain", "%g" % EPS]
+        took(mu, "twins", make("twins-%s.h5" % tag, ["inclusion"] + src + b +
+                               ["--set", "inclusion.force_bearing=1"]))
+        summary(path("twins-%s.h5" % tag))
+        for rule in ("free", "stuck"):
+            name = "static-%s-%s.h5" % (rule, tag)
+            took(mu, "static", make(name, ["static"] + src + b + ["--set", "static.sliding=" + rule],
+                                    numerics_ok=True))
+            if os.path.exists(path(name)):
+                summary(path(name))
+
+
 def main():
     if not REUSE and os.path.isdir(WORK):
         shutil.rmtree(WORK)
     os.makedirs(WORK, exist_ok=True)
     t0 = time.time()
     seeds = list(range(1, K + 1))
+    times = {mu: {"prepare": 0.0, "biaxial": 0.0, "twins": 0.0, "static": 0.0} for mu in FRICTIONS}
+    # Seeds side by side, one thread each (same bits as any thread count): on
+    # a 2-core machine that is faster than one seed at a time on two threads.
+    lock = threading.Lock()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=WORKERS) as pool:
+        for f in [pool.submit(realise, seed, times, lock) for seed in seeds]:
+            f.result()
+    print("made in %.0f s with %d seeds side by side" % (time.time() - t0, WORKERS), flush=True)
     for mu in FRICTIONS:
-        tm = {"prepare": 0.0, "biaxial": 0.0, "twins": 0.0, "static": 0.0}
+        tm = times[mu]
         dyn, sta = [], {"free": [], "stuck": []}
         grains = {"free": ([], []), "stuck": ([], [])}
         unsolved = {"free": 0, "stuck": 0}
         for seed in seeds:
-            b = base(seed, mu)
             tag = "%g-%d" % (mu, seed)
-            pack = "pack-%d.h5" % seed
-            tm["prepare"] += make(pack, ["prepare"] + base(seed, 0.6))
-            tm["biaxial"] += make("run-%s.h5" % tag,
-                                  ["biaxial", "--from", path(pack), "--set", "biaxial.target_strain=1.2e-5",
-                                   "--set", "biaxial.snapshot_strain=1e-5"] + b)
-            src = ["--from", path("run-%s.h5" % tag), "--strain", "%g" % EPS]
-            tm["twins"] += make("twins-%s.h5" % tag, ["inclusion"] + src + b +
-                                ["--set", "inclusion.force_bearing=1"])
-            d = summary(path("twins-%s.h5" % tag))
-            dyn.append(profile(d))
+            dyn.append(profile(summary(path("twins-%s.h5" % tag))))
             gd, ring = g_per_grain(path("twins-%s.h5" % tag))
             for rule in ("free", "stuck"):
                 name = "static-%s-%s.h5" % (rule, tag)
-                tm["static"] += make(name, ["static"] + src + b + ["--set", "static.sliding=" + rule],
-                                     numerics_ok=True)
                 if not os.path.exists(path(name)):
                     unsolved[rule] += 1
                     continue
@@ -160,8 +189,8 @@ def main():
         se = np.nanstd(dyn, axis=0, ddof=1) / np.sqrt(len(seeds))
         amp = np.sqrt(np.nanmean(mean ** 2))
         se_rms = np.sqrt(np.nanmean(se ** 2))
-        print("mu %g, K = %d seeds, eps_yy = %g (times: prepare %.0f s, biaxial %.0f s, twins %.0f s, "
-              "static %.1f s)" % (mu, len(seeds), EPS, tm["prepare"], tm["biaxial"], tm["twins"],
+        print("mu %g, K = %d seeds, eps_yy = %g (stage times summed over the seeds: prepare %.0f s, "
+              "biaxial %.0f s, twins %.0f s, static %.1f s)" % (mu, len(seeds), EPS, tm["prepare"], tm["biaxial"], tm["twins"],
                                    tm["static"]), flush=True)
         print("  dynamic mean: amplitude (RMS over bins) %.4f, standard error %.4f (%.2f of it)"
               % (amp, se_rms, se_rms / amp))
