@@ -103,13 +103,14 @@ def theory_f(theta_deg, exx, eyy):
     return -(exx + eyy) * np.cos(2 * t) - (exx - eyy) * np.cos(4 * t)
 
 
-def draw_map(ax, d, at, diverging=False):
+def draw_map(ax, d, at, diverging=False, limit=None):
     """Every grain of a response as a disk shaded by dsigma_yy - dsigma_xx on ax;
-    returns the collection (for a colour bar) and the symmetric limit."""
+    returns the collection (for a colour bar) and the symmetric limit (given,
+    or the 98th percentile of |value| outside V)."""
     value = d["dstress"][:, 1] - d["dstress"][:, 0]
     inside = d["inside"].astype(bool)
     outside = value[~inside]
-    lim = float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
+    lim = limit if limit else float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
     if not lim > 0:
         lim = 1.0
     cmap = plt.get_cmap("RdBu_r" if diverging else "Greys")
@@ -137,7 +138,7 @@ def cmd_map(args):
         raise SystemExit("%s: /response/dstress should be [N, 3]" % args.response)
     diverging = args.cmap == "diverging"
     fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
-    pc, lim = draw_map(ax, d, at, diverging)
+    pc, lim = draw_map(ax, d, at, diverging, args.limit)
     ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
                   "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
     ax.set_ylabel(r"$y - y_c$ [$L_0$]")
@@ -267,6 +268,9 @@ def main(argv=None):
     p.add_argument("response", metavar="RESPONSE.h5")
     p.add_argument("-o", "--out", metavar="OUT.png")
     p.add_argument("--cmap", choices=("grey", "diverging"), default="grey")
+    p.add_argument("--limit", type=float, metavar="P0",
+                   help="colour limit +-P0 [p0] (default: the 98th percentile of |value|), "
+                   "to draw several maps on one scale")
     p.set_defaults(func=cmd_map)
     p = sub.add_parser("collapse", help="f(theta) per radial class and the fit (Fig. 7)")
     p.add_argument("summary", metavar="SUMMARY.json")
