@@ -25,6 +25,10 @@ static const char CONFIG_USAGE[] =
 
 static int config_main(int argc, char **argv)
 {
+    if (argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+        fputs(CONFIG_USAGE, stdout);
+        return 0;
+    }
     if (argc == 2 && !strcmp(argv[1], "--doc")) {
         config_doc(stdout);
         return 0;
@@ -106,7 +110,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "bench"))
         return bench_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
-        printf("eshelby %s\n", ESH_VERSION);
+        printf("eshelby %s (git %s)\nbuild: %s\n", ESH_VERSION, ESH_GIT, ESH_FLAGS);
         return 0;
     }
     if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {

@@ -370,7 +370,7 @@ int moduli_main(int argc, char **argv)
     snapshot_pick pk;
     int rc = snapshot_command(argc, argv, "moduli", MODULI_USAGE, "-moduli.json", &c, &pk);
     if (rc)
-        return rc;
+        return rc < 0 ? 0 : rc;
     if (util_same_file(c.output, c.from)) {
         fprintf(stderr, "eshelby moduli: '%s' is the input; choose another output\n", c.output);
         cli_free(&c);

@@ -229,11 +229,9 @@ int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
         rc = 2;
     }
     c->owned_output = def; /* c->output may point at it */
-    if (rc) {
+    if (rc)
         cli_free(c);
-        return rc < 0 ? 0 : rc;
-    }
-    return 0;
+    return rc;
 }
 
 int snapshot_load_for(snapshot *sv, const cli *c, const snapshot_pick *pk)

@@ -49,8 +49,8 @@ int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_
  * snapshot options (above), the rest through cli_parse, which must give
  * --from and one of --strain or --frame. When -o is absent and
  * default_ext is not NULL, the output is FROM with ".h5" replaced by it.
- * Returns 0 with c parsed (cli_free it), or the exit status (0 after --help)
- * with c freed. */
+ * Returns 0 with c parsed (cli_free it); otherwise c is freed and the value
+ * is -1 after --help (exit status 0) or the exit status. */
 int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
                      const char *default_ext, cli *c, snapshot_pick *pk);
 

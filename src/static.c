@@ -140,7 +140,7 @@ int static_main(int argc, char **argv)
     snapshot_pick pk;
     int rc = snapshot_command(argc, argv, "static", STATIC_USAGE, NULL, &c, &pk);
     if (rc)
-        return rc;
+        return rc < 0 ? 0 : rc;
     if ((rc = output_ok(&c)) != 0) {
         cli_free(&c);
         return rc;

@@ -33,6 +33,7 @@ check is printed and the script exits 1 at the end.
    the factorisation stops are removed one by one and it solves: exit 0, the
    count in /static unstable (>= 1) and their ids in unstable_ids, kept +
    rattlers + floating + unstable = N, residual <= 1e-10.
+10. Every subcommand's --help, and `eshelby config --help`, exit 0.
 9. The input as output is refused by every command that reads a run, even with
    --force (biaxial, inclusion, moduli, and analyze for its response): exit 2,
    the input byte for byte unchanged.
@@ -312,6 +313,11 @@ def main():
         rc, _, err, _ = run(esh, args)
         check(rc == 2 and "input" in err and sha(victim) == before,
               "%s with its input as output --force: exit %d == 2, input unchanged: %s" % (what, rc, first(err)))
+
+    for cmd in ("prepare", "biaxial", "inclusion", "static", "moduli", "analyze", "theory", "config",
+                "run", "bench"):
+        rc, out, err, _ = run(esh, [cmd, "--help"])
+        check(rc == 0 and "usage" in out, "eshelby %s --help: exit %d == 0, usage on stdout" % (cmd, rc))
 
     print("total %.1f s" % (time.time() - t_all))
     print("test_static: %d failures" % len(FAILS))
