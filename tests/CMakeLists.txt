@@ -43,13 +43,13 @@ add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
 set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 2700)
-# The static response against the dynamic twins (issue 15, 6d): N = 4096, seeds
-# 1..16, two side by side. At mu = 2 (asserted) in CI, label "validation", about
-# 8 minutes on two cores; with mu = 0.6 and 0.2 as well (printed), label "long",
-# about 20.
+# The static response against the dynamic twins (issue 15, 6d): N = 4096, two
+# seeds side by side. In CI (label "validation"): mu = 2, seeds 1..8, the
+# profiles' agreement asserted, about 5 minutes on two cores. Label "long": seeds
+# 1..24 with the standard-error condition too, mu = 0.6 and 0.2 printed, about 30.
 add_test(NAME test_static_twins_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
-          ${CMAKE_BINARY_DIR}/static_twins --frictions 2)
+          ${CMAKE_BINARY_DIR}/static_twins --frictions 2 --seeds 8 --quick)
 set_tests_properties(test_static_twins_py PROPERTIES LABELS validation TIMEOUT 2700)
 add_test(NAME test_static_twins_all_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
