@@ -1,7 +1,7 @@
 """The static response against the dynamic twins (issue 15, point 6d).
 
 Run as: test_static_twins.py ESHELBY_BINARY WORK_DIR [--reuse] [--report]
-        [--seeds K] [--frictions 2,0.6,0.2]
+        [--seeds K] [--frictions 2,0.6,0.2] [--workers W]
 
 For each friction and each seed 1..K (all kept, none picked): a packing of
 N = 4096 grains (`eshelby prepare`, seed k), a biaxial run at the paper's rate
@@ -24,10 +24,10 @@ static profile against the dynamic mean: correlation >= 0.9 and relative L2
 gave standard errors of 0.25 and 0.21 of the amplitude, correlations 0.986 and
 relative L2 0.182 and 0.175; 24 seeds for about 0.17.) With --quick (CI, with
 --seeds 8) the standard-error condition is printed and not asserted. The seeds
-run side by side, one thread each. Printed, not asserted: the same for
-the stuck rule and for mu = 0.6 and 0.2, and the per-grain correlation of g
-between each static response and its own twins (pooled over the seeds):
-which rule the dynamics follow is a result (docs/RESULTS.md).
+run side by side, one thread each, W at a time (default: one per core).
+Printed, not asserted: the same for the stuck rule and for mu = 0.6 and 0.2,
+and the per-grain correlation of g between each static response and its own
+twins (pooled over the seeds): which rule the dynamics follow is a result (docs/RESULTS.md).
 """
 import concurrent.futures
 import json
@@ -54,7 +54,7 @@ def opt(name, default):
 K = int(opt("--seeds", "24"))
 # --quick (CI): fewer seeds; the standard-error condition is printed, not asserted.
 QUICK = "--quick" in ARGS
-WORKERS = max(1, min(K, os.cpu_count() or 1))
+WORKERS = max(1, min(K, int(opt("--workers", str(os.cpu_count() or 1)))))
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="passive")
 FRICTIONS = [float(m) for m in opt("--frictions", "2,0.6,0.2").split(",")]
 ASSERTED = 2.0
