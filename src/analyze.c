@@ -858,7 +858,7 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
 /* ---- commands ------------------------------------------------------------ */
 
 static const char ANALYZE_USAGE[] =
-    "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [--quiet]\n"
+    "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [-q | --quiet]\n"
     "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
     "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
@@ -1014,7 +1014,7 @@ int analyze_main(int argc, char **argv)
             }
         } else if (!strcmp(a, "--force")) {
             force = 1;
-        } else if (!strcmp(a, "--quiet")) {
+        } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
             quiet = 1;
         } else if (!strcmp(a, "--fit-at-centres")) {
             o.at_centres = 1;

@@ -580,13 +580,13 @@ static void synthetic(const char *dir, int keep)
     make_synthetic(n2, sizeof n2, dir, "synthetic_noisy_c.h5", 16, SYN_UNIFORM, 2.0, 1.0);
     make_synthetic(n10, sizeof n10, dir, "synthetic_noisier.h5", 17, SYN_UNIFORM, 2.0, 10.0);
     snprintf(pj, sizeof pj, "%s/synthetic_pooled.json", dir);
-    const char *p4[] = {"analyze", noisy, n1, n10, n2, "-o", pj, "--force", "--quiet"};
+    const char *p4[] = {"analyze", noisy, n1, n10, n2, "-o", pj, "--force", "-q"};
     CHECK(run_cmd(9, p4) == 0, "pooling four files failed");
     read_text(pj, big, sizeof big);
     CHECK(flagged_in(big, n10), "the file with ten times the noise is not flagged");
     CHECK(!flagged_in(big, noisy) && !flagged_in(big, n1) && !flagged_in(big, n2),
           "a file with the common noise is flagged");
-    const char *p3[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "--quiet"};
+    const char *p3[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "-q"};
     CHECK(run_cmd(8, p3) == 0, "pooling three files failed");
     read_text(pj, big, sizeof big);
     CHECK(strstr(big, "\"realisations\"") && !strstr(big, "\"outlier\": true"),
@@ -615,7 +615,7 @@ static void synthetic(const char *dir, int keep)
     const char *a1[] = {"analyze", uni, "-o", json, "--quiet"};
     CHECK(run_cmd(5, a1) == 0 && file_exists(json), "analyze -o failed");
     CHECK(run_cmd(5, a1) == 2, "an existing summary was not refused");
-    const char *a2[] = {"analyze", uni, "-o", json, "--force", "--quiet"};
+    const char *a2[] = {"analyze", uni, "-o", json, "--force", "-q"};
     CHECK(run_cmd(6, a2) == 0, "--force did not replace the summary");
     const char *a3[] = {"analyze", uni};
     CHECK(run_cmd(2, a3) == 0 && file_exists(dflt), "default output %s not written", dflt);
