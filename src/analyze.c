@@ -1145,7 +1145,7 @@ int analyze_main(int argc, char **argv)
         memcpy(C, pred.C, sizeof C);
         if (!isfinite(r.phi) || moduli_predict(C, D3, r.R, r.alpha, r.p0, r.phi, &pred)) {
             fprintf(stderr, "eshelby analyze: --moduli: %s\n",
-                    isfinite(r.phi) ? "its C is not positive definite" : "the response has no phi");
+                    isfinite(r.phi) ? "its C is not strongly elliptic" : "the response has no phi");
             goto done_resp;
         }
         pred.source = moduli_path;
@@ -1327,7 +1327,7 @@ int analyze_theory_main(int argc, char **argv)
         memcpy(mr.C, mC, sizeof mC);
         moduli_derive(&mr);
         if (moduli_predict(mC, mD, mR, malpha, 1.0, mphi, &pr)) {
-            fprintf(stderr, "eshelby theory: --moduli: the C of '%s' is not positive definite\n",
+            fprintf(stderr, "eshelby theory: --moduli: the C of '%s' is not strongly elliptic\n",
                     moduli_file);
             return 2;
         }

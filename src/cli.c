@@ -1,6 +1,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <errno.h>
+#include <libgen.h>
 #include <omp.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -154,6 +156,27 @@ int cli_claim_output(const cli *c, const char *const *exts, int next)
         util_free(p);
     }
     return taken ? 2 : 0;
+}
+
+int cli_check_output(const cli *c)
+{
+    if (c->from && util_same_file(c->output, c->from)) {
+        fprintf(stderr, "eshelby %s: '%s' is the input; choose another output\n", c->cmd, c->output);
+        return 2;
+    }
+    struct stat st;
+    if (stat(c->output, &st) == 0 && !c->force) {
+        fprintf(stderr, "eshelby %s: '%s' exists; --force replaces it\n", c->cmd, c->output);
+        return 2;
+    }
+    char *copy = util_alloc(strlen(c->output) + 1, 1);
+    strcpy(copy, c->output);
+    const char *dir = dirname(copy);
+    const int ok = access(dir, W_OK | X_OK) == 0;
+    if (!ok)
+        fprintf(stderr, "eshelby %s: cannot write in '%s' (%s)\n", c->cmd, dir, strerror(errno));
+    util_free(copy);
+    return ok ? 0 : 2;
 }
 
 void cli_progress_init(cli_progress *p, const cli *c)

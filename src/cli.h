@@ -41,6 +41,11 @@ char *cli_sibling(const char *path, const char *ext);
  * returns 2. */
 int cli_claim_output(const cli *c, const char *const *exts, int next);
 
+/* Checks, removing nothing, that c->output may be written later (through a
+ * temporary file renamed over it): not the input, absent or --force, in a
+ * folder this process can write. Returns 0, or 2 after saying why. */
+int cli_check_output(const cli *c);
+
 /* A live progress line on a terminal (stderr), else a plain line every
  * `interval` seconds; nothing with --quiet. */
 typedef struct {

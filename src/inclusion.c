@@ -401,8 +401,10 @@ int inclusion_main(int argc, char **argv)
     const double t_begin = util_now();
     const double top_speed = c.cfg.biaxial.rate * sv.h0 / c.cfg.inclusion.rate_factor;
     sim s0, s1;
-    if ((rc = snapshot_restore(&s0, &c.cfg.p, &sv, top_speed, err, sizeof err)) != 0 ||
-        (rc = snapshot_restore(&s1, &c.cfg.p, &sv, top_speed, err, sizeof err)) != 0) {
+    if ((rc = snapshot_restore(&s0, &c.cfg.p, &sv, top_speed, err, sizeof err)) == 0 &&
+        (rc = snapshot_restore(&s1, &c.cfg.p, &sv, top_speed, err, sizeof err)) != 0)
+        sim_destroy(&s0);
+    if (rc != 0) {
         fprintf(stderr, "eshelby inclusion: %s\n", err);
         snapshot_free(&sv);
         cli_free(&c);

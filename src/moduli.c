@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "cli.h"
 #include "inclusion.h"
@@ -57,7 +56,7 @@ int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_
         snprintf(err, (size_t)errlen, "a frame of width %g L0 leaves %d interior and %d core grains",
                  w, m->interior, m->core);
         util_free(map);
-        return -1;
+        return 2;
     }
     stiff_matrix KI;
     stiff_submatrix(&S->K, map, ni, &KI);
@@ -85,12 +84,12 @@ int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_
                 b[map[q]] = -ku[q];
         solve_result sr;
         if (solve_static(&KI, b, x, o, &sr, err, errlen)) {
-            rc = -1;
+            rc = 1;
             for (int q = 0; q < nd && sr.bad_unknown >= 0; q++)
                 if (map[q] == sr.bad_unknown) {
                     int comp;
                     stiff_unknown(S, q, &m->bad_grain, &comp);
-                    rc = m->bad_grain >= 0 ? -2 : -1;
+                    rc = m->bad_grain >= 0 ? -2 : 1;
                     if (rc == -2) {
                         size_t l = strlen(err);
                         snprintf(err + l, (size_t)errlen - l, " (the interior's, at grain %d)",
@@ -353,13 +352,14 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
     moduli_ctx *a = ctx;
     inclusion_destroy(a->inc);
     if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen))
-        return -1;
+        return 2;
     const solve_opts so = static_solve_opts(a->cf);
     int rc = moduli_measure(S, a->cf->stat.frame_width, &so, &a->m, err, errlen);
     *bad_grain = a->m.bad_grain;
-    if (rc == 0 && !(a->m.residual <= 1e-8)) {
-        snprintf(err, (size_t)errlen, "relative residual %.3g above 1e-8", a->m.residual);
-        return -1;
+    if (rc == 0 && !(a->m.residual <= STATIC_RESIDUAL_MAX)) {
+        snprintf(err, (size_t)errlen, "relative residual %.3g above %g", a->m.residual,
+                 STATIC_RESIDUAL_MAX);
+        return 1;
     }
     return rc;
 }
@@ -371,18 +371,16 @@ int moduli_main(int argc, char **argv)
     int rc = snapshot_command(argc, argv, "moduli", MODULI_USAGE, "-moduli.json", &c, &pk);
     if (rc)
         return rc < 0 ? 0 : rc;
-    if (util_same_file(c.output, c.from)) {
-        fprintf(stderr, "eshelby moduli: '%s' is the input; choose another output\n", c.output);
-        cli_free(&c);
-        return 2;
-    }
-    struct stat st;
-    if (stat(c.output, &st) == 0 && !c.force) {
-        fprintf(stderr, "eshelby moduli: '%s' exists; --force replaces it\n", c.output);
-        cli_free(&c);
-        return 2;
-    }
     const config *cf = &c.cfg;
+    if ((rc = cli_check_output(&c)) != 0) {
+        cli_free(&c);
+        return rc;
+    }
+    if (cf->inclusion.alpha == 0.0) {
+        fprintf(stderr, "eshelby moduli: inclusion.alpha = 0 leaves no dipole to predict from\n");
+        cli_free(&c);
+        return 2;
+    }
     char err[512];
     snapshot sv;
     if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
@@ -413,7 +411,7 @@ int moduli_main(int argc, char **argv)
     if (r) {
         fprintf(stderr, "eshelby moduli: snapshot %ld of '%s': %s; nothing written\n", sv.frame,
                 c.from, err);
-        rc = r == -1 && S.K.n == 0 ? 2 : 1;
+        rc = r == -2 ? 1 : r;
         goto done;
     }
     rc = 1;
@@ -423,10 +421,9 @@ int moduli_main(int argc, char **argv)
     const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
     const double dn = 0.5 * (inc.D[0] - inc.D[1]) / (ESH_PI * inc.R * inc.R * alpha * p0);
     analyze_prediction pr;
-    if (alpha == 0.0 || moduli_predict(m.C, inc.D, inc.R, alpha, p0, phi, &pr)) {
-        fprintf(stderr, "eshelby moduli: %s; nothing written\n",
-                alpha == 0.0 ? "inclusion.alpha = 0 leaves nothing to predict"
-                             : "the measured C is not positive definite");
+    if (moduli_predict(m.C, inc.D, inc.R, alpha, p0, phi, &pr)) {
+        fprintf(stderr, "eshelby moduli: the measured C is not strongly elliptic (its acoustic "
+                        "tensor is not positive definite along some direction); nothing written\n");
         goto done;
     }
     char *tmp = util_alloc(strlen(c.output) + 8, 1);

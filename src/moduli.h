@@ -52,8 +52,8 @@ typedef struct {
 
 /* The moduli of S's state with a frame of width w [L0]. Returns 0; -2 with a
  * message and m->bad_grain when the interior's K is not positive definite
- * (stiff_attempt's convention); -1 with a message for other failures (no
- * interior or core grains). */
+ * (stiff_attempt's convention); 1 with a message for another failure of a
+ * solve, 2 when the frame leaves no interior or core grains. */
 int moduli_measure(const stiff_system *S, double w, const solve_opts *o, moduli_result *m,
                    char *err, int errlen);
 
@@ -64,7 +64,8 @@ void moduli_derive(moduli_result *m);
  * medium C, for the analysis of a response with inclusion radius R [L0],
  * strength alpha*, pressure p0 and packing fraction phi (analyze.h's
  * analyze_prediction; source left NULL). Returns 0, or -1 when C is not
- * positive definite. */
+ * strongly elliptic (its acoustic tensor C_ijkl k_j k_l not positive
+ * definite for some direction k). */
 int moduli_predict(const double C[3][3], const double D[3], double R, double alpha, double p0,
                    double phi, analyze_prediction *out);
 

@@ -49,6 +49,22 @@ static void put_text(hid_t obj, const char *name, const char *s, int *bad)
     H5Tclose(t);
 }
 
+/* Opens an existing group; a failure marks the file bad (the attributes
+ * written to it then fail too, and close_group skips it). */
+static hid_t open_group(hid_t file, const char *name, int *bad)
+{
+    hid_t g = H5Gopen2(file, name, H5P_DEFAULT);
+    if (g < 0)
+        *bad = 1;
+    return g;
+}
+
+static void close_group(hid_t g)
+{
+    if (g >= 0)
+        H5Gclose(g);
+}
+
 static void put_data(hid_t file, const char *path, hid_t mt, long n, int ncomp, const void *v,
                      const char *unit, int *bad)
 {
@@ -83,7 +99,7 @@ static void static_group(hid_t file, const response *rp, int *bad)
     put_data(file, "/static/contacts/dft", H5T_NATIVE_DOUBLE, st->nct, 1, st->dft, "p0 L0", bad);
     put_data(file, "/static/unstable_ids", H5T_NATIVE_INT, st->unstable, 1, st->unstable_ids, NULL,
              bad);
-    hid_t g = H5Gopen2(file, "/static", H5P_DEFAULT);
+    hid_t g = open_group(file, "/static", bad);
     put_text(g, "sliding", st->sliding, bad);
     const struct {
         const char *name;
@@ -107,7 +123,7 @@ static void static_group(hid_t file, const response *rp, int *bad)
     put_double(g, "factor_s", st->factor_s, bad);
     put_double(g, "solve_s", st->solve_s, bad);
     put_double(g, "wall_dx", st->wall_dx, bad);
-    H5Gclose(g);
+    close_group(g);
 }
 
 /* Writes PATH.tmp, then renames it over PATH. */
@@ -155,10 +171,10 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     util_free(y);
     util_free(ds);
     util_free(in);
-    hid_t ig = H5Gopen2(file, "/inclusion", H5P_DEFAULT);
+    hid_t ig = open_group(file, "/inclusion", &bad);
     put_attr(ig, "dropped", H5T_NATIVE_INT, 0, NULL, &inc->dropped, &bad);
-    H5Gclose(ig);
-    hid_t gr = H5Gopen2(file, "/response", H5P_DEFAULT);
+    close_group(ig);
+    hid_t gr = open_group(file, "/response", &bad);
     put_double(gr, "alpha", rp->alpha, &bad);
     put_sym(gr, "sigma_star", inc->sigma, &bad);
     put_double(gr, "R", inc->R, &bad);
@@ -183,7 +199,7 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     put_text(gr, "source", rp->source, &bad);
     put_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
     put_text(gr, "method", rp->method, &bad);
-    H5Gclose(gr);
+    close_group(gr);
     if (rp->stat)
         static_group(file, rp, &bad);
     hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);

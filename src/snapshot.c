@@ -97,6 +97,12 @@ int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int qu
     double *fe = NULL, *fk = NULL;
     if (!rv)
         goto out;
+    if (n2 != nr || n3 != nr || n4 != nr) {
+        snprintf(err, (size_t)errlen, "'%s': the time series have %ld, %ld, %ld and %ld rows "
+                                      "(step, eps_yy, ke_trans, v_right); a damaged file?",
+                 path, nr, n2, n3, n4);
+        goto out;
+    }
     if (nf < 1) {
         snprintf(err, (size_t)errlen, "'%s' holds no snapshot", path);
         goto out;
@@ -145,6 +151,12 @@ int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int qu
     long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
     if (!off)
         goto out;
+    if (no != 2 || off[1] < off[0]) {
+        snprintf(err, (size_t)errlen, "'%s': /contacts/offset of snapshot %ld is not an increasing "
+                                      "pair; a damaged file?", path, frame);
+        util_free(off);
+        goto out;
+    }
     sv->nc = off[1] - off[0];
     sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, off[0], sv->nc, &got, err, errlen);
     sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, off[0], sv->nc, &got, err, errlen) : NULL;
@@ -291,8 +303,10 @@ int snapshot_restore(sim *s, const params *pc, const snapshot *sv, double top_sp
     p.damp_global = 0.0;
     sim_init(s, &p);
     h5in_to_grains(&sv->st, &s->g);
-    if (sim_derive(s, err, errlen))
+    if (sim_derive(s, err, errlen)) {
+        sim_destroy(s);
         return 2;
+    }
     sim_setup_walls(s);
     for (int k = 0; k < WALL_COUNT; k++)
         s->walls[k].pos = sv->st.walls[k];

@@ -61,7 +61,8 @@ int snapshot_load_for(snapshot *sv, const cli *c, const snapshot_pick *pk);
 /* Initialises s from params p (n and everything else as configured) and
  * restores the snapshot into it: grains, walls, the right wall's speed, the
  * springs, the neighbour list and the forces of the snapshot. The top wall
- * moves at top_speed [L0/T0]. Returns 0, or 2 with a message (bad params). */
+ * moves at top_speed [L0/T0]. Returns 0, or 2 with a message (bad params; s is then
+ * left unallocated). */
 int snapshot_restore(sim *s, const params *p, const snapshot *sv, double top_speed, char *err,
                      int errlen);
 

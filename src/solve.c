@@ -2,6 +2,7 @@
  * preconditioned by it (solve.h). */
 #include "solve.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -47,6 +48,10 @@ static cholmod_sparse *symmetric_part(const stiff_matrix *K, cholmod_common *cm)
     }
     for (int q = 0; q < nd; q++)
         cnt[q + 1] += cnt[q];
+    if (cnt[nd] > INT_MAX) { /* CHOLMOD's int interface indexes entries by int */
+        util_free(cnt);
+        return NULL;
+    }
     cholmod_sparse *A = cholmod_allocate_sparse((size_t)nd, (size_t)nd, (size_t)cnt[nd], 1, 1, 1,
                                                 CHOLMOD_REAL, cm);
     if (!A) {
@@ -118,7 +123,9 @@ int solve_static(const stiff_matrix *K, const double *f, double *u, const solve_
     cholmod_dense *B = NULL, *X = NULL, *Y = NULL, *E = NULL;
     double *V = NULL, *Z = NULL, *H = NULL, *w = NULL, *r = NULL;
     if (!L) {
-        snprintf(err, (size_t)errlen, "CHOLMOD could not analyse K (status %d)", cm.status);
+        snprintf(err, (size_t)errlen, "CHOLMOD could not analyse K (status %d; %d unknowns, %ld "
+                                      "entries, of at most 2^31 - 1 its int interface holds)",
+                 cm.status, K->n, K->rowptr[K->n]);
         goto out;
     }
     if (!cholmod_factorize(A, L, &cm) || cm.status != CHOLMOD_OK) {

@@ -10,21 +10,13 @@
 #define _POSIX_C_SOURCE 200809L
 #include "static.h"
 
-#include <errno.h>
-#include <libgen.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "inclusion.h"
 #include "response.h"
 #include "snapshot.h"
-#include "solve.h"
-#include "stiffness.h"
 #include "util.h"
 
 static const char STATIC_USAGE[] =
@@ -36,32 +28,6 @@ static const char STATIC_USAGE[] =
     "(C restricted to force-bearing grains) with the rule of [static] (docs/CONFIG.md), and\n"
     "writes the per-grain stress change in the layout of `eshelby inclusion`.\n"
     "Exit status: 0 done, 1 numerical failure (nothing written), 2 bad usage or input.\n";
-
-/* The residual above which no result is written. */
-#define STATIC_RESIDUAL_MAX 1e-8
-
-/* The output may be written: not the input, absent or --force, in a folder we
- * can write. Returns 0, or 2 after saying why. */
-static int output_ok(const cli *c)
-{
-    if (util_same_file(c->output, c->from)) {
-        fprintf(stderr, "eshelby static: the output '%s' is the input; choose another name\n", c->output);
-        return 2;
-    }
-    struct stat st;
-    if (stat(c->output, &st) == 0 && !c->force) {
-        fprintf(stderr, "eshelby static: '%s' exists; --force replaces it\n", c->output);
-        return 2;
-    }
-    char *copy = util_alloc(strlen(c->output) + 1, 1);
-    strcpy(copy, c->output);
-    const char *dir = dirname(copy);
-    int ok = access(dir, W_OK | X_OK) == 0;
-    if (!ok)
-        fprintf(stderr, "eshelby static: cannot write in '%s' (%s)\n", dir, strerror(errno));
-    util_free(copy);
-    return ok ? 0 : 2;
-}
 
 solve_opts static_solve_opts(const config *cf)
 {
@@ -108,15 +74,16 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
     util_free(a->u);
     a->f = util_alloc((size_t)S->K.n, sizeof(double));
     a->u = util_alloc((size_t)S->K.n, sizeof(double));
-    if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen) ||
-        stiff_load(S, a->inc, a->f, &a->force_rel, &a->torque_rel, err, errlen))
-        return -1;
+    if (inclusion_configure(a->inc, a->s, a->cf, S->keep, err, errlen))
+        return 2;
+    if (stiff_load(S, a->inc, a->f, &a->force_rel, &a->torque_rel, err, errlen))
+        return 1;
     const solve_opts so = static_solve_opts(a->cf);
     char why[256];
     if (solve_static(&S->K, a->f, a->u, &so, &a->sr, why, sizeof why)) {
         if (a->sr.bad_unknown < 0) {
             snprintf(err, (size_t)errlen, "%s", why);
-            return -1;
+            return 1;
         }
         int comp;
         stiff_unknown(S, a->sr.bad_unknown, bad_grain, &comp);
@@ -129,7 +96,7 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
         snprintf(err, (size_t)errlen, "relative residual |K u - f| / |f| = %.3g after %d GMRES "
                                       "steps, above %g", a->sr.residual, a->sr.iterations,
                  STATIC_RESIDUAL_MAX);
-        return -1;
+        return 1;
     }
     return 0;
 }
@@ -141,7 +108,7 @@ int static_main(int argc, char **argv)
     int rc = snapshot_command(argc, argv, "static", STATIC_USAGE, NULL, &c, &pk);
     if (rc)
         return rc < 0 ? 0 : rc;
-    if ((rc = output_ok(&c)) != 0) {
+    if ((rc = cli_check_output(&c)) != 0) {
         cli_free(&c);
         return rc;
     }
@@ -179,8 +146,9 @@ int static_main(int argc, char **argv)
     u = ax.u;
     if (rc) {
         fprintf(stderr, "eshelby static: snapshot %ld of '%s': %s%s; nothing written\n", sv.frame,
-                c.from, err, rc == -2 && max_removed ? " (static.max_removed grains removed)" : "");
-        rc = rc == -1 && S.K.n == 0 ? 2 : 1;
+                c.from, err, rc == -2 && max_removed && nremoved == max_removed
+                                 ? " (static.max_removed grains removed)" : "");
+        rc = rc == -2 ? 1 : rc;
         goto done;
     }
     const double force_rel = ax.force_rel, torque_rel = ax.torque_rel;

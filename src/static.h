@@ -16,6 +16,10 @@ int static_main(int argc, char **argv);
  * grain is removed and the solve repeated (at most static.max_removed). */
 enum { STATIC_UNSTABLE_ERROR = 0, STATIC_UNSTABLE_REMOVE = 1 };
 
+/* The relative residual |K u - f| / |f| above which static and moduli write
+ * nothing (exit 1). */
+#define STATIC_RESIDUAL_MAX 1e-8
+
 /* The solver options of [static] (tol, max_iter, ordering). */
 solve_opts static_solve_opts(const config *cf);
 

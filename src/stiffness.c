@@ -525,7 +525,7 @@ int stiff_build_solve(stiff_system *S, const sim *s, int rule, const stiff_recor
     int rc;
     for (;;) {
         if (stiff_build_excluding(S, s, rule, rec, exclude, err, errlen)) {
-            rc = -1;
+            rc = 2;
             break;
         }
         int bad = -1;

@@ -118,7 +118,8 @@ int stiff_build_excluding(stiff_system *S, const sim *s, int rule, const stiff_r
 
 /* A computation on a built system: 0 done; -2 when a factorisation found K
  * (or part of it) not positive definite, with *bad_grain the grain where it
- * stopped (-1: the wall or unknown); -1 for any other failure. */
+ * stopped (-1: the wall or unknown); otherwise the command's exit status, 1
+ * for a numerical failure, 2 for bad input (an inclusion that cannot be set). */
 typedef int (*stiff_attempt)(stiff_system *S, void *ctx, int *bad_grain, char *err, int errlen);
 
 /* Builds S and runs attempt on it. When the attempt stops at a grain and
@@ -127,7 +128,8 @@ typedef int (*stiff_attempt)(stiff_system *S, void *ctx, int *bad_grain, char *e
  * without it (the pruning may follow) and the attempt repeated: an explicit,
  * counted treatment of grains whose incremental equilibrium is unstable
  * (static.unstable = remove). max_removed = 0 makes any such stop an error.
- * Returns the last attempt's status, or -1 when building fails; S is left
+ * Returns the last attempt's status, or 2 when building fails (no grain bears
+ * force); S is left
  * built (or empty after a failed build): stiff_destroy it either way. */
 int stiff_build_solve(stiff_system *S, const sim *s, int rule, const stiff_record *rec,
                       int max_removed, stiff_attempt attempt, void *ctx, int *removed,

@@ -19,7 +19,8 @@ check is printed and the script exits 1 at the end.
    negative, both within 1e-12 (relative, L2); 0 gives zeros exactly.
 4. static.sliding = stuck: exit 0, attr sliding "stuck".
 5. Bad usage or input: exit 2, a message on stderr naming the problem, no
-   output (nor OUTPUT.tmp) created.
+   output (nor OUTPUT.tmp) created; the same for moduli with -o in a missing
+   folder or inclusion.alpha = 0 (checked before any solve).
 6. Overwrites: without --force an existing output is refused and left byte for
    byte; the input as output is refused even with --force; with --force the
    output is replaced (a new file renamed over it).
@@ -33,10 +34,10 @@ check is printed and the script exits 1 at the end.
    the factorisation stops are removed one by one and it solves: exit 0, the
    count in /static unstable (>= 1) and their ids in unstable_ids, kept +
    rattlers + floating + unstable = N, residual <= 1e-10.
-10. Every subcommand's --help, and `eshelby config --help`, exit 0.
 9. The input as output is refused by every command that reads a run, even with
    --force (biaxial, inclusion, moduli, and analyze for its response): exit 2,
    the input byte for byte unchanged.
+10. Every subcommand's --help, and `eshelby config --help`, exit 0.
 """
 import hashlib
 import json
@@ -246,6 +247,16 @@ def main():
     rc, _, err, _ = run(esh, stat + pick + ["-o", nodir])
     check(rc == 2 and "no_such_dir" in err and not os.path.exists(nodir) and not os.path.exists(os.path.dirname(nodir)),
           "-o in a missing folder: exit %d == 2, stderr names it, nothing created: %s" % (rc, first(err)))
+    nojson = os.path.join(work, "no_such_dir", "m.json")
+    rc, _, err, _ = run(esh, ["moduli"] + BASE + ["--from", w("run.h5")] + pick + ["-o", nojson])
+    check(rc == 2 and "no_such_dir" in err and not os.path.exists(os.path.dirname(nojson)),
+          "moduli -o in a missing folder: exit %d == 2, stderr names it, nothing created: %s"
+          % (rc, first(err)))
+    rc, _, err, _ = run(esh, ["moduli"] + BASE + ["--from", w("run.h5")] + pick
+                        + ["--set", "inclusion.alpha=0", "-o", never])
+    check(rc == 2 and "alpha" in err and not os.path.exists(never),
+          "moduli with inclusion.alpha = 0: exit %d == 2, stderr names alpha, nothing written: %s"
+          % (rc, first(err)))
     print("  (5: %.1f s)" % (time.time() - t5))
 
     # 6. overwrites
