@@ -429,9 +429,9 @@ def static_table(fr):
             "four bands; - : no twins at the denser series (d1, d2, ... every %s of eps_yy)."
             % f(fr.get("static_every"), "%g")]
     if failed:
-        note.append("%s: `eshelby static` or `eshelby moduli` exited with status 1, the "
-                    "stiffness matrix of the contact network not being positive definite (a "
-                    "mechanism): no value, a gap in the figures." % NPD)
+        note.append("A reason in a cell: `eshelby static` or `eshelby moduli` exited with "
+                    "status 1 there, for that reason (%s: the stiffness matrix of the contact "
+                    "network has a mechanism); no value, a gap in the figures." % NPD)
     return ("mu = %g: static response and moduli" % fr["mu"], t, note)
 
 

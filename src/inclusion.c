@@ -456,8 +456,7 @@ int inclusion_main(int argc, char **argv)
     double *st1 = twin_run(&s1, steps, &pr, 1, reuse ? 0 : steps, reuse ? steps : 2 * steps);
     cli_progress_end(&pr);
     /* Packing fraction of the state the twins started from. */
-    double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
-                        (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    const double phi = snapshot_phi(&sv);
     response rp = {.inc = &inc, .sv = &sv, .c = &c, .n = s0.g.n, .radius = sv.st.radius,
                    .r_mean = s0.m.r_mean, .mu = s0.p.mu, .p0 = s0.p.pressure, .pos0 = pos0,
                    .st0 = st0, .st1 = st1, .alpha = alpha, .phi = phi,

@@ -1,4 +1,5 @@
-/* json.c: the small JSON writers of the summaries (json.h). */
+/* json.c: the small JSON writers of the summaries, and json_numbers to read
+ * numbers back (json.h). */
 #include "json.h"
 
 #include <math.h>
@@ -61,7 +62,6 @@ void json_key(FILE *f, const char *indent, const char *key)
 {
     fprintf(f, ",\n%s\"%s\": ", indent, key);
 }
-
 
 int json_numbers(const char *text, const char *key, double *out, int n)
 {

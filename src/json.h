@@ -17,7 +17,8 @@ void json_key(FILE *f, const char *indent, const char *key);
 
 /* Reading back what these wrote: the first n numbers after the first
  * "KEY": in text, brackets and commas between them skipped. Returns 0, or -1
- * when the key is missing or fewer than n numbers (null included) follow. */
+ * when the key is missing or fewer than n numbers follow (a null among them
+ * counts as missing). */
 int json_numbers(const char *text, const char *key, double *out, int n);
 
 #endif

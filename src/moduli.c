@@ -164,8 +164,8 @@ int moduli_predict(const double C[3][3], const double D[3], double R, double alp
     const double d[2][2] = {{D[0], D[2]}, {D[2], D[1]}};
     /* h(phi): the grains' deviator per unit of r^-2, from the Fourier-space
      * stress along k = (cos phi, sin phi); then its even harmonics. */
-    enum { NPHI = 1024, MMAX = 64 };
-    double complex hm[MMAX + 1] = {0};
+    enum { NPHI = 1024 };
+    double complex hm[ANALYZE_KMAX + 1] = {0};
     for (int s = 0; s < NPHI; s++) {
         const double ph = 2.0 * ESH_PI * s / NPHI, k[2] = {cos(ph), sin(ph)};
         double A[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
@@ -188,7 +188,7 @@ int moduli_predict(const double C[3][3], const double D[3], double R, double alp
                         sig[i][j] += c[i][j][kk][l] * k[l] * v[kk];
         /* Grains' Love deviator (compression positive, / phi), in g's units. */
         const double h = -(sig[1][1] - sig[0][0]) / (phi * R * R * alpha * p0);
-        for (int m = 0; m <= MMAX; m += 2)
+        for (int m = 2; m <= ANALYZE_KMAX; m += 2)
             hm[m] += h * cexp(-I * m * ph) / NPHI;
     }
     /* e^{i m phi} -> i^|m| |m| e^{i m theta} / (2 pi r^2); g carries r^2. */
@@ -416,8 +416,7 @@ int moduli_main(int argc, char **argv)
     }
     rc = 1;
     const moduli_result m = mx.m;
-    const double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
-                              (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    const double phi = snapshot_phi(&sv);
     const double alpha = cf->inclusion.alpha, p0 = cf->p.pressure;
     const double dn = 0.5 * (inc.D[0] - inc.D[1]) / (ESH_PI * inc.R * inc.R * alpha * p0);
     analyze_prediction pr;

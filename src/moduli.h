@@ -75,7 +75,9 @@ int moduli_predict(const double C[3][3], const double D[3], double R, double alp
 int moduli_read(const char *path, double C[3][3], double D[3], double *R, double *alpha,
                 double *phi, char *err, int errlen);
 
-/* `eshelby moduli`: see static.h for the shape of the options. */
+/* eshelby moduli [-c FILE.ini] [--set ...] --from RUN.h5 (--strain EPS
+ * [--quiet-time] | --frame K) [-o MODULI.json] [--force] [-q] (default
+ * output RUN-moduli.json): exit status as static_main's (static.h). */
 int moduli_main(int argc, char **argv);
 
 #endif

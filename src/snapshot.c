@@ -293,6 +293,12 @@ static void springs_to_history(sim *s, const snapshot *sv)
     util_free(py);
 }
 
+double snapshot_phi(const snapshot *sv)
+{
+    const double *w = sv->st.walls;
+    return 1.0 / ((w[WALL_RIGHT] - w[WALL_LEFT]) * (w[WALL_TOP] - w[WALL_BOTTOM]));
+}
+
 int snapshot_restore(sim *s, const params *pc, const snapshot *sv, double top_speed, char *err,
                      int errlen)
 {

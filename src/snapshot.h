@@ -58,6 +58,10 @@ int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
  * c's configuration. Returns 0, or 2 after printing why. */
 int snapshot_load_for(snapshot *sv, const cli *c, const snapshot_pick *pk);
 
+/* The snapshot's packing fraction: the grains' area is 1 L0^2 (the unit's
+ * definition), the box's that between the walls. */
+double snapshot_phi(const snapshot *sv);
+
 /* Initialises s from params p (n and everything else as configured) and
  * restores the snapshot into it: grains, walls, the right wall's speed, the
  * springs, the neighbour list and the forces of the snapshot. The top wall

@@ -173,8 +173,7 @@ int static_main(int argc, char **argv)
             kfn[nk] = dfn[q];
             kft[nk++] = dft[q];
         }
-    const double phi = 1.0 / ((sv.st.walls[WALL_RIGHT] - sv.st.walls[WALL_LEFT]) *
-                              (sv.st.walls[WALL_TOP] - sv.st.walls[WALL_BOTTOM]));
+    const double phi = snapshot_phi(&sv);
     response_static rs = {.sliding = cf->stat.sliding == STIFF_STUCK ? "stuck" : "free",
                           .kept = S.kept, .rattlers = S.rattlers, .floating = S.floating,
                           .free_rotations = S.free_rotations, .wall_unknown = S.wall_dof >= 0,

@@ -152,7 +152,7 @@ static inline void check_two_grains(sim *s, params *p)
  * distance L, and, when phi = 60, its two neighbours in the row too (the
  * triangular crystal); L = 2r - delta with delta = 2r p0 / (2 kN), so every
  * contact carries some p0. The walls touch the outer disks, the right one
- * mobile; springs unloaded. *bond = L, *phi_out = the packing fraction. */
+ * mobile; springs unloaded. *bond = L, *fill = the packing fraction. */
 static inline void check_lattice(sim *s, int nx, int ny, double phi_deg, double *bond, double *fill)
 {
     params p = params_default();

@@ -14,7 +14,8 @@ Profiles: g = (dsigma_yy - dsigma_xx) r^2 / (R^2 alpha* p0) binned in 72
 angular bins over 0.1 < r < 0.3 L0 (the band fit's profile, `eshelby
 analyze`). Per friction, the dynamic profile is the mean over the K seeds,
 its standard error the bins' standard deviation over seeds / sqrt(K); the
-static profile is the mean over the same K snapshots.
+static profile is the mean over the same K snapshots (those whose static
+solve succeeded; the unsolved are counted and printed).
 
 Asserted at mu = 2 (few contacts slide at the beginning), stated before the
 run: K = 24 seeds, whose dynamic mean must have a standard error (RMS over the
@@ -80,7 +81,8 @@ def run(args, numerics_ok=False):
     t = time.time()
     r = subprocess.run([ESHELBY] + args, capture_output=True, text=True, env=ENV)
     if r.returncode == 1 and numerics_ok:
-        print("  (no static response: %s)" % r.stderr.strip().splitlines()[-1][:300], flush=True)
+        last = (r.stderr.strip().splitlines() or ["(no message)"])[-1]
+        print("  (no static response: %s)" % last[:300], flush=True)
     elif r.returncode != 0:
         print(r.stdout, r.stderr)
         raise SystemExit("eshelby %s failed (%d)" % (args[0], r.returncode))

@@ -486,7 +486,7 @@ static void load_springs(sim *s, uint64_t seed)
 
 int main(void)
 {
-    /* A sheared packing: jammed, shaken, 600 steps with the top wall moving,
+    /* A sheared packing: jammed, shaken, 100 steps with the top wall moving,
      * so that springs are loaded and some contacts sit at the Coulomb limit. */
     sim s;
     check_packing(&s, 120, 7, 0.3, 0);
