@@ -381,39 +381,16 @@ int moduli_main(int argc, char **argv)
         cli_free(&c);
         return 2;
     }
-    char err[512];
     snapshot sv;
-    if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
-        cli_free(&c);
-        return rc;
-    }
     sim s;
     stiff_system S;
     inclusion inc;
-    memset(&S, 0, sizeof S);
     memset(&inc, 0, sizeof inc);
-    int *removed = NULL, nremoved = 0;
-    rc = 2;
-    if (snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) {
-        fprintf(stderr, "eshelby moduli: %s\n", err);
-        goto done;
-    }
-    if (sv.nc == 0) {
-        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s' has no contacts\n", sv.frame, c.from);
-        goto done;
-    }
-    const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
     moduli_ctx mx = {.cf = cf, .s = &s, .inc = &inc};
-    const int max_removed = cf->stat.unstable == STATIC_UNSTABLE_REMOVE ? cf->stat.max_removed : 0;
-    removed = util_alloc((size_t)max_removed + 1, sizeof(int));
-    int r = stiff_build_solve(&S, &s, cf->stat.sliding, &rec, max_removed, attempt, &mx, removed,
-                              &nremoved, err, sizeof err);
-    if (r) {
-        fprintf(stderr, "eshelby moduli: snapshot %ld of '%s': %s; nothing written\n", sv.frame,
-                c.from, err);
-        rc = r == -2 ? 1 : r;
+    int *removed = NULL, nremoved = 0;
+    rc = static_solve_snapshot("moduli", &c, &pk, &sv, &s, &S, attempt, &mx, &removed, &nremoved);
+    if (rc)
         goto done;
-    }
     rc = 1;
     const moduli_result m = mx.m;
     const double phi = snapshot_phi(&sv);

@@ -101,6 +101,43 @@ static int attempt(stiff_system *S, void *ctx, int *bad_grain, char *err, int er
     return 0;
 }
 
+int static_solve_snapshot(const char *cmd, const cli *c, const snapshot_pick *pk, snapshot *sv,
+                          sim *s, stiff_system *S, stiff_attempt try_once, void *ctx,
+                          int **removed, int *nremoved)
+{
+    memset(sv, 0, sizeof *sv);
+    memset(s, 0, sizeof *s);
+    memset(S, 0, sizeof *S);
+    *removed = NULL;
+    *nremoved = 0;
+    const config *cf = &c->cfg;
+    char err[1024];
+    int rc = snapshot_load_for(sv, c, pk);
+    if (rc)
+        return rc;
+    if (snapshot_restore(s, &cf->p, sv, 0.0, err, sizeof err)) {
+        fprintf(stderr, "eshelby %s: %s\n", cmd, err);
+        return 2;
+    }
+    if (sv->nc == 0) {
+        fprintf(stderr, "eshelby %s: snapshot %ld of '%s' has no contacts\n", cmd, sv->frame,
+                c->from);
+        return 2;
+    }
+    const stiff_record rec = {sv->nc, sv->ci, sv->cj, sv->fn, sv->ft};
+    const int max_removed = cf->stat.unstable == STATIC_UNSTABLE_REMOVE ? cf->stat.max_removed : 0;
+    *removed = util_alloc((size_t)max_removed + 1, sizeof(int));
+    rc = stiff_build_solve(S, s, cf->stat.sliding, &rec, max_removed, try_once, ctx, *removed,
+                           nremoved, err, sizeof err);
+    if (rc) {
+        fprintf(stderr, "eshelby %s: snapshot %ld of '%s': %s%s; nothing written\n", cmd,
+                sv->frame, c->from, err, rc == -2 && max_removed && *nremoved == max_removed
+                                             ? " (static.max_removed grains removed)" : "");
+        return rc == -2 ? 1 : rc;
+    }
+    return 0;
+}
+
 int static_main(int argc, char **argv)
 {
     cli c;
@@ -114,43 +151,17 @@ int static_main(int argc, char **argv)
     }
     const double t_begin = util_now();
     const config *cf = &c.cfg;
-    char err[1024];
     snapshot sv;
-    if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
-        cli_free(&c);
-        return rc;
-    }
     sim s;
     stiff_system S;
     inclusion inc;
-    memset(&S, 0, sizeof S);
     memset(&inc, 0, sizeof inc);
-    double *f = NULL, *u = NULL;
-    int *removed = NULL, nremoved = 0;
-    if ((rc = snapshot_restore(&s, &cf->p, &sv, 0.0, err, sizeof err)) != 0) {
-        fprintf(stderr, "eshelby static: %s\n", err);
-        goto done;
-    }
-    if (sv.nc == 0) {
-        fprintf(stderr, "eshelby static: snapshot %ld of '%s' has no contacts\n", sv.frame, c.from);
-        rc = 2;
-        goto done;
-    }
-    const stiff_record rec = {sv.nc, sv.ci, sv.cj, sv.fn, sv.ft};
     attempt_ctx ax = {.cf = cf, .s = &s, .inc = &inc};
-    const int max_removed = cf->stat.unstable == STATIC_UNSTABLE_REMOVE ? cf->stat.max_removed : 0;
-    removed = util_alloc((size_t)max_removed + 1, sizeof(int));
-    rc = stiff_build_solve(&S, &s, cf->stat.sliding, &rec, max_removed, attempt, &ax, removed,
-                           &nremoved, err, sizeof err);
-    f = ax.f;
-    u = ax.u;
-    if (rc) {
-        fprintf(stderr, "eshelby static: snapshot %ld of '%s': %s%s; nothing written\n", sv.frame,
-                c.from, err, rc == -2 && max_removed && nremoved == max_removed
-                                 ? " (static.max_removed grains removed)" : "");
-        rc = rc == -2 ? 1 : rc;
+    int *removed = NULL, nremoved = 0;
+    rc = static_solve_snapshot("static", &c, &pk, &sv, &s, &S, attempt, &ax, &removed, &nremoved);
+    double *f = ax.f, *u = ax.u;
+    if (rc)
         goto done;
-    }
     const double force_rel = ax.force_rel, torque_rel = ax.torque_rel;
     const solve_result sr = ax.sr;
     const int n = S.n;
@@ -189,6 +200,7 @@ int static_main(int argc, char **argv)
                    .st0 = st0, .st1 = st1, .alpha = cf->inclusion.alpha, .phi = phi,
                    .t_ramp = 0.0, .t_hold = 0.0, .steps = 0, .source = c.from,
                    .method = "static", .stat = &rs};
+    char err[1024];
     if (response_write(c.output, &rp, err, sizeof err)) {
         fprintf(stderr, "eshelby static: %s\n", err);
         rc = 1;

@@ -3,8 +3,11 @@
 #ifndef ESH_STATIC_H
 #define ESH_STATIC_H
 
+#include "cli.h"
 #include "config.h"
+#include "snapshot.h"
 #include "solve.h"
+#include "stiffness.h"
 
 /* eshelby static [-c FILE.ini] [--set ...] --from RUN.h5 (--strain EPS
  * [--quiet-time] | --frame K) -o RESPONSE.h5 [--force] [-q]: 0 done, 1 a
@@ -22,5 +25,15 @@ enum { STATIC_UNSTABLE_ERROR = 0, STATIC_UNSTABLE_REMOVE = 1 };
 
 /* The solver options of [static] (tol, max_iter, ordering). */
 solve_opts static_solve_opts(const config *cf);
+
+/* What static and moduli do after their options: the snapshot of pk loaded
+ * into sv and restored into s, K built into S with [static]'s sliding rule
+ * and try_once run on it, grains removed as static.unstable says (their ids
+ * in *removed, allocated here, *nremoved of them). Returns 0, or the exit
+ * status (1 numerics, 2 input) after printing why on stderr as eshelby CMD.
+ * sv, s, S and *removed are the caller's to free either way. */
+int static_solve_snapshot(const char *cmd, const cli *c, const snapshot_pick *pk, snapshot *sv,
+                          sim *s, stiff_system *S, stiff_attempt try_once, void *ctx,
+                          int **removed, int *nremoved);
 
 #endif
