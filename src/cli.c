@@ -27,11 +27,9 @@ static int usage_error(const cli *c, const char *usage, const char *fmt, const c
     return 2;
 }
 
-int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)
+void cli_set_command(cli *c, int argc, char **argv)
 {
-    memset(c, 0, sizeof *c);
-    c->cmd = argv[0];
-    c->sets = util_alloc((size_t)argc + 1, sizeof(char *));
+    util_free(c->command_line);
     size_t len = 1;
     for (int a = 0; a < argc; a++)
         len += strlen(argv[a]) + 1;
@@ -41,6 +39,14 @@ int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, 
         strcat(c->command_line, " ");
         strcat(c->command_line, argv[a]);
     }
+}
+
+int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)
+{
+    memset(c, 0, sizeof *c);
+    c->cmd = argv[0];
+    c->sets = util_alloc((size_t)argc + 1, sizeof(char *));
+    cli_set_command(c, argc, argv);
     for (int a = 1; a < argc; a++) {
         const char *o = argv[a];
         int has_arg = a + 1 < argc;

@@ -33,6 +33,10 @@ void cli_free(cli *c);
 /* Provenance for h5out_create. */
 h5out_meta cli_meta(const cli *c);
 
+/* c->command_line (the provenance's command) from argv, argv[0] the
+ * subcommand; for a command that hands cli_parse only part of its options. */
+void cli_set_command(cli *c, int argc, char **argv);
+
 /* PATH with its ".h5" suffix replaced by `ext` (or ext appended); caller frees. */
 char *cli_sibling(const char *path, const char *ext);
 

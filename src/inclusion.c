@@ -374,6 +374,7 @@ int inclusion_main(int argc, char **argv)
         cli_free(&c);
         return rc < 0 ? 0 : rc;
     }
+    cli_set_command(&c, argc, argv);
     if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
         fprintf(stderr, "eshelby inclusion: --from RUN.h5 and one of --strain or --frame are needed\n%s", INC_USAGE);
         cli_free(&c);

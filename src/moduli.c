@@ -273,10 +273,20 @@ static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_sy
                        const moduli_result *m, const inclusion *inc, double phi, double dn,
                        const analyze_prediction *p, const int *removed, int nremoved)
 {
+    const h5out_meta meta = cli_meta(c);
     fputs("{\n  \"eshelby_version\": ", f);
-    json_str(f, ESH_VERSION);
-    json_key(f, "  ", "git");
-    json_str(f, ESH_GIT);
+    json_str(f, meta.version);
+    const char *prov[5][2] = {{"git", meta.git},           {"compiler", meta.compiler},
+                              {"flags", meta.flags},       {"command", meta.command},
+                              {"config", meta.config}};
+    for (int k = 0; k < 5; k++) {
+        json_key(f, "  ", prov[k][0]);
+        json_str(f, prov[k][1] ? prov[k][1] : "");
+    }
+    json_key(f, "  ", "threads");
+    fprintf(f, "%d", meta.threads);
+    json_key(f, "  ", "seed");
+    fprintf(f, "%llu", meta.seed);
     json_key(f, "  ", "input");
     json_str(f, c->from);
     json_key(f, "  ", "frame");

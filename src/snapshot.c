@@ -235,6 +235,8 @@ int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
     }
     int rc = cli_parse(c, nrest, rest, usage, 1, 0);
     util_free(rest);
+    if (rc == 0)
+        cli_set_command(c, argc, argv);
     if (rc == 0 && (!c->from || (pk->have_eps == (pk->frame >= 0)))) {
         fprintf(stderr, "eshelby %s: --from RUN.h5 and one of --strain or --frame are needed\n%s",
                 cmd, usage);

@@ -8,6 +8,7 @@ up to eps_yy = 2e-4) are made once; every check states its tolerance; a failed
 check is printed and the script exits 1 at the end.
 
 1. --frame 0 (the start of the loading): exit 0; /response/dstress is (N, 3), /response method "static",
+   /parameters command the whole command line,
    /static residual <= 1e-10, grains_kept + rattlers + floating = N;
    `eshelby analyze` reads the file unchanged: exit 0, a finite b4 < 0 (the
    quadrupole of sigma* = alpha* p0 diag(1, -1)), four band angles.
@@ -145,6 +146,9 @@ def main():
         check(kept + ratt + flo == N, "grains_kept %d + rattlers %d + floating %d == %d" % (kept, ratt, flo, N))
         check(text(a["sliding"]) == "free", "default sliding rule %r == 'free'" % text(a["sliding"]))
         check(int(f["response"].attrs["frame"]) == frame, "/response frame %d == %d" % (f["response"].attrs["frame"], frame))
+        cmd = text(f["parameters"].attrs["command"])
+        check(cmd.endswith(" ".join(stat + ["--frame", str(FRAME), "-o", s])),
+              "/parameters command is the whole command line, --frame included: %r" % cmd)
     sj = w("s.json")
     rc, out, err, dt = run(esh, ["analyze", s, "-o", sj])
     check(rc == 0 and os.path.exists(sj), "analyze reads the static response: exit %d (%.1f s) %s" % (rc, dt, tail(err)))
