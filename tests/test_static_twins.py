@@ -1,7 +1,12 @@
 """The static response against the dynamic twins (issue 15, point 6d).
 
 Run as: test_static_twins.py ESHELBY_BINARY WORK_DIR [--reuse] [--report]
-        [--seeds K] [--frictions 2,0.6,0.2] [--workers W]
+        [--seeds K] [--frictions 2,0.6,0.2] [--workers W] [--figure OUT.png]
+
+--reuse keeps WORK_DIR's files (a stage whose output exists is not run
+again); --report prints failed checks without failing; --figure draws, per
+friction, the dynamic mean profile with its 2-standard-error band and the
+mean static profiles of both rules.
 
 For each friction and each seed 1..K (all kept, none picked): a packing of
 N = 4096 grains (`eshelby prepare`, seed k), a biaxial run at the paper's rate
@@ -55,6 +60,7 @@ def opt(name, default):
 K = int(opt("--seeds", "24"))
 # --quick (CI): fewer seeds; the standard-error condition is printed, not asserted.
 QUICK = "--quick" in ARGS
+FIGURE = opt("--figure", None)
 WORKERS = max(1, min(K, int(opt("--workers", str(os.cpu_count() or 1)))))
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="passive")
 FRICTIONS = [float(m) for m in opt("--frictions", "2,0.6,0.2").split(",")]
@@ -131,6 +137,31 @@ def compare(p, q):
     return corr, rel
 
 
+def draw(drawn, out):
+    """Per friction: the dynamic mean profile +- 2 standard errors and the
+    static means, against theta."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(drawn), figsize=(4.2 * len(drawn), 3.4), squeeze=False)
+    for ax, (mu, (mean, se, sta, k)) in zip(axes[0], sorted(drawn.items(), reverse=True)):
+        th = (np.arange(mean.size) + 0.5) * 360.0 / mean.size
+        ax.fill_between(th, mean - 2 * se, mean + 2 * se, color="0.8", label="dynamic +- 2 SE")
+        ax.plot(th, mean, "k-", lw=1, label="dynamic, mean of %d" % k)
+        for rule, style in (("free", "r-"), ("stuck", "b--")):
+            if rule in sta:
+                ax.plot(th, sta[rule], style, lw=1, label="static, " + rule)
+        ax.set_title("N = 4096, mu = %g, eps_yy = %g" % (mu, EPS), fontsize=9)
+        ax.set_xlabel("theta [deg]")
+        ax.set_xticks(range(0, 361, 90))
+        ax.axhline(0, color="0.5", lw=0.5)
+    axes[0][0].set_ylabel("(dsyy - dsxx) r^2 / (R^2 alpha* p0) over 0.1-0.3 L0", fontsize=8)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print("figure: " + out)
+
+
 def realise(seed, times, lock):
     """Every file of one seed, all frictions (its packing is shared): the
     biaxial run, the twins and both static responses. Seconds per stage are
@@ -171,6 +202,7 @@ def main():
         for f in [pool.submit(realise, seed, times, lock) for seed in seeds]:
             f.result()
     print("made in %.0f s with %d seeds side by side" % (time.time() - t0, WORKERS), flush=True)
+    drawn = {}
     for mu in FRICTIONS:
         tm = times[mu]
         dyn, sta = [], {"free": [], "stuck": []}
@@ -192,6 +224,8 @@ def main():
         dyn = np.array(dyn)
         mean = np.nanmean(dyn, axis=0)
         se = np.nanstd(dyn, axis=0, ddof=1) / np.sqrt(len(seeds))
+        drawn[mu] = (mean, se, {rule: np.nanmean(np.array(sta[rule]), axis=0) for rule in sta
+                                if sta[rule]}, len(seeds))
         amp = np.sqrt(np.nanmean(mean ** 2))
         se_rms = np.sqrt(np.nanmean(se ** 2))
         print("mu %g, K = %d seeds, eps_yy = %g (stage times summed over the seeds: prepare %.0f s, "
@@ -225,6 +259,8 @@ def main():
                       "%.3f >= 0.9" % (mu, corr))
                 check(rel <= 0.25, "mu %g: relative L2 of the free static against the dynamic "
                       "profile %.3f <= 0.25" % (mu, rel))
+    if FIGURE:
+        draw(drawn, FIGURE)
     print("test_static_twins: %.0f s" % (time.time() - t0))
     if FAILURES:
         print("%d check(s) failed" % len(FAILURES))
