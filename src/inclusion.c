@@ -350,54 +350,34 @@ static double *twin_run(sim *s, long steps, cli_progress *pr, int which, long do
 
 int inclusion_main(int argc, char **argv)
 {
-    /* Our own options first; the rest goes to cli_parse. */
+    /* --unperturbed is ours; the rest is snapshot_command's. */
     char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
     int nrest = 0;
     const char *reuse = NULL;
-    snapshot_pick pk;
-    if (snapshot_take_args(argc, argv, rest, &nrest, &pk, "inclusion", INC_USAGE)) {
-        util_free(rest);
-        return 2;
-    }
-    int kept = 0;
-    for (int a = 0; a < nrest; a++) {
-        if (a > 0 && !strcmp(rest[a], "--unperturbed") && a + 1 < nrest)
-            reuse = rest[++a];
+    for (int a = 0; a < argc; a++) {
+        if (a > 0 && !strcmp(argv[a], "--unperturbed") && a + 1 < argc)
+            reuse = argv[++a];
         else
-            rest[kept++] = rest[a];
+            rest[nrest++] = argv[a];
     }
-    nrest = kept;
     cli c;
-    int rc = cli_parse(&c, nrest, rest, INC_USAGE, 1, 0);
+    snapshot_pick pk;
+    int rc = snapshot_command(nrest, rest, "inclusion", INC_USAGE, NULL, &c, &pk);
     util_free(rest);
-    if (rc) {
-        cli_free(&c);
+    if (rc)
         return rc < 0 ? 0 : rc;
-    }
     cli_set_command(&c, argc, argv);
-    if (!c.from || (pk.have_eps == (pk.frame >= 0))) {
-        fprintf(stderr, "eshelby inclusion: --from RUN.h5 and one of --strain or --frame are needed\n%s", INC_USAGE);
-        cli_free(&c);
-        return 2;
-    }
-    const char *exts[] = {".h5"};
-    if ((rc = cli_claim_output(&c, exts, 1)) != 0) {
+    /* Checked now, written at the end through a temporary file: a failure
+     * after hours of twins loses no earlier output. */
+    if ((rc = cli_check_output(&c)) != 0) {
         cli_free(&c);
         return rc;
     }
     char err[512];
     snapshot sv;
-    if (snapshot_load(&sv, c.from, pk.frame, pk.eps, pk.quiet, c.cfg.inclusion.quiet_window, err,
-                      sizeof err)) {
-        fprintf(stderr, "eshelby inclusion: %s\n", err);
+    if ((rc = snapshot_load_for(&sv, &c, &pk)) != 0) {
         cli_free(&c);
-        return 2;
-    }
-    if (sv.st.n != c.cfg.p.n) {
-        fprintf(stderr, "eshelby inclusion: '%s' holds %d grains but grains.n = %d\n", c.from, sv.st.n, c.cfg.p.n);
-        snapshot_free(&sv);
-        cli_free(&c);
-        return 2;
+        return rc;
     }
     const double t_begin = util_now();
     const double top_speed = c.cfg.biaxial.rate * sv.h0 / c.cfg.inclusion.rate_factor;

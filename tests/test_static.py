@@ -37,7 +37,8 @@ check is printed and the script exits 1 at the end.
    rattlers + floating + unstable = N, residual <= 1e-10.
 9. The input as output is refused by every command that reads a run, even with
    --force (biaxial, inclusion, moduli, and analyze for its response): exit 2,
-   the input byte for byte unchanged.
+   the input byte for byte unchanged; inclusion with -o in a missing folder
+   stops at once, before the twins.
 10. Every subcommand's --help, and `eshelby config --help`, exit 0.
 """
 import hashlib
@@ -328,6 +329,12 @@ def main():
         rc, _, err, _ = run(esh, args)
         check(rc == 2 and "input" in err and sha(victim) == before,
               "%s with its input as output --force: exit %d == 2, input unchanged: %s" % (what, rc, first(err)))
+
+    t0 = time.time()
+    rc, _, err, _ = run(esh, ["inclusion", "--from", run_h5, "--frame", "0", "-o", nodir] + BASE)
+    check(rc == 2 and "no_such_dir" in err and time.time() - t0 < 10,
+          "inclusion -o in a missing folder: exit %d == 2 at once (%.1f s), before the twins: %s"
+          % (rc, time.time() - t0, first(err)))
 
     for cmd in ("prepare", "biaxial", "inclusion", "static", "moduli", "analyze", "theory", "config",
                 "run", "bench"):
