@@ -72,6 +72,15 @@ void grains_make_radii(grains *g, uint64_t seed, double ratio)
     grains_set_mass(g);
 }
 
+int *grains_index_of_ids(const grains *g)
+{
+    int *at = util_alloc((size_t)g->n, sizeof(int));
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < g->n; i++)
+        at[g->id[i]] = i;
+    return at;
+}
+
 void grains_permute(grains *g, const int *perm)
 {
     int n = g->n;

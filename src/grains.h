@@ -35,6 +35,9 @@ void grains_make_radii(grains *g, uint64_t seed, double ratio);
 /* Sets m, im and ii from r (density 1). */
 void grains_set_mass(grains *g);
 
+/* The storage slot of every id: at[id] (n entries; caller frees). */
+int *grains_index_of_ids(const grains *g);
+
 /* Reorders every per-grain array so that new slot k holds old slot perm[k]. */
 void grains_permute(grains *g, const int *perm);
 

@@ -10,15 +10,6 @@
 
 #include "util.h"
 
-/* Storage index of every id. */
-static int *index_of_ids(const grains *g)
-{
-    int *at = util_alloc((size_t)g->n, sizeof(int));
-    for (int i = 0; i < g->n; i++)
-        at[g->id[i]] = i;
-    return at;
-}
-
 /* Overlap of grain id k with wall w (> 0: touching) [L0]. */
 static double wall_overlap(const stiff_system *S, int w, int k)
 {
@@ -51,7 +42,7 @@ static void network(stiff_system *S, const sim *s, const stiff_record *rec)
     const grains *g = &s->g;
     const neigh *nl = &s->nl;
     const int n = g->n;
-    int *at = index_of_ids(g);
+    int *at = grains_index_of_ids(g);
     S->x = util_alloc((size_t)n, sizeof(double));
     S->y = util_alloc((size_t)n, sizeof(double));
     S->r = util_alloc((size_t)n, sizeof(double));

@@ -7,16 +7,6 @@
 #include "rsum.h"
 #include "util.h"
 
-/* Storage index of every id. */
-static int *index_of_ids(const grains *g)
-{
-    int *at = util_alloc((size_t)g->n, sizeof(int));
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < g->n; i++)
-        at[g->id[i]] = i;
-    return at;
-}
-
 /* Adds one contact's F (x) n r_k to a grain's sum (n = b / |b|). */
 static void add_contact(double acc[3], double fx, double fy, double nx, double ny, double rk)
 {
@@ -105,7 +95,7 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
     const grains *g = &s->g;
     const neigh *nl = &s->nl;
     const int n = g->n;
-    int *at = index_of_ids(g);
+    int *at = grains_index_of_ids(g);
     /* Count per owner id, scan, then fill each owner's contacts in row order
      * (rows are sorted by partner id). */
     int *off = util_alloc((size_t)n + 1, sizeof(int));
