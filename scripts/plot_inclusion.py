@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Figures of an inclusion's response, like the paper's Figs. 5 to 9.
 
-  /usr/bin/python3 scripts/plot_inclusion.py map RESPONSE.h5 [-o OUT.png] [--cmap grey|diverging]
+  /usr/bin/python3 scripts/plot_inclusion.py map RESPONSE.h5 [RESPONSE2.h5 ...] [-o OUT.png]
+                                             [--label L ...] [--cmap grey|diverging] [--limit P0]
   /usr/bin/python3 scripts/plot_inclusion.py collapse SUMMARY.json [-o OUT.png]
   /usr/bin/python3 scripts/plot_inclusion.py harmonics SUMMARY.json [SUMMARY2.json ...]
                                              [-o OUT.png] [--label L ...] [--signed]
@@ -12,7 +13,10 @@ map        every grain as a disk of its true radius about the inclusion centre,
            greyscale by default, dark = increase, white = decrease, symmetric
            limits at the 98th percentile of |value| outside V; --cmap diverging
            uses RdBu_r with a colour bar. Grains inside V are pale red, the
-           circle of radius R a thin red line. Default OUT: RESPONSE-map.png.
+           circle of radius R a thin red line. Several responses (a static
+           response beside its twins) are drawn side by side on one scale:
+           --limit, or the largest of their own limits. Default OUT:
+           RESPONSE-map.png (the first response).
 collapse   f(theta) per radial class from the summary of `eshelby analyze`
            (Fig. 7), with the fitted 8-harmonic series as a thick line.
            Default OUT: SUMMARY-collapse.png.
@@ -103,6 +107,15 @@ def theory_f(theta_deg, exx, eyy):
     return -(exx + eyy) * np.cos(2 * t) - (exx - eyy) * np.cos(4 * t)
 
 
+def draw_limit(d):
+    """The default colour limit of a map: the 98th percentile of
+    |dsigma_yy - dsigma_xx| outside V (1 when that is not positive)."""
+    value = d["dstress"][:, 1] - d["dstress"][:, 0]
+    outside = value[~d["inside"].astype(bool)]
+    lim = float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
+    return lim if lim > 0 else 1.0
+
+
 def draw_map(ax, d, at, diverging=False, limit=None):
     """Every grain of a response as a disk shaded by dsigma_yy - dsigma_xx on ax;
     returns the collection (for a colour bar) and the symmetric limit (given,
@@ -110,9 +123,7 @@ def draw_map(ax, d, at, diverging=False, limit=None):
     value = d["dstress"][:, 1] - d["dstress"][:, 0]
     inside = d["inside"].astype(bool)
     outside = value[~inside]
-    lim = limit if limit else float(np.percentile(np.abs(outside), 98)) if outside.size else 1.0
-    if not lim > 0:
-        lim = 1.0
+    lim = limit if limit else draw_limit(d)
     cmap = plt.get_cmap("RdBu_r" if diverging else "Greys")
     norm = Normalize(vmin=-lim, vmax=lim)
     circles = [Circle((x, y), r) for x, y, r in zip(d["x"][~inside], d["y"][~inside], d["radius"][~inside])]
@@ -131,26 +142,45 @@ def draw_map(ax, d, at, diverging=False, limit=None):
     return pc, lim
 
 
-def cmd_map(args):
-    d, at = read_response(args.response)
-    ds = d["dstress"]
-    if ds.ndim != 2 or ds.shape[1] != 3:
-        raise SystemExit("%s: /response/dstress should be [N, 3]" % args.response)
-    diverging = args.cmap == "diverging"
-    fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
-    pc, lim = draw_map(ax, d, at, diverging, args.limit)
-    ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
-                  "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
-    ax.set_ylabel(r"$y - y_c$ [$L_0$]")
+def map_title(at, label):
     eps = at["eps_yy"]
-    ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  $\mu_m$ = %s,  $\varepsilon_{yy}$ = %s%%,"
-                 r"  $\alpha^*$ = %s" % (fmt(at["mu"]), fmt(None if eps is None else 100 * eps, "%.3g"),
-                                         fmt(at["alpha"])))
+    head = (label + ":  ") if label else ""
+    return (head + r"$\mu_m$ = %s,  $\varepsilon_{yy}$ = %s%%,  $\alpha^*$ = %s"
+            % (fmt(at["mu"]), fmt(None if eps is None else 100 * eps, "%.3g"), fmt(at["alpha"])))
+
+
+def cmd_map(args):
+    """One panel per response, all on one colour scale: --limit, or the largest
+    of the panels' own 98th-percentile limits."""
+    if args.label and len(args.label) != len(args.responses):
+        raise SystemExit("map: %d labels for %d responses" % (len(args.label), len(args.responses)))
+    panels = []
+    for path in args.responses:
+        d, at = read_response(path)
+        ds = d["dstress"]
+        if ds.ndim != 2 or ds.shape[1] != 3:
+            raise SystemExit("%s: /response/dstress should be [N, 3]" % path)
+        panels.append((d, at))
+    lim = args.limit
+    if not lim and len(panels) > 1:
+        lim = max(draw_limit(d) for d, _ in panels)
+    diverging = args.cmap == "diverging"
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(8 * n, 7.2 if diverging else 8), squeeze=False)
+    for i, ((d, at), ax) in enumerate(zip(panels, axes[0])):
+        pc, lim_used = draw_map(ax, d, at, diverging, lim)
+        ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
+                      "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim_used))
+        ax.set_ylabel(r"$y - y_c$ [$L_0$]")
+        label = args.label[i] if args.label else None
+        ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  " + map_title(at, label)
+                     if n == 1 else map_title(at, label))
     if diverging:
-        cb = fig.colorbar(pc, ax=ax, shrink=0.85)
+        cb = fig.colorbar(pc, ax=list(axes[0]), shrink=0.85)
         cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
-    fig.tight_layout()
-    out = args.out or stem(args.response, ".h5") + "-map.png"
+    else:
+        fig.tight_layout()
+    out = args.out or stem(args.responses[0], ".h5") + "-map.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
@@ -265,8 +295,10 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="cmd", metavar="COMMAND")
     sub.required = True
     p = sub.add_parser("map", help="grains shaded by dsigma_yy - dsigma_xx (Fig. 6)")
-    p.add_argument("response", metavar="RESPONSE.h5")
+    p.add_argument("responses", nargs="+", metavar="RESPONSE.h5")
     p.add_argument("-o", "--out", metavar="OUT.png")
+    p.add_argument("--label", nargs="+", action="extend", default=[], metavar="L",
+                   help="a title for each response's panel")
     p.add_argument("--cmap", choices=("grey", "diverging"), default="grey")
     p.add_argument("--limit", type=float, metavar="P0",
                    help="colour limit +-P0 [p0] (default: the 98th percentile of |value|), "

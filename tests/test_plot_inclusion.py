@@ -52,6 +52,13 @@ def check_png(path):
         check(head == PNG and os.path.getsize(path) > 5000, "%s is not a valid PNG" % path)
 
 
+def png_width(path):
+    """The width in pixels from the PNG header (the IHDR chunk)."""
+    with open(path, "rb") as f:
+        head = f.read(24)
+    return int.from_bytes(head[16:20], "big")
+
+
 def shape(v):
     return [len(v)] + shape(v[0]) if isinstance(v, list) and v else ([0] if isinstance(v, list) else [])
 
@@ -194,6 +201,13 @@ def main():
             check(path in p.stdout.split(), "%s: path %s not printed" % (args[0], path))
             check_png(path)
         run(plot + ["collapse", os.path.join(d, "missing.json")], expect=1)
+        # two responses side by side on one scale: twice the width of one panel
+        run(plot + ["map", exact, noisy, "--label", "static", "twins", "-o", os.path.join(d, "pair.png")])
+        check_png(os.path.join(d, "pair.png"))
+        widths = [png_width(os.path.join(d, n)) for n in ("map.png", "pair.png")]
+        check(1.8 * widths[0] <= widths[1] <= 2.2 * widths[0],
+              "map of two responses: width %d, one response %d" % (widths[1], widths[0]))
+        run(plot + ["map", exact, noisy, "--label", "static"], expect=1)
     if failures:
         print("test_plot_inclusion: %d check(s) failed" % len(failures))
         return 1
