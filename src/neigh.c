@@ -259,6 +259,26 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
     nl->rebuilds++;
 }
 
+long *neigh_touching_offsets(const neigh *nl, const grains *g, const int *at)
+{
+    const int n = g->n;
+    long *off = util_alloc((size_t)n + 1, sizeof(long));
+    off[0] = 0;
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < n; k++) {
+        int i = at[k], cnt = 0;
+        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
+            int j = nl->nb[sl];
+            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
+            cnt += dx * dx + dy * dy < rs * rs;
+        }
+        off[k + 1] = cnt;
+    }
+    for (int k = 0; k < n; k++)
+        off[k + 1] += off[k];
+    return off;
+}
+
 int neigh_find(const neigh *nl, const grains *g, int i, int j)
 {
     if (g->id[i] > g->id[j]) {

@@ -55,21 +55,8 @@ static void network(stiff_system *S, const sim *s, const stiff_record *rec)
         S->wall_pos[w] = s->walls[w].pos;
         S->wall_k[w] = s->walls[w].k;
     }
-    /* Contacts per owner id, then each owner's in its row's order (rows are
-     * sorted by partner id, and the owner has the lower id). */
-    long *off = util_alloc((size_t)n + 1, sizeof(long));
-#pragma omp parallel for schedule(static)
-    for (int k = 0; k < n; k++) {
-        int i = at[k], cnt = 0;
-        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
-            int j = nl->nb[sl];
-            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
-            cnt += dx * dx + dy * dy < rs * rs;
-        }
-        off[k + 1] = cnt;
-    }
-    for (int k = 0; k < n; k++)
-        off[k + 1] += off[k];
+    /* Each owner's contacts in its row's order (the owner has the lower id). */
+    long *off = neigh_touching_offsets(nl, g, at);
     const long nc = off[n];
     S->nc = nc;
     S->ci = util_alloc((size_t)nc + 1, sizeof(int));

@@ -96,21 +96,7 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
     const neigh *nl = &s->nl;
     const int n = g->n;
     int *at = grains_index_of_ids(g);
-    /* Count per owner id, scan, then fill each owner's contacts in row order
-     * (rows are sorted by partner id). */
-    int *off = util_alloc((size_t)n + 1, sizeof(int));
-    off[0] = 0;
-#pragma omp parallel for schedule(static)
-    for (int k = 0; k < n; k++) {
-        int i = at[k], cnt = 0;
-        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
-            int j = nl->nb[sl];
-            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
-            cnt += dx * dx + dy * dy < rs * rs;
-        }
-        off[k + 1] = cnt;
-    }
-    util_scan(off, n);
+    long *off = neigh_touching_offsets(nl, g, at);
     long total = off[n];
     if (total > c->cap) {
         long cap = total + total / 4 + 64;

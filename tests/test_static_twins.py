@@ -28,7 +28,8 @@ bins) below a fifth of its amplitude (RMS of the mean profile); the free
 static profile against the dynamic mean: correlation >= 0.9 and relative L2
 (|static - dynamic| / |dynamic|) <= 0.25. (K: runs with seeds 1..8 and 1..16
 gave standard errors of 0.25 and 0.21 of the amplitude, correlations 0.986 and
-relative L2 0.182 and 0.175; 24 seeds for about 0.17.) With --quick (CI, with
+relative L2 0.182 and 0.175; seeds 1..24 gave 0.17, 0.991 and 0.137, in
+836 s on one core; docs/RESULTS.md.) With --quick (CI, with
 --seeds 8) the standard-error condition is printed and not asserted. The seeds
 run side by side, one thread each, W at a time (default: one per core).
 Printed, not asserted: the same for the stuck rule and for mu = 0.6 and 0.2,
