@@ -21,7 +21,9 @@ if [ -e "$out/biaxial.ckpt" ]; then
 else
   stage biaxial; $e biaxial "${common[@]}" "${load[@]}" --from "$out/packing.h5" -o "$out/biaxial.h5" --force
 fi
-at=(--from "$out/biaxial.h5" --strain 1e-5 --set inclusion.force_bearing=1)
+# A grain that the free rule leaves without stiffness against some motion is
+# removed like a rattler (static.unstable = remove), as in the studies.
+at=(--from "$out/biaxial.h5" --strain 1e-5 --set inclusion.force_bearing=1 --set static.unstable=remove)
 for rule in stuck free; do
   [ -e "$out/static-$rule.h5" ] || { stage "static ($rule)"; $e static "${common[@]}" "${at[@]}" \
     --set static.sliding=$rule -o "$out/static-$rule.h5"; }
