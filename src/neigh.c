@@ -259,7 +259,13 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
     nl->rebuilds++;
 }
 
-long *neigh_touching_offsets(const neigh *nl, const grains *g, const int *at)
+static int touching(const grains *g, int i, int j)
+{
+    double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
+    return dx * dx + dy * dy < rs * rs;
+}
+
+long neigh_touching(const neigh *nl, const grains *g, const int *at, int **owner, int **slot)
 {
     const int n = g->n;
     long *off = util_alloc((size_t)n + 1, sizeof(long));
@@ -267,16 +273,29 @@ long *neigh_touching_offsets(const neigh *nl, const grains *g, const int *at)
 #pragma omp parallel for schedule(static)
     for (int k = 0; k < n; k++) {
         int i = at[k], cnt = 0;
-        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
-            int j = nl->nb[sl];
-            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
-            cnt += dx * dx + dy * dy < rs * rs;
-        }
+        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++)
+            cnt += touching(g, i, nl->nb[sl]);
         off[k + 1] = cnt;
     }
     for (int k = 0; k < n; k++)
         off[k + 1] += off[k];
-    return off;
+    const long total = off[n];
+    int *own = util_alloc((size_t)total + 1, sizeof(int));
+    int *sls = util_alloc((size_t)total + 1, sizeof(int));
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < n; k++) {
+        int i = at[k];
+        long e = off[k];
+        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++)
+            if (touching(g, i, nl->nb[sl])) {
+                own[e] = k;
+                sls[e++] = sl;
+            }
+    }
+    util_free(off);
+    *owner = own;
+    *slot = sls;
+    return total;
 }
 
 int neigh_find(const neigh *nl, const grains *g, int i, int j)

@@ -73,11 +73,11 @@ static inline int neigh_term(const neigh *nl, int i, int q)
 /* Slot of the pair (i, j) by storage indices, or -1 if the list lacks it. */
 int neigh_find(const neigh *nl, const grains *g, int i, int j);
 
-/* Touching pairs (distance below the sum of the radii) counted per owner in
- * id order: element k of the result (n + 1 of them) is the number of touching
- * pairs owned by the grains of ids below k. at maps ids to storage indices
- * (grains_index_of_ids). Collectors fill owner k's pairs from element k on, in
- * its row's order (by partner id). Freed with util_free. */
-long *neigh_touching_offsets(const neigh *nl, const grains *g, const int *at);
+/* The touching pairs of the list (distance below the sum of the radii), in
+ * the order of their owners' ids and, per owner, of its row (by partner id):
+ * pair e has the owner of id owner[e] and the slot slot[e]. at maps ids to
+ * storage indices (grains_index_of_ids). Returns the number of pairs; *owner
+ * and *slot are freed with util_free. */
+long neigh_touching(const neigh *nl, const grains *g, const int *at, int **owner, int **slot);
 
 #endif

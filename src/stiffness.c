@@ -56,8 +56,8 @@ static void network(stiff_system *S, const sim *s, const stiff_record *rec)
         S->wall_k[w] = s->walls[w].k;
     }
     /* Each owner's contacts in its row's order (the owner has the lower id). */
-    long *off = neigh_touching_offsets(nl, g, at);
-    const long nc = off[n];
+    int *owner, *slot;
+    const long nc = neigh_touching(nl, g, at, &owner, &slot);
     S->nc = nc;
     S->ci = util_alloc((size_t)nc + 1, sizeof(int));
     S->cj = util_alloc((size_t)nc + 1, sizeof(int));
@@ -70,33 +70,26 @@ static void network(stiff_system *S, const sim *s, const stiff_record *rec)
     S->live = util_alloc((size_t)nc + 1, 1);
     const double kn = S->kn, kt = S->kt, mu = S->mu;
 #pragma omp parallel for schedule(static)
-    for (int k = 0; k < n; k++) {
-        int i = at[k];
-        long e = off[k];
-        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
-            int j = nl->nb[sl];
-            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
-            double d2 = dx * dx + dy * dy;
-            if (!(d2 < rs * rs))
-                continue;
-            double d = sqrt(d2), nx = dx / d, ny = dy / d;
-            double xi = nl->xiy[sl] * nx - nl->xix[sl] * ny; /* the spring along t */
-            S->ci[e] = k;
-            S->cj[e] = g->id[j];
-            S->nx[e] = nx;
-            S->ny[e] = ny;
-            S->d[e] = d;
-            S->fn[e] = kn * (rs - d);
-            S->ft[e] = -kt * xi;
-            long q = rec ? record_find(rec, k, g->id[j]) : -1;
-            if (q >= 0)
-                S->sliding[e] = fabs(rec->ft[q]) >= mu * rec->fn[q] * (1.0 - 1e-9);
-            else
-                S->sliding[e] = fabs(S->ft[e]) >= mu * S->fn[e] * (1.0 - 1e-9);
-            e++;
-        }
+    for (long e = 0; e < nc; e++) {
+        int sl = slot[e], k = owner[e], i = at[k], j = nl->nb[sl];
+        double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
+        double d = sqrt(dx * dx + dy * dy), nx = dx / d, ny = dy / d;
+        double xi = nl->xiy[sl] * nx - nl->xix[sl] * ny; /* the spring along t */
+        S->ci[e] = k;
+        S->cj[e] = g->id[j];
+        S->nx[e] = nx;
+        S->ny[e] = ny;
+        S->d[e] = d;
+        S->fn[e] = kn * (rs - d);
+        S->ft[e] = -kt * xi;
+        long q = rec ? record_find(rec, k, g->id[j]) : -1;
+        if (q >= 0)
+            S->sliding[e] = fabs(rec->ft[q]) >= mu * rec->fn[q] * (1.0 - 1e-9);
+        else
+            S->sliding[e] = fabs(S->ft[e]) >= mu * S->fn[e] * (1.0 - 1e-9);
     }
-    util_free(off);
+    util_free(owner);
+    util_free(slot);
     util_free(at);
     S->walls = util_alloc((size_t)n, 1);
     for (int k = 0; k < n; k++)

@@ -94,10 +94,8 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
 {
     const grains *g = &s->g;
     const neigh *nl = &s->nl;
-    const int n = g->n;
-    int *at = grains_index_of_ids(g);
-    long *off = neigh_touching_offsets(nl, g, at);
-    long total = off[n];
+    int *at = grains_index_of_ids(g), *owner, *slot;
+    long total = neigh_touching(nl, g, at, &owner, &slot);
     if (total > c->cap) {
         long cap = total + total / 4 + 64;
         stress_contacts_destroy(c);
@@ -110,24 +108,17 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
     }
     c->n = total;
 #pragma omp parallel for schedule(static)
-    for (int k = 0; k < n; k++) {
-        int i = at[k];
-        long e = off[k];
-        for (int sl = nl->start[i]; sl < nl->start[i + 1]; sl++) {
-            int j = nl->nb[sl];
-            double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i], rs = g->r[i] + g->r[j];
-            double d2 = dx * dx + dy * dy;
-            if (!(d2 < rs * rs))
-                continue;
-            double inv = 1.0 / sqrt(d2), nx = dx * inv, ny = dy * inv;
-            c->i[e] = k;
-            c->j[e] = g->id[j];
-            c->fn[e] = nl->pfx[sl] * nx + nl->pfy[sl] * ny;
-            c->ft[e] = -nl->pfx[sl] * ny + nl->pfy[sl] * nx;
-            c->xi[e] = -nl->xix[sl] * ny + nl->xiy[sl] * nx;
-            e++;
-        }
+    for (long e = 0; e < total; e++) {
+        int sl = slot[e], i = at[owner[e]], j = nl->nb[sl];
+        double dx = g->x[j] - g->x[i], dy = g->y[j] - g->y[i];
+        double inv = 1.0 / sqrt(dx * dx + dy * dy), nx = dx * inv, ny = dy * inv;
+        c->i[e] = owner[e];
+        c->j[e] = g->id[j];
+        c->fn[e] = nl->pfx[sl] * nx + nl->pfy[sl] * ny;
+        c->ft[e] = -nl->pfx[sl] * ny + nl->pfy[sl] * nx;
+        c->xi[e] = -nl->xix[sl] * ny + nl->xiy[sl] * nx;
     }
-    util_free(off);
+    util_free(owner);
+    util_free(slot);
     util_free(at);
 }
