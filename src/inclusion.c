@@ -366,7 +366,7 @@ int inclusion_main(int argc, char **argv)
     util_free(rest);
     if (rc)
         return rc < 0 ? 0 : rc;
-    cli_set_command(&c, argc, argv);
+    cli_set_command(&c, argc, argv); /* the provenance keeps --unperturbed too */
     /* Checked now, written at the end through a temporary file: a failure
      * after hours of twins loses no earlier output. */
     if ((rc = cli_check_output(&c)) != 0) {

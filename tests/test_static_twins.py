@@ -34,7 +34,8 @@ relative L2 0.182 and 0.175; seeds 1..24 gave 0.17, 0.991 and 0.137, in
 run side by side, one thread each, W at a time (default: one per core).
 Printed, not asserted: the same for the stuck rule and for mu = 0.6 and 0.2,
 and the per-grain correlation of g between each static response and its own
-twins (pooled over the seeds): which rule the dynamics follow is a result (docs/RESULTS.md).
+twins (pooled over the seeds): which rule the dynamics follow is a result
+(docs/RESULTS.md).
 """
 import concurrent.futures
 import json
