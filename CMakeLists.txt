@@ -58,6 +58,7 @@ add_library(eshelby_core STATIC
   src/grains.c
   src/h5in.c
   src/h5out.c
+  src/health.c
   src/inclusion.c
   src/json.c
   src/moduli.c

@@ -11,6 +11,7 @@
 #include "diag.h"
 #include "forces.h"
 #include "h5in.h"
+#include "health.h"
 #include "packing.h"
 #include "timestep.h"
 #include "util.h"
@@ -215,7 +216,11 @@ int bench_main(int argc, char **argv)
 
     fprintf(stderr, "bench: set-up %.1f s; timing %ld steps...\n", t_setup, steps);
     double t1 = util_now();
-    timestep_run(&s, steps);
+    if (timestep_run(&s, steps)) {
+        health_report(&s, "bench", "nothing was written");
+        sim_destroy(&s);
+        return 1;
+    }
     double secs = util_now() - t1;
 
     diag d = diag_measure(&s);

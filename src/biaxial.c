@@ -11,6 +11,9 @@
  *      write the checkpoint, which records how many rows and frames the
  *      output holds. A resumed run truncates the output back to those counts
  *      and redoes the rest, bit for bit.
+ * A failed health check (health.h), in the steps or just before a
+ * checkpoint, stops the run with exit status 1: no checkpoint is written
+ * after it, so the last one holds a state that passed the checks.
  * Output is read-only with respect to the simulation: writing it never
  * changes the trajectory. */
 #define _POSIX_C_SOURCE 200809L
@@ -28,6 +31,7 @@
 #include "diag.h"
 #include "forces.h"
 #include "h5in.h"
+#include "health.h"
 #include "prepare.h"
 #include "strain.h"
 #include "stress.h"
@@ -92,15 +96,16 @@ static void write_frame(h5out *o, const sim *s, frame_buf *b)
     h5out_frame_write(o, &f);
 }
 
-/* Creates the run's output with its provenance and the radii by id. */
-static h5out *create_output(const cli *c, const sim *s, int nobs, const char *const *names,
-                            const char *const *units, char *err, int errlen)
+/* Creates the run's output at `path` with its provenance and the radii by id. */
+static h5out *create_output(const cli *c, const char *path, const sim *s, int nobs,
+                            const char *const *names, const char *const *units, char *err,
+                            int errlen)
 {
     h5out_meta meta = cli_meta(c);
     double *radius = util_alloc((size_t)s->g.n, sizeof(double));
     for (int i = 0; i < s->g.n; i++)
         radius[s->g.id[i]] = s->g.r[i];
-    h5out *out = h5out_create(c->output, s->g.n, radius, nobs, names, units, &meta,
+    h5out *out = h5out_create(path, s->g.n, radius, nobs, names, units, &meta,
                               c->cfg.output.compression, err, errlen);
     util_free(radius);
     return out;
@@ -156,7 +161,8 @@ static const char PREP_USAGE[] =
     "                       [--force] [--quiet]\n"
     "A random gas of grains.n grains (grains.seed), compressed without friction to\n"
     "the pressure walls.pressure and relaxed (keys of [prepare], docs/CONFIG.md).\n"
-    "Writes the packing as an H5MD file with the preparation's time series.\n";
+    "Writes the packing as an H5MD file with the preparation's time series, under\n"
+    "PACKING.partial.h5 until it is complete (an earlier PACKING.h5 stays till then).\n";
 
 int biaxial_prepare_main(int argc, char **argv)
 {
@@ -166,8 +172,7 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return rc < 0 ? 0 : rc;
     }
-    const char *exts[] = {".h5", ".xdmf"};
-    if ((rc = cli_claim_output(&c, exts, 2)) != 0) {
+    if ((rc = cli_check_output(&c)) != 0) {
         cli_free(&c);
         return rc;
     }
@@ -176,7 +181,7 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return rc;
     }
-    char msg[256];
+    char msg[512];
     double t0 = util_now();
     if (prepare_gas(&s, c.cfg.prepare.phi_gas, msg, sizeof msg)) {
         fprintf(stderr, "eshelby prepare: %s\n", msg);
@@ -184,9 +189,15 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return 2;
     }
-    h5out *out = create_output(&c, &s, PREP_NOBS, PREP_OBS, PREP_UNITS, msg, sizeof msg);
+    /* Written under a temporary name, moved over c.output when complete. */
+    char *partial = cli_sibling(c.output, ".partial.h5"), *partial_xdmf = cli_sibling(partial, ".xdmf");
+    remove(partial);
+    remove(partial_xdmf);
+    util_free(partial_xdmf);
+    h5out *out = create_output(&c, partial, &s, PREP_NOBS, PREP_OBS, PREP_UNITS, msg, sizeof msg);
     if (!out) {
         fprintf(stderr, "eshelby prepare: %s\n", msg);
+        util_free(partial);
         sim_destroy(&s);
         cli_free(&c);
         return 1;
@@ -196,11 +207,28 @@ int biaxial_prepare_main(int argc, char **argv)
     prepare_status st;
     int unsettled = prepare_run(&s, &c.cfg, prep_observe, &x, &st);
     cli_progress_end(&x.prog);
+    if (unsettled < 0) {
+        h5out_close(out);
+        snprintf(msg, sizeof msg, "its time series up to the failure is in %s (no packing); %s is "
+                 "as it was", partial, c.output);
+        health_report(&s, "prepare", msg);
+        util_free(partial);
+        sim_destroy(&s);
+        cli_free(&c);
+        return 1;
+    }
     frame_buf fb;
     frame_buf_init(&fb, s.g.n);
     write_frame(out, &s, &fb);
     frame_buf_free(&fb);
-    h5out_close(out);
+    rc = h5out_close_as(out, c.output, msg, sizeof msg);
+    util_free(partial);
+    if (rc) {
+        fprintf(stderr, "eshelby prepare: %s\n", msg);
+        sim_destroy(&s);
+        cli_free(&c);
+        return 1;
+    }
     double secs = util_now() - t0;
     printf("prepared %d grains in %.1f s (%ld steps, %.3f T0)%s\n", s.g.n, secs, s.step, s.t,
            unsettled ? ": NOT SETTLED within prepare.max_time" : "");
@@ -309,7 +337,10 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
     for (int k = 0; k < WALL_COUNT; k++)
         s->walls[k].pos = pk.walls[k];
     h5in_free(&pk);
-    sim_start(s);
+    if (sim_start(s)) {
+        health_report(s, "biaxial", "the packing cannot be used; nothing was written");
+        return 1;
+    }
     strain_reset(e, g);
     *bs = (bx_state){.h0 = h0, .w0 = sim_width(s), .step0 = 0, .next_snapshot = 1, .next_fine = 1,
                      .last_frame_step = -1};
@@ -374,7 +405,11 @@ int biaxial_main(int argc, char **argv)
             rc = 2;
             goto done_sim;
         }
-        sim_rebuild_from_history(&s);
+        if (sim_rebuild_from_history(&s)) {
+            health_report(&s, "biaxial", "the checkpoint cannot be used; nothing was changed");
+            rc = 1;
+            goto done_sim;
+        }
         out = h5out_reopen(c.output, n, BX_NOBS, BX_OBS, bs.rows, bs.frames, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
@@ -399,7 +434,7 @@ int biaxial_main(int argc, char **argv)
             strain_destroy(&e);
             goto done_cli;
         }
-        out = create_output(&c, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
+        out = create_output(&c, c.output, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
             rc = 1;
@@ -422,9 +457,11 @@ int biaxial_main(int argc, char **argv)
     }
     double last_ckpt = util_now(), t_rate = util_now();
     long steps_rate = s.step;
-    int stopped = 0;
+    long ckpt_step = c.resume ? s.step : -1; /* the state of the last checkpoint */
+    int stopped = 0, failed = 0;
     while (eps_yy < target) {
-        timestep_run(&s, cf->biaxial.record_every);
+        if ((failed = timestep_run(&s, cf->biaxial.record_every) != 0))
+            break;
         strain_measure(&e, &s.g, cf->biaxial.ref_increment);
         record_row(out, &s, &e, &eps_yy, &syy);
         int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap ||
@@ -444,17 +481,34 @@ int biaxial_main(int argc, char **argv)
         stopped = cli_stop_requested();
         double every = cf->biaxial.checkpoint_interval;
         if (stopped || (every > 0.0 ? now - last_ckpt >= every : snap)) {
+            if ((failed = health_check(&s, &s.fault) != 0))
+                break;
             h5out_flush(out);
             bs.rows = h5out_rows(out);
             bs.frames = h5out_frames(out);
             checkpoint_write(ckpt, &s, &e, &bs, sizeof bs, c.config_text);
             last_ckpt = util_now();
+            ckpt_step = s.step;
         }
         if (stopped)
             break;
     }
     cli_progress_end(&prog);
-    if (!stopped) {
+    if (!failed && !stopped)
+        failed = health_check(&s, &s.fault) != 0;
+    if (failed) {
+        h5out_flush(out);
+        if (ckpt_step >= 0)
+            snprintf(err, sizeof err, "the last checkpoint, %s (step %ld), holds a state that "
+                     "passed the checks; %s holds %ld rows up to the failure",
+                     ckpt, ckpt_step, c.output, h5out_rows(out));
+        else
+            snprintf(err, sizeof err, "no checkpoint was written yet (the packing %s is "
+                     "untouched); %s holds %ld rows up to the failure", c.from, c.output,
+                     h5out_rows(out));
+        health_report(&s, "biaxial", err);
+        rc = 1;
+    } else if (!stopped) {
         if (bs.last_frame_step != s.step)
             write_frame(out, &s, &fb);
         bs.done = 1;

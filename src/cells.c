@@ -28,33 +28,35 @@ static void sort_small(int *a, int len)
     }
 }
 
-void cells_build(cells *c, const grains *g, double h_min)
+int cells_build(cells *c, const grains *g, double h_min)
 {
     int n = g->n;
     double xlo = INFINITY, ylo = INFINITY, xhi = -INFINITY, yhi = -INFINITY;
-#pragma omp parallel for schedule(static) reduction(min : xlo, ylo) reduction(max : xhi, yhi)
+    int nonfinite = 0; /* fmin and fmax pass NaN over */
+#pragma omp parallel for schedule(static) reduction(min : xlo, ylo) reduction(max : xhi, yhi) \
+    reduction(+ : nonfinite)
     for (int i = 0; i < n; i++) {
+        nonfinite += !isfinite(g->x[i] + g->y[i]);
         xlo = fmin(xlo, g->x[i]);
         xhi = fmax(xhi, g->x[i]);
         ylo = fmin(ylo, g->y[i]);
         yhi = fmax(yhi, g->y[i]);
     }
-    if (!isfinite(xlo + xhi + ylo + yhi))
-        util_die("grain positions are not finite: the simulation has blown up");
-
+    c->extent[0] = xlo;
+    c->extent[1] = xhi;
+    c->extent[2] = ylo;
+    c->extent[3] = yhi;
+    /* The side in cells, in double (no overflow) and NaN-safe: the Morton key
+     * space is a power of two squared, held in an int, so at most 8192 cells a
+     * side (2^26 keys, 256 MiB of offsets). The most grains a configuration
+     * allows (2^26) fill about 6000 a side at the packing's density, so a
+     * larger grid means that grains have flown apart. */
+    double nxd = floor((xhi - xlo) / h_min) + 1.0, nyd = floor((yhi - ylo) / h_min) + 1.0;
+    if (nonfinite || !(nxd <= CELLS_SIDE_MAX && nyd <= CELLS_SIDE_MAX))
+        return -1;
     c->h = h_min;
     c->xlo = xlo;
     c->ylo = ylo;
-    double nxd = floor((xhi - xlo) / h_min) + 1.0, nyd = floor((yhi - ylo) / h_min) + 1.0;
-    /* The Morton key space is a power of two squared, held in an int: at most
-     * 8192 cells a side (2^26 keys, 256 MiB of offsets). The most grains a
-     * configuration allows (2^26) fill about 6000 a side at the packing's
-     * density, so a larger grid means that grains have flown apart. */
-    if (nxd > CELLS_SIDE_MAX || nyd > CELLS_SIDE_MAX)
-        util_die("cell grid of %.0f x %.0f cells exceeds %d a side: grains are spread over "
-                 "[%g, %g] x [%g, %g] L0, far beyond a packing (the simulation has blown up; "
-                 "look at walls.mass, walls.pressure and numerics.c_dt)",
-                 nxd, nyd, CELLS_SIDE_MAX, xlo, xhi, ylo, yhi);
     c->nx = (int)nxd;
     c->ny = (int)nyd;
     int side = 1;
@@ -104,4 +106,5 @@ void cells_build(cells *c, const grains *g, double h_min)
 #pragma omp parallel for schedule(static)
     for (int k = 0; k < c->nkey; k++)
         sort_small(order + start[k], start[k + 1] - start[k]);
+    return 0;
 }

@@ -23,13 +23,16 @@ typedef struct {
     int *key;          /* cell key of each grain (by storage index) */
     int cap_key;       /* allocated length of start[] */
     int cap_n;         /* allocated length of order[] and key[] */
+    double extent[4];  /* the grains' xlo, xhi, ylo, yhi at the last build, also a failed one */
 } cells;
 
 void cells_init(cells *c);
 void cells_destroy(cells *c);
 
-/* Bins the grains into cells of side h_min by a counting sort. */
-void cells_build(cells *c, const grains *g, double h_min);
+/* Bins the grains into cells of side h_min by a counting sort. Returns 0, or
+ * -1, leaving the grid as it was, when a position is not finite or the grains
+ * span more than CELLS_SIDE_MAX cells a side (c->extent says where they are). */
+int cells_build(cells *c, const grains *g, double h_min);
 
 /* Morton key of cell (cx, cy): the bits of cx and cy interleaved. */
 static inline uint32_t cells_morton(uint32_t cx, uint32_t cy)

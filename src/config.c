@@ -74,6 +74,14 @@ static const cfg_key cfg_keys[] = {
     {"numerics", "skin", CFG_REAL, P(skin), "mean radii", 0.3, 0, 10, 1, 0, "Verlet skin"},
     {"numerics", "reorder", CFG_BOOL, P(reorder), "", 1, 0, 1, 0, 0,
      "1: Morton-reorder the grains at every neighbour rebuild"},
+    {"numerics", "check_every", CFG_LONG, P(check_every), "steps", 100, 1, 1e9, 0, 0,
+     "steps between health checks (non-finite values, overlaps, walls, kinetic energy); a "
+     "failed check stops the run with exit status 1"},
+    {"numerics", "max_overlap", CFG_REAL, P(max_overlap), "smaller radius", 0.5, 0, 2, 1, 0,
+     "a pair overlapping by more than this fraction of its smaller radius fails the check"},
+    {"numerics", "max_ke", CFG_REAL, P(max_ke), "p0 <a>", 1, 0, 1e9, 1, 0,
+     "a kinetic energy per grain above this fails the check (the walls' work on the box gives "
+     "at most about 1)"},
     {"prepare", "phi_gas", CFG_REAL, C(prepare.phi_gas), "", 0.4, 0.05, 0.5, 0, 0,
      "packing fraction of the initial gas"},
     {"prepare", "rate", CFG_REAL, C(prepare.rate), "1/T0", 5, 0, 100, 1, 0,

@@ -319,17 +319,24 @@ static herr_t read_1d(hid_t d, hsize_t at, hsize_t count, hid_t mt, void *buf)
     return r;
 }
 
+/* PATH's XDMF sidecar: ".h5" replaced by ".xdmf" (or that appended). */
+static char *xdmf_path_of(const char *path)
+{
+    size_t len = strlen(path);
+    char *x = util_alloc(len + 6, 1);
+    memcpy(x, path, len + 1);
+    if (len > 3 && strcmp(path + len - 3, ".h5") == 0)
+        x[len - 3] = '\0';
+    strcat(x, ".xdmf");
+    return x;
+}
+
 /* A new output with every id invalid and the row buffer allocated. */
 static h5out *h5out_new(const char *path, int n, int nobs)
 {
     h5out *o = util_alloc(1, sizeof *o);
     o->path = dupstr(path);
-    size_t len = strlen(path);
-    o->xdmf_path = util_alloc(len + 6, 1);
-    memcpy(o->xdmf_path, path, len + 1);
-    if (len > 3 && strcmp(path + len - 3, ".h5") == 0)
-        o->xdmf_path[len - 3] = '\0';
-    strcat(o->xdmf_path, ".xdmf");
+    o->xdmf_path = xdmf_path_of(path);
     const char *slash = strrchr(o->path, '/');
     o->h5name = slash ? slash + 1 : o->path;
     o->file = o->offset = o->ostep = o->otime = H5I_INVALID_HID;
@@ -1008,4 +1015,25 @@ void h5out_close(h5out *o)
         return;
     h5out_flush(o);
     h5out_release(o);
+}
+
+int h5out_close_as(h5out *o, const char *path, char *why, int whylen)
+{
+    h5out_flush(o);
+    char *from = dupstr(o->path), *old_xdmf = o->xdmf_path;
+    /* The sidecar names the file by its final name and goes beside it. */
+    o->xdmf_path = xdmf_path_of(path);
+    const char *slash = strrchr(path, '/');
+    o->h5name = slash ? slash + 1 : path;
+    int r = xdmf_write(o, why, whylen);
+    h5out_release(o);
+    if (r == 0 && rename(from, path) != 0) {
+        seterr(why, whylen, "cannot rename %s to %s: %s", from, path, strerror(errno));
+        r = -1;
+    }
+    if (r == 0)
+        remove(old_xdmf);
+    util_free(from);
+    util_free(old_xdmf);
+    return r;
 }

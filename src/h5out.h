@@ -95,4 +95,10 @@ long h5out_frames(const h5out *o);
 /* Flushes and closes; NULL is allowed. */
 void h5out_close(h5out *o);
 
+/* Flushes, closes, and moves the file to `path` (its XDMF sidecar written
+ * anew beside it, naming it; the old sidecar removed): an output written
+ * under a temporary name replaces the one at `path` only when complete.
+ * Returns 0, or -1 with the reason in why (the file stays where it was). */
+int h5out_close_as(h5out *o, const char *path, char *why, int whylen);
+
 #endif

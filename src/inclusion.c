@@ -19,6 +19,7 @@
 #include "cli.h"
 #include "forces.h"
 #include "h5in.h"
+#include "health.h"
 #include "response.h"
 #include "snapshot.h"
 #include "stiffness.h"
@@ -330,14 +331,22 @@ static const char INC_USAGE[] =
     "unperturbed twin from an earlier response of the same snapshot and settings (only\n"
     "alpha, sxx, syy, sxy, radius, dx, dy, gap may differ) instead of running it again.\n";
 
-/* Runs a twin for `steps` steps with a progress line; returns per-grain stress by id. */
+/* Runs a twin for `steps` steps with a progress line; returns per-grain
+ * stress by id, or NULL after reporting a failed health check. */
 static double *twin_run(sim *s, long steps, cli_progress *pr, int which, long done0, long total)
 {
     const long chunk = 200;
     double t0 = util_now();
     for (long k = 0; k < steps; k += chunk) {
         long m = steps - k < chunk ? steps - k : chunk;
-        timestep_run(s, m);
+        if (timestep_run(s, m)) {
+            cli_progress_end(pr);
+            char what[64];
+            snprintf(what, sizeof what, "twin %d; the biaxial run is untouched, nothing was written",
+                     which);
+            health_report(s, "inclusion", what);
+            return NULL;
+        }
         char what[160];
         snprintf(what, sizeof what, "twin %d: step %ld of %ld | %.1f M p-steps/s", which, k + m,
                  steps, (k + m) * (double)s->g.n / fmax(1e-9, util_now() - t0) * 1e-6);
@@ -428,7 +437,11 @@ int inclusion_main(int argc, char **argv)
             goto done;
         }
     } else {
-        st0 = twin_run(&s0, steps, &pr, 0, 0, 2 * steps);
+        if (!(st0 = twin_run(&s0, steps, &pr, 0, 0, 2 * steps))) {
+            util_free(pos0);
+            rc = 1;
+            goto done;
+        }
         for (int i = 0; i < s0.g.n; i++) {
             pos0[2 * s0.g.id[i]] = s0.g.x[i];
             pos0[2 * s0.g.id[i] + 1] = s0.g.y[i];
@@ -436,6 +449,12 @@ int inclusion_main(int argc, char **argv)
     }
     double *st1 = twin_run(&s1, steps, &pr, 1, reuse ? 0 : steps, reuse ? steps : 2 * steps);
     cli_progress_end(&pr);
+    if (!st1) {
+        util_free(st0);
+        util_free(pos0);
+        rc = 1;
+        goto done;
+    }
     /* Packing fraction of the state the twins started from. */
     const double phi = snapshot_phi(&sv);
     response rp = {.inc = &inc, .sv = &sv, .c = &c, .n = s0.g.n, .radius = sv.st.radius,

@@ -35,6 +35,7 @@ void packing_relax(sim *s, long nsteps, double damp, int pressure_walls)
     params keep = s->p;
     s->p.mu = 0.0;
     s->p.damp_global = damp;
+    s->p.check_every = 0; /* the random placement's overlaps are what this removes */
     /* Walls as stiff as grains: soft walls would let grains squeeze through
      * while the overlaps of the random placement are large. */
     for (int k = 0; k < WALL_COUNT; k++) {
@@ -62,6 +63,7 @@ long packing_fire(sim *s, double ftol, long maxit)
     s->p.mu = 0.0;
     s->p.damp_global = 0.0;
     s->p.gravity = 0.0;
+    s->p.check_every = 0; /* FIRE's steps change dt: a minimiser, not a run */
     for (int k = 0; k < WALL_COUNT; k++) {
         s->walls[k].mode = WALL_FIXED;
         s->walls[k].vel = 0.0;

@@ -23,6 +23,9 @@ params params_default(void)
         .c_dt = 1.0 / 50.0,
         .skin = 0.3,
         .reorder = 1,
+        .check_every = 100,
+        .max_overlap = 0.5,
+        .max_ke = 1.0,
         .damp_global = 0.0,
     };
     return p;

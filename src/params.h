@@ -38,6 +38,11 @@ typedef struct {
     double c_dt;       /* dt / t_c for the two smallest grains; default 1/50, range (0, 0.1] */
     double skin;       /* Verlet skin in mean radii; default 0.3, range (0, 10] */
     int reorder;       /* 1: Morton-reorder grains at every neighbour rebuild; default 1 */
+    /* health checks (health.h) */
+    long check_every;  /* steps between checks of the state (0: none, for packing.c's own
+                          minimisers); default 100 */
+    double max_overlap;/* largest overlap over the smaller radius of a pair; default 0.5 */
+    double max_ke;     /* largest kinetic energy per grain [p0 <a>]; default 1 */
     double damp_global;/* extra viscous damping rate [1/T0], preparation only; default 0 */
 } params;
 

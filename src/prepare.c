@@ -113,7 +113,8 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
             break;
         double rate = c->prepare.rate * (1.0 - st->p_love / (0.1 * p0));
         packing_scale_box(s, exp(-rate * chunk * dt));
-        timestep_run(s, chunk);
+        if (timestep_run(s, chunk))
+            return -1;
         if (obs && ++calls % 20 == 0) {
             st->progress = 0.5 * fmin(1.0, log(st->phi / phi0) / log(0.84 / phi0));
             obs(user, s, st);
@@ -126,7 +127,8 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
     const double ke0 = fmax(st->ke, 10.0 * c->prepare.ke_tol);
     int done = 0;
     while (s->t < c->prepare.max_time) {
-        timestep_run(s, 10 * chunk);
+        if (timestep_run(s, 10 * chunk))
+            return -1;
         *st = status_of(s, "relaxation");
         done = st->ke < c->prepare.ke_tol && fabs(st->v_right) < c->prepare.wall_speed_tol &&
                fabs(st->v_top) < c->prepare.wall_speed_tol;

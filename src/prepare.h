@@ -40,7 +40,8 @@ typedef void (*prepare_observer)(void *user, const sim *s, const prepare_status 
 int prepare_gas(sim *s, double phi_gas, char *msg, int len);
 
 /* Runs stages 2 and 3 on the gas; fills *st with the final state. Returns 0
- * when the thresholds were met, 1 when prepare.max_time ran out first. */
+ * when the thresholds were met, 1 when prepare.max_time ran out first, -1
+ * when a health check failed (s->fault). */
 int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepare_status *st);
 
 #endif

@@ -68,6 +68,32 @@ int sim_derive(sim *s, char *msg, int len)
                  "numerics.c_dt = %g is out of range (0, 0.1]: dt must not exceed t_c / 10", p->c_dt);
         return -1;
     }
+    /* A pressure wall rests on at most about sqrt(N) grains, springs of k_N
+     * in parallel: it oscillates at omega = sqrt(sqrt(N) k_N / M), and
+     * velocity Verlet is stable only for omega dt < 2. (At N = 1024, 1e-6 M0
+     * flies off at once; 1e-5, with fewer grains touching, still ran.) */
+    const double rootn = sqrt((double)g->n);
+    const double m_wall_min = 0.25 * rootn * p->kn * m->dt * m->dt;
+    if (p->wall_mass < m_wall_min) {
+        snprintf(msg, (size_t)len,
+                 "walls.mass = %g M0 is too light for the time step: a pressure wall on sqrt(N) "
+                 "contacts of contact.kn oscillates faster than velocity Verlet can follow; "
+                 "walls.mass must be at least sqrt(N) kn dt^2 / 4 = %.3g M0 here",
+                 p->wall_mass, m_wall_min);
+        return -1;
+    }
+    /* The mean contact force at pressure p is about 2 r p: it overlaps two
+     * grains by 2 r p / k_N and a grain and a soft wall by 2 r p sqrt(N) / k_N,
+     * the larger; a radius or more of it is no packing. */
+    if (2.0 * p->pressure * rootn / p->kn >= 1.0) {
+        snprintf(msg, (size_t)len,
+                 "walls.pressure = %g p0 is too high for contact.kn = %g p0 at N = %d: the mean "
+                 "overlap would be %.3g radii between grains and %.3g radii with the soft walls "
+                 "(stiffness kn / sqrt(N)); walls.pressure must be below kn / (2 sqrt(N)) = %.4g p0",
+                 p->pressure, p->kn, g->n, 2.0 * p->pressure / p->kn,
+                 2.0 * p->pressure * rootn / p->kn, 0.5 * p->kn / rootn);
+        return -1;
+    }
     return 0;
 }
 
@@ -108,20 +134,34 @@ double sim_ext_scale(const sim *s, double t)
     return 0.5 * (1.0 - cos(ESH_PI * u / s->ext_ramp));
 }
 
-void sim_rebuild(sim *s)
+int sim_rebuild(sim *s)
 {
     neigh_save_history(&s->nl, &s->g);
-    sim_rebuild_from_history(s);
+    return sim_rebuild_from_history(s);
 }
 
-void sim_rebuild_from_history(sim *s)
+/* Fills s->fault for grains that cells_build could not bin. */
+static int bin_fault(sim *s)
+{
+    health_fault *f = &s->fault;
+    if (health_check(s, f) == HEALTH_NONFINITE)
+        return f->kind;
+    *f = (health_fault){.kind = HEALTH_SPREAD, .step = s->step, .t = s->t, .id = {-1, -1},
+                        .wall = {-1, -1}};
+    for (int k = 0; k < 4; k++)
+        f->extent[k] = s->c.extent[k];
+    return f->kind;
+}
+
+int sim_rebuild_from_history(sim *s)
 {
     grains *g = &s->g;
     double reach = 2.0 * s->m.r_max + s->m.skin;
-    cells_build(&s->c, g, reach);
+    if (cells_build(&s->c, g, reach))
+        return bin_fault(s);
     if (s->p.reorder) {
         grains_permute(g, s->c.order);
-        cells_build(&s->c, g, reach);
+        cells_build(&s->c, g, reach); /* the same grains: it cannot fail now */
     }
     neigh_build(&s->nl, g, &s->c, s->m.skin);
 #pragma omp parallel for schedule(static)
@@ -129,10 +169,13 @@ void sim_rebuild_from_history(sim *s)
         g->x0[i] = g->x[i];
         g->y0[i] = g->y[i];
     }
+    return 0;
 }
 
-void sim_start(sim *s)
+int sim_start(sim *s)
 {
-    sim_rebuild(s);
-    forces_compute(s);
+    int rc = sim_rebuild(s);
+    if (rc == 0)
+        forces_compute(s);
+    return rc;
 }

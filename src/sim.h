@@ -4,11 +4,12 @@
 
 #include "cells.h"
 #include "grains.h"
+#include "health.h"
 #include "neigh.h"
 #include "params.h"
 #include "walls.h"
 
-typedef struct {
+struct sim {
     params p;                 /* parameters as configured */
     model m;                  /* constants derived from p and the radii */
     grains g;                 /* the grains */
@@ -19,7 +20,8 @@ typedef struct {
     double ext_ramp;          /* ramp duration [T0]: scale (1 - cos(pi (t - t0) / ramp)) / 2 */
     long step;                /* steps taken */
     double t;                 /* time [T0] */
-} sim;
+    health_fault fault;       /* why the last step, rebuild or check failed */
+};
 
 /* Allocates a simulation of p->n grains with radii drawn from p->seed; positions
  * and walls are left to the caller (see packing.h), then sim_start(). */
@@ -27,23 +29,28 @@ void sim_init(sim *s, const params *p);
 void sim_destroy(sim *s);
 
 /* Derives model constants from params and radii; returns 0, or fills msg and
- * returns -1 when the parameters are unusable (such as dt > t_c / 10). */
+ * returns -1 when the parameters cannot give a stable run: dt > t_c / 10, a
+ * pressure wall too light for dt, a pressure that squeezes grains through
+ * each other or through the soft walls. */
 int sim_derive(sim *s, char *msg, int len);
 
 /* Sets wall stiffness and damping from the parameters and modes. */
 void sim_setup_walls(sim *s);
 
 /* Builds the neighbour list (reordering grains if p.reorder) and computes forces:
- * call once after positions and walls are set, before stepping. */
-void sim_start(sim *s);
+ * call once after positions and walls are set, before stepping. Returns 0, or
+ * the kind of s->fault when the grains cannot be binned (health.h). */
+int sim_start(sim *s);
 
-/* Rebuilds the list now: cell grid, optional Morton reorder, history transfer. */
-void sim_rebuild(sim *s);
+/* Rebuilds the list now: cell grid, optional Morton reorder, history
+ * transfer. Returns 0, or HEALTH_NONFINITE or HEALTH_SPREAD, with s->fault,
+ * when the grains cannot be binned (the list is then left as it was). */
+int sim_rebuild(sim *s);
 
 /* Rebuilds the list as sim_rebuild does, but restores the springs from the
  * history already in s->nl (h_start, h_partner, h_xix, h_xiy: a checkpoint's)
  * instead of saving the current list's. */
-void sim_rebuild_from_history(sim *s);
+int sim_rebuild_from_history(sim *s);
 
 /* Scale of the external forces at time t: 0 before ext_t0, then the ramp
  * (1 - cos(pi (t - ext_t0) / ext_ramp)) / 2, then 1 (SPEC 6). */

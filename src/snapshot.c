@@ -324,9 +324,13 @@ int snapshot_restore(sim *s, const params *pc, const snapshot *sv, double top_sp
     /* The forces need the springs, and computing them advances the springs by
      * a step: restore the snapshot's springs again afterwards. */
     springs_to_history(s, sv);
-    sim_rebuild_from_history(s);
+    if (sim_rebuild_from_history(s)) {
+        health_describe(s, &s->fault, err, errlen);
+        sim_destroy(s);
+        return 1;
+    }
     forces_compute(s);
     springs_to_history(s, sv);
-    sim_rebuild_from_history(s);
+    sim_rebuild_from_history(s); /* the same positions: it cannot fail now */
     return 0;
 }

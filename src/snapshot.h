@@ -65,8 +65,8 @@ double snapshot_phi(const snapshot *sv);
 /* Initialises s from params p (n and everything else as configured) and
  * restores the snapshot into it: grains, walls, the right wall's speed, the
  * springs, the neighbour list and the forces of the snapshot. The top wall
- * moves at top_speed [L0/T0]. Returns 0, or 2 with a message (bad params; s is then
- * left unallocated). */
+ * moves at top_speed [L0/T0]. Returns 0, or 2 with a message (bad params), or 1
+ * (grains that cannot be binned: health.h); s is then left unallocated. */
 int snapshot_restore(sim *s, const params *p, const snapshot *sv, double top_speed, char *err,
                      int errlen);
 

@@ -6,7 +6,8 @@
  *      largest grain displacement since the last list build measured;
  *   3. if it exceeds skin/2: rebuild the neighbour list (and reorder);
  *   4. forces at the new positions (and half-step velocities);
- *   5. second half kick with the new forces.
+ *   5. second half kick with the new forces;
+ *   6. every p.check_every steps, the health checks (health.h).
  * Within timestep_run, 4 and 5 and the next step's 1 and 2 for the grains
  * share one pass over memory (forces_step); the arithmetic is the same.
  * Forces that depend on velocity (dashpots, friction, rolling) see the
@@ -51,12 +52,13 @@ static double kick_drift(grains *g, double h, double dt)
     return d2max;
 }
 
-void timestep_run(sim *s, long nsteps)
+int timestep_run(sim *s, long nsteps)
 {
     const double dt = s->m.dt, h = 0.5 * dt;
     const double half_skin2 = 0.25 * s->m.skin * s->m.skin;
+    const long every = s->p.check_every;
     if (nsteps <= 0)
-        return;
+        return 0;
     walls_kick(s, h);
     double d2max = kick_drift(&s->g, h, dt);
     for (long it = 0; it < nsteps; it++) {
@@ -64,8 +66,8 @@ void timestep_run(sim *s, long nsteps)
         for (int k = 0; k < WALL_COUNT; k++)
             if (s->walls[k].mode != WALL_FIXED)
                 s->walls[k].pos += dt * s->walls[k].vel;
-        if (d2max > half_skin2)
-            sim_rebuild(s);
+        if (d2max > half_skin2 && sim_rebuild(s))
+            return s->fault.kind;
         /* Closing half kick; unless this is the last step, the next step's
          * opening half kick and drift too, in the same pass. */
         d2max = forces_step(s, last ? FORCES_KICK : FORCES_KICK_DRIFT, h);
@@ -74,5 +76,8 @@ void timestep_run(sim *s, long nsteps)
         s->t += dt;
         if (!last)
             walls_kick(s, h);
+        if (every > 0 && s->step % every == 0 && health_check(s, &s->fault))
+            return s->fault.kind;
     }
+    return 0;
 }

@@ -5,7 +5,10 @@
 #include "sim.h"
 
 /* Advances the simulation by nsteps steps of s->m.dt. The forces must be
- * current on entry (sim_start) and are current on return. */
-void timestep_run(sim *s, long nsteps);
+ * current on entry (sim_start) and are current on return. Checks the state
+ * (health.h) whenever the step count reaches a multiple of p.check_every.
+ * Returns 0, or the kind of s->fault when a check or a neighbour rebuild
+ * failed: the run stops there, mid-step, and must not go on. */
+int timestep_run(sim *s, long nsteps);
 
 #endif

@@ -18,6 +18,7 @@ set(ESHELBY_TESTS
   test_stiffness
   test_crystal
   test_moduli
+  test_health
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)
