@@ -2,6 +2,7 @@
 # Builds the project and runs its tests.
 #   scripts/test.sh             Release build in build/, every test but the
 #                               validations (labels "validation" and "long")
+#                               and the fuzz test (label "fuzz")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
 #   scripts/test.sh --validation  Release build, the validations CI runs: the
 #                               quick study end to end and the static response
@@ -13,7 +14,8 @@
 #                               three frictions (about 35 to 45 minutes); run
 #                               and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
-#                               build-sanitize/, the fast tests
+#                               build-sanitize/, the fast tests and the fuzz
+#                               test of the configuration (label "fuzz")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -35,7 +37,7 @@ if [ "$mode" = sanitize ]; then
   cmake --build build-sanitize -j "$jobs"
   # Leak checking cannot follow OpenMP's thread pool teardown reliably.
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-sanitize -L fast --output-on-failure
+    ctest --test-dir build-sanitize -L "fast|fuzz" --output-on-failure
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
@@ -43,6 +45,6 @@ else
     fast) ctest --test-dir build -L fast --output-on-failure ;;
     validation) ctest --test-dir build -L validation --output-on-failure ;;
     long) ctest --test-dir build -L long --output-on-failure ;;
-    *) ctest --test-dir build -LE "validation|long" --output-on-failure ;;
+    *) ctest --test-dir build -LE "validation|long|fuzz" --output-on-failure ;;
   esac
 fi

@@ -239,6 +239,11 @@ int biaxial_prepare_main(int argc, char **argv)
            st.v_right, st.v_top);
     printf("  height H0 %.6f L0, width %.6f L0; written to %s\n", sim_height(&s), sim_width(&s),
            c.output);
+    if (unsettled)
+        fprintf(stderr, "eshelby prepare: not settled within prepare.max_time = %g T0 (kinetic "
+                        "energy %.3g p0 <a> per grain, prepare.ke_tol %g); written all the same, "
+                        "exit status 1\n",
+                c.cfg.prepare.max_time, st.ke, c.cfg.prepare.ke_tol);
     sim_destroy(&s);
     cli_free(&c);
     return unsettled ? 1 : 0;

@@ -46,13 +46,15 @@ int cells_build(cells *c, const grains *g, double h_min)
     c->extent[1] = xhi;
     c->extent[2] = ylo;
     c->extent[3] = yhi;
-    /* The side in cells, in double (no overflow) and NaN-safe: the Morton key
-     * space is a power of two squared, held in an int, so at most 8192 cells a
-     * side (2^26 keys, 256 MiB of offsets). The most grains a configuration
-     * allows (2^26) fill about 6000 a side at the packing's density, so a
-     * larger grid means that grains have flown apart. */
+    /* The grid's size, in double (no overflow) and NaN-safe. The Morton key
+     * space is a power of two squared, held in an int: at most 8192 cells a
+     * side (2^26 keys, 256 MiB of offsets). A packing fills about one cell in
+     * two per grain, the thinnest gas prepare makes (phi 0.05) some 16: more
+     * than CELLS_PER_GRAIN per grain means that grains have flown apart (and
+     * would make every rebuild clear a grid far larger than the grains). */
     double nxd = floor((xhi - xlo) / h_min) + 1.0, nyd = floor((yhi - ylo) / h_min) + 1.0;
-    if (nonfinite || !(nxd <= CELLS_SIDE_MAX && nyd <= CELLS_SIDE_MAX))
+    if (nonfinite || !(nxd <= CELLS_SIDE_MAX && nyd <= CELLS_SIDE_MAX) ||
+        !(nxd * nyd <= CELLS_PER_GRAIN * (double)n + CELLS_SLACK))
         return -1;
     c->h = h_min;
     c->xlo = xlo;

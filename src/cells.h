@@ -8,8 +8,11 @@
 
 #include <stdint.h>
 
-/* The largest grid side cells_build accepts (cells.c says why). */
+/* The largest grid cells_build accepts (cells.c says why): at most
+ * CELLS_SIDE_MAX cells a side, and CELLS_PER_GRAIN N + CELLS_SLACK in all. */
 #define CELLS_SIDE_MAX 8192
+#define CELLS_PER_GRAIN 64
+#define CELLS_SLACK 65536
 
 #include "grains.h"
 
@@ -31,7 +34,7 @@ void cells_destroy(cells *c);
 
 /* Bins the grains into cells of side h_min by a counting sort. Returns 0, or
  * -1, leaving the grid as it was, when a position is not finite or the grains
- * span more than CELLS_SIDE_MAX cells a side (c->extent says where they are). */
+ * span more cells than allowed above (c->extent says where they are). */
 int cells_build(cells *c, const grains *g, double h_min);
 
 /* Morton key of cell (cx, cy): the bits of cx and cy interleaved. */

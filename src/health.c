@@ -172,11 +172,13 @@ void health_describe(const sim *s, const health_fault *f, char *buf, int len)
                  f->value, f->bound, p->c_dt, p->wall_mass);
         break;
     case HEALTH_SPREAD:
-        snprintf(buf, n, "the grains are spread over [%g, %g] x [%g, %g] L0, more than %d cells "
-                         "a side: they have flown apart. Likely causes: walls.mass (%g M0) too "
-                         "small, walls.pressure (%g p0) too high, numerics.c_dt (%g) too large",
-                 f->extent[0], f->extent[1], f->extent[2], f->extent[3], CELLS_SIDE_MAX,
-                 p->wall_mass, p->pressure, p->c_dt);
+        snprintf(buf, n, "the grains are spread over [%g, %g] x [%g, %g] L0, more than the "
+                         "neighbour grid allows (%d cells per grain, %d a side): they have flown "
+                         "apart. Likely causes: contact.kn (%g p0) or numerics.c_dt (%g) unsuited "
+                         "to the packing's overlaps, walls.mass (%g M0) too small, walls.pressure "
+                         "(%g p0) too high",
+                 f->extent[0], f->extent[1], f->extent[2], f->extent[3], CELLS_PER_GRAIN,
+                 CELLS_SIDE_MAX, p->kn, p->c_dt, p->wall_mass, p->pressure);
         break;
     default:
         snprintf(buf, n, "no fault");

@@ -18,7 +18,7 @@ enum {
     HEALTH_OVERLAP,       /* a pair overlaps by more than p.max_overlap of the smaller radius */
     HEALTH_WALL_AWAY,     /* a pressure wall has left the grains by more than half the box */
     HEALTH_KINETIC,       /* kinetic energy per grain above p.max_ke p0 <a> */
-    HEALTH_SPREAD         /* the grains span more cells than the grid allows (cells.h) */
+    HEALTH_SPREAD         /* the grains span a larger grid than cells.h allows */
 };
 
 typedef struct {

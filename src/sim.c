@@ -63,9 +63,11 @@ int sim_derive(sim *s, char *msg, int len)
     m->gt = p->gt_ratio * m->gn;
     m->k_wall = p->kn / sqrt((double)g->n);
     m->skin = p->skin * m->r_mean;
-    if (!(p->c_dt > 0.0 && p->c_dt <= 0.1)) {
+    if (!(p->c_dt >= 1e-4 && p->c_dt <= 0.1)) {
         snprintf(msg, (size_t)len,
-                 "numerics.c_dt = %g is out of range (0, 0.1]: dt must not exceed t_c / 10", p->c_dt);
+                 "numerics.c_dt = %g is out of range [1e-4, 0.1]: dt must not exceed t_c / 10, and "
+                 "below t_c / 10^4 a step moves walls and time by less than their rounding",
+                 p->c_dt);
         return -1;
     }
     /* A pressure wall rests on at most about sqrt(N) grains, springs of k_N

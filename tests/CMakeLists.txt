@@ -73,3 +73,10 @@ add_test(NAME test_campaign_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/campaign)
 set_tests_properties(test_campaign_py PROPERTIES LABELS validation TIMEOUT 1800)
+# Random values inside every key's range at N = 256 (issue 22): each run ends
+# with exit status 0, 1 or 2 and a message, never a signal. Label "fuzz": run
+# under the sanitizers by `scripts/test.sh --sanitize` (CI), about 5 minutes.
+add_test(NAME test_fuzz_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_fuzz.work --cases 200)
+set_tests_properties(test_fuzz_py PROPERTIES LABELS fuzz TIMEOUT 1800)
