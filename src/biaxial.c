@@ -141,7 +141,7 @@ typedef struct {
     int n;
 } prep_ctx;
 
-static void prep_observe(void *user, const sim *s, const prepare_status *st)
+static int prep_observe(void *user, const sim *s, const prepare_status *st)
 {
     prep_ctx *x = user;
     double v[PREP_NOBS] = {st->phi,   st->p_love, st->sigma_xx,     st->sigma_yy,
@@ -154,6 +154,7 @@ static void prep_observe(void *user, const sim *s, const prepare_status *st)
     snprintf(what, sizeof what, "%s phi %.4f p/p0 %.4f ke %.2e | %.1f M p-steps/s", st->stage,
              st->phi, st->p_love, st->ke, rate);
     cli_progress_show(&x->prog, st->progress, what, 0);
+    return cli_stop_requested();
 }
 
 static const char PREP_USAGE[] =
@@ -202,6 +203,8 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return 1;
     }
+    cli_warn_load("prepare");
+    cli_catch_signals();
     prep_ctx x = {.out = out, .steps0 = s.step, .t_wall = util_now(), .n = s.g.n};
     cli_progress_init(&x.prog, &c);
     prepare_status st;
@@ -209,13 +212,17 @@ int biaxial_prepare_main(int argc, char **argv)
     cli_progress_end(&x.prog);
     if (unsettled < 0) {
         h5out_close(out);
-        snprintf(msg, sizeof msg, "its time series up to the failure is in %s (no packing); %s is "
-                 "as it was", partial, c.output);
-        health_report(&s, "prepare", msg);
+        snprintf(msg, sizeof msg, "its time series up to the %s is in %s (no packing); %s is "
+                 "untouched", unsettled == -1 ? "failure" : "signal", partial, c.output);
+        if (unsettled == -1)
+            health_report(&s, "prepare", msg);
+        else
+            fprintf(stderr, "eshelby prepare: stopped by a signal at step %ld; %s\n", s.step, msg);
+        rc = unsettled == -1 ? 1 : 128 + cli_stop_requested();
         util_free(partial);
         sim_destroy(&s);
         cli_free(&c);
-        return 1;
+        return rc;
     }
     frame_buf fb;
     frame_buf_init(&fb, s.g.n);
@@ -448,6 +455,7 @@ int biaxial_main(int argc, char **argv)
     }
 
     cli_catch_signals();
+    cli_warn_load("biaxial");
     frame_buf fb;
     frame_buf_init(&fb, s.g.n);
     cli_progress prog;

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "util.h"
@@ -39,6 +40,43 @@ void cli_set_command(cli *c, int argc, char **argv)
         strcat(c->command_line, " ");
         strcat(c->command_line, argv[a]);
     }
+}
+
+/* Runnable tasks on the machine now, this one included: the least of three
+ * readings of /proc/loadavg's "running/total", 10 ms apart (a task that runs
+ * for a moment is not a load); -1 where it cannot be read. */
+static int runnable_now(void)
+{
+    int least = -1;
+    for (int k = 0; k < 3; k++) {
+        FILE *f = fopen("/proc/loadavg", "r");
+        int running = -1;
+        if (f) {
+            if (fscanf(f, "%*f %*f %*f %d/", &running) != 1)
+                running = -1;
+            fclose(f);
+        }
+        if (running > 0 && (least < 0 || running < least))
+            least = running;
+        if (k < 2)
+            nanosleep(&(struct timespec){.tv_nsec = 10000000}, NULL);
+    }
+    return least;
+}
+
+void cli_warn_load(const char *cmd)
+{
+    const int threads = omp_get_max_threads(), cores = omp_get_num_procs();
+    if (threads < 2)
+        return;
+    const int others = runnable_now() - 1;
+    if (others > 0 && others + threads > cores)
+        fprintf(stderr, "eshelby %s: warning: %d other task%s running beside %d threads on %d "
+                        "cores; threads that wait for each other then lose whole time slices "
+                        "(PERFORMANCE.md, \"Sharing the cores\"): OMP_NUM_THREADS=%d may be "
+                        "faster\n",
+                cmd, others, others > 1 ? "s are" : " is", threads, cores,
+                cores - others > 1 ? cores - others : 1);
 }
 
 int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)

@@ -66,6 +66,10 @@ void cli_progress_show(cli_progress *p, double fraction, const char *what, int f
 /* Ends a live line. */
 void cli_progress_end(cli_progress *p);
 
+/* Warns on stderr when other running tasks and this run's threads outnumber
+ * the cores (the warning says what to do). */
+void cli_warn_load(const char *cmd);
+
 /* Signals: SIGINT and SIGTERM set a flag the step loop polls, so that a run
  * finishes its step, checkpoints and exits cleanly. */
 void cli_catch_signals(void);

@@ -388,6 +388,7 @@ int inclusion_main(int argc, char **argv)
         cli_free(&c);
         return rc;
     }
+    cli_warn_load("inclusion");
     const double t_begin = util_now();
     const double top_speed = c.cfg.biaxial.rate * sv.h0 / c.cfg.inclusion.rate_factor;
     sim s0, s1;

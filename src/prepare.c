@@ -117,7 +117,8 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
             return -1;
         if (obs && ++calls % 20 == 0) {
             st->progress = 0.5 * fmin(1.0, log(st->phi / phi0) / log(0.84 / phi0));
-            obs(user, s, st);
+            if (obs(user, s, st))
+                return -2;
         }
     }
 
@@ -134,7 +135,8 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
                fabs(st->v_top) < c->prepare.wall_speed_tol;
         if (obs && (++calls % 2 == 0 || done)) {
             st->progress = 0.5 + 0.5 * fmin(1.0, fmax(0.0, log(ke0 / st->ke) / log(ke0 / c->prepare.ke_tol)));
-            obs(user, s, st);
+            if (obs(user, s, st))
+                return -2;
         }
         if (done)
             break;

@@ -32,8 +32,9 @@ typedef struct {
     double progress;     /* rough fraction done, for the progress line */
 } prepare_status;
 
-/* Called every few hundred steps, for records and progress. */
-typedef void (*prepare_observer)(void *user, const sim *s, const prepare_status *st);
+/* Called every few hundred steps, for records and progress; returns nonzero
+ * to stop the preparation (a signal arrived). */
+typedef int (*prepare_observer)(void *user, const sim *s, const prepare_status *st);
 
 /* Places the gas of stage 1 in an initialised sim; returns 0, or -1 with a
  * message when phi_gas is too dense for a lattice of the largest grains. */
@@ -41,7 +42,7 @@ int prepare_gas(sim *s, double phi_gas, char *msg, int len);
 
 /* Runs stages 2 and 3 on the gas; fills *st with the final state. Returns 0
  * when the thresholds were met, 1 when prepare.max_time ran out first, -1
- * when a health check failed (s->fault). */
+ * when a health check failed (s->fault), -2 when the observer asked to stop. */
 int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepare_status *st);
 
 #endif
