@@ -8,7 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli.h"
 #include "diag.h"
 #include "forces.h"
 #include "h5in.h"
@@ -216,7 +215,6 @@ int bench_main(int argc, char **argv)
     long rebuilds0 = s.nl.rebuilds;
 
     fprintf(stderr, "bench: set-up %.1f s; timing %ld steps...\n", t_setup, steps);
-    cli_warn_load("bench");
     double t1 = util_now();
     if (timestep_run(&s, steps)) {
         health_report(&s, "bench", "nothing was written");

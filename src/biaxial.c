@@ -136,6 +136,7 @@ enum { PREP_NOBS = sizeof PREP_OBS / sizeof PREP_OBS[0] };
 typedef struct {
     h5out *out;
     cli_progress prog;
+    cli_threads threads;
     long steps0;
     double t_wall;
     int n;
@@ -154,6 +155,7 @@ static int prep_observe(void *user, const sim *s, const prepare_status *st)
     snprintf(what, sizeof what, "%s phi %.4f p/p0 %.4f ke %.2e | %.1f M p-steps/s", st->stage,
              st->phi, st->p_love, st->ke, rate);
     cli_progress_show(&x->prog, st->progress, what, 0);
+    cli_threads_poll(&x->threads);
     return cli_stop_requested();
 }
 
@@ -203,9 +205,9 @@ int biaxial_prepare_main(int argc, char **argv)
         cli_free(&c);
         return 1;
     }
-    cli_warn_load("prepare");
     cli_catch_signals();
     prep_ctx x = {.out = out, .steps0 = s.step, .t_wall = util_now(), .n = s.g.n};
+    cli_threads_init(&x.threads, &c);
     cli_progress_init(&x.prog, &c);
     prepare_status st;
     int unsettled = prepare_run(&s, &c.cfg, prep_observe, &x, &st);
@@ -455,7 +457,8 @@ int biaxial_main(int argc, char **argv)
     }
 
     cli_catch_signals();
-    cli_warn_load("biaxial");
+    cli_threads th;
+    cli_threads_init(&th, &c);
     frame_buf fb;
     frame_buf_init(&fb, s.g.n);
     cli_progress prog;
@@ -475,6 +478,7 @@ int biaxial_main(int argc, char **argv)
     while (eps_yy < target) {
         if ((failed = timestep_run(&s, cf->biaxial.record_every) != 0))
             break;
+        cli_threads_poll(&th);
         strain_measure(&e, &s.g, cf->biaxial.ref_increment);
         record_row(out, &s, &e, &eps_yy, &syy);
         int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap ||

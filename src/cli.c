@@ -42,41 +42,89 @@ void cli_set_command(cli *c, int argc, char **argv)
     }
 }
 
-/* Runnable tasks on the machine now, this one included: the least of three
- * readings of /proc/loadavg's "running/total", 10 ms apart (a task that runs
- * for a moment is not a load); -1 where it cannot be read. */
+/* Runnable tasks on the machine now, from /proc/loadavg's "running/total";
+ * -1 where it cannot be read. */
 static int runnable_now(void)
 {
-    int least = -1;
+    FILE *f = fopen("/proc/loadavg", "r");
+    int running = -1;
+    if (f) {
+        if (fscanf(f, "%*f %*f %*f %d/", &running) != 1)
+            running = -1;
+        fclose(f);
+    }
+    return running;
+}
+
+/* Threads to step on: as many as the cores other tasks leave, in [1, wanted].
+ * Our own threads count as running (they work or spin between steps). */
+static int threads_free(const cli_threads *t)
+{
+    int others = runnable_now() - t->now;
+    if (others < 0 || t->wanted < 2)
+        return t->wanted;
+    int free = t->cores - others;
+    return free < 1 ? 1 : free > t->wanted ? t->wanted : free;
+}
+
+static void threads_set(cli_threads *t, int want, int others)
+{
+    if (!t->quiet || want < t->now)
+        fprintf(stderr, "eshelby %s: %d other task%s running on %d cores: stepping on %d of %d "
+                        "threads (the results do not depend on it; [threads] adapt = 0 keeps %d)\n",
+                t->cmd, others, others == 1 ? " is" : "s are", t->cores, want, t->wanted,
+                t->wanted);
+    omp_set_num_threads(want);
+    t->now = want;
+}
+
+void cli_threads_init(cli_threads *t, const cli *c)
+{
+    *t = (cli_threads){.cmd = c->cmd, .wanted = omp_get_max_threads(), .cores = omp_get_num_procs(),
+                       .adapt = c->cfg.threads.adapt, .quiet = c->quiet};
+    t->now = t->wanted;
+    t->next = util_now() + 0.25;
+    if (!t->adapt || t->wanted < 2)
+        return;
+    /* Before any parallel region: only this thread runs. The least of three
+     * readings, 10 ms apart: a task that runs for a moment is no load. */
+    int most = 0;
+    t->now = 1;
     for (int k = 0; k < 3; k++) {
-        FILE *f = fopen("/proc/loadavg", "r");
-        int running = -1;
-        if (f) {
-            if (fscanf(f, "%*f %*f %*f %d/", &running) != 1)
-                running = -1;
-            fclose(f);
-        }
-        if (running > 0 && (least < 0 || running < least))
-            least = running;
+        int f = threads_free(t);
+        most = f > most ? f : most;
         if (k < 2)
             nanosleep(&(struct timespec){.tv_nsec = 10000000}, NULL);
     }
-    return least;
+    t->now = t->wanted;
+    if (most < t->wanted)
+        threads_set(t, most, t->cores - most);
 }
 
-void cli_warn_load(const char *cmd)
+void cli_threads_poll(cli_threads *t)
 {
-    const int threads = omp_get_max_threads(), cores = omp_get_num_procs();
-    if (threads < 2)
+    if (!t->adapt || t->wanted < 2)
         return;
-    const int others = runnable_now() - 1;
-    if (others > 0 && others + threads > cores)
-        fprintf(stderr, "eshelby %s: warning: %d other task%s running beside %d threads on %d "
-                        "cores; threads that wait for each other then lose whole time slices "
-                        "(PERFORMANCE.md, \"Sharing the cores\"): OMP_NUM_THREADS=%d may be "
-                        "faster\n",
-                cmd, others, others > 1 ? "s are" : " is", threads, cores,
-                cores - others > 1 ? cores - others : 1);
+    double now = util_now();
+    if (now < t->next)
+        return;
+    t->next = now + 0.25;
+    /* A change needs readings in a row that agree: two (0.5 s) to step down,
+     * since threads that lose their cores run many times slower; six (1.5 s)
+     * to step up again. */
+    int f = threads_free(t);
+    if (f == t->now) {
+        t->votes = 0;
+        return;
+    }
+    if (f != t->vote) {
+        t->vote = f;
+        t->votes = 0;
+    }
+    if (++t->votes >= (f < t->now ? 2 : 6)) {
+        threads_set(t, f, runnable_now() - t->now);
+        t->votes = 0;
+    }
 }
 
 int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)

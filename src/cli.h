@@ -66,9 +66,27 @@ void cli_progress_show(cli_progress *p, double fraction, const char *what, int f
 /* Ends a live line. */
 void cli_progress_end(cli_progress *p);
 
-/* Warns on stderr when other running tasks and this run's threads outnumber
- * the cores (the warning says what to do). */
-void cli_warn_load(const char *cmd);
+/* The step loop's thread count, fitted to the cores other running tasks
+ * leave free ([threads] adapt): two threads that wait for each other at every
+ * barrier lose whole time slices when a third task shares their two cores,
+ * and run slower than one (PERFORMANCE.md). The results do not depend on the
+ * thread count, so changing it mid-run changes no bit. */
+typedef struct {
+    const char *cmd;
+    int wanted;    /* OMP_NUM_THREADS (omp_get_max_threads at the start) */
+    int now;       /* threads in use */
+    int cores;     /* omp_get_num_procs */
+    int adapt, quiet;
+    int vote, votes; /* the count the last readings asked for, and how many in a row */
+    double next;   /* wall-clock time of the next reading */
+} cli_threads;
+
+/* Reads the load before any parallel region and starts on the free cores. */
+void cli_threads_init(cli_threads *t, const cli *c);
+/* At most every 0.25 s: reads the load, and moves to the free cores' count
+ * once two readings in a row (six to add threads) agree on it; says so on
+ * stderr. Call between steps. */
+void cli_threads_poll(cli_threads *t);
 
 /* Signals: SIGINT and SIGTERM set a flag the step loop polls, so that a run
  * finishes its step, checkpoints and exits cleanly. */

@@ -160,6 +160,9 @@ static const cfg_key cfg_keys[] = {
      "gzip level of the HDF5 datasets"},
     {"output", "progress_interval", CFG_REAL, C(output.progress_interval), "s", 10, 0.1, 1e6, 0, 0,
      "wall-clock seconds between progress lines when not on a terminal"},
+    {"threads", "adapt", CFG_BOOL, C(threads.adapt), "", 1, 0, 1, 0, 0,
+     "1: while other running tasks leave fewer cores than OMP_NUM_THREADS, step on as many "
+     "threads as there are free cores (at least one); the results do not depend on it"},
 };
 
 #undef P
@@ -187,7 +190,7 @@ static const char *choices_of(const cfg_key *k)
 
 /* In table order; config_write and config_doc group keys by these. */
 static const char *const cfg_sections[] = {"grains",  "contact", "walls",     "numerics", "prepare",
-                                           "biaxial", "inclusion", "static", "output"};
+                                           "biaxial", "inclusion", "static", "output", "threads"};
 #define CFG_NSECTIONS (sizeof cfg_sections / sizeof cfg_sections[0])
 
 typedef union {

@@ -76,6 +76,9 @@ typedef struct {
         double progress_interval;/* seconds between progress lines when not on a terminal;
                                     default 10, range [0.1, 1e6] */
     } output;
+    struct {
+        int adapt;               /* 1: fewer threads while other tasks take cores; default 1 */
+    } threads;
 } config;
 
 /* Every key at its default. */

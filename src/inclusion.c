@@ -333,7 +333,8 @@ static const char INC_USAGE[] =
 
 /* Runs a twin for `steps` steps with a progress line; returns per-grain
  * stress by id, or NULL after reporting a failed health check. */
-static double *twin_run(sim *s, long steps, cli_progress *pr, int which, long done0, long total)
+static double *twin_run(sim *s, long steps, cli_progress *pr, cli_threads *th, int which,
+                        long done0, long total)
 {
     const long chunk = 200;
     double t0 = util_now();
@@ -347,6 +348,7 @@ static double *twin_run(sim *s, long steps, cli_progress *pr, int which, long do
             health_report(s, "inclusion", what);
             return NULL;
         }
+        cli_threads_poll(th);
         char what[160];
         snprintf(what, sizeof what, "twin %d: step %ld of %ld | %.1f M p-steps/s", which, k + m,
                  steps, (k + m) * (double)s->g.n / fmax(1e-9, util_now() - t0) * 1e-6);
@@ -388,7 +390,8 @@ int inclusion_main(int argc, char **argv)
         cli_free(&c);
         return rc;
     }
-    cli_warn_load("inclusion");
+    cli_threads th;
+    cli_threads_init(&th, &c);
     const double t_begin = util_now();
     const double top_speed = c.cfg.biaxial.rate * sv.h0 / c.cfg.inclusion.rate_factor;
     sim s0, s1;
@@ -438,7 +441,7 @@ int inclusion_main(int argc, char **argv)
             goto done;
         }
     } else {
-        if (!(st0 = twin_run(&s0, steps, &pr, 0, 0, 2 * steps))) {
+        if (!(st0 = twin_run(&s0, steps, &pr, &th, 0, 0, 2 * steps))) {
             util_free(pos0);
             rc = 1;
             goto done;
@@ -448,7 +451,7 @@ int inclusion_main(int argc, char **argv)
             pos0[2 * s0.g.id[i] + 1] = s0.g.y[i];
         }
     }
-    double *st1 = twin_run(&s1, steps, &pr, 1, reuse ? 0 : steps, reuse ? steps : 2 * steps);
+    double *st1 = twin_run(&s1, steps, &pr, &th, 1, reuse ? 0 : steps, reuse ? steps : 2 * steps);
     cli_progress_end(&pr);
     if (!st1) {
         util_free(st0);
