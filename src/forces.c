@@ -164,11 +164,11 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
 #define SUM_BLOCK 256
 
 /* The chunks the threads share out (share.h): list slots in pass 1, grains
- * (whole blocks) in pass 2. Small enough that the last one taken costs a few
- * per cent of a pass at N = 16384; large enough that the hand-out is
- * negligible. */
+ * (whole blocks, FORCES_GRAIN_CHUNK in forces.h) in pass 2. Small enough that
+ * the last one taken costs a few per cent of a pass at N = 16384; large
+ * enough that the hand-out is negligible. */
 #define PAIR_CHUNK 2048
-#define GRAIN_CHUNK (4 * SUM_BLOCK)
+_Static_assert(FORCES_GRAIN_CHUNK % SUM_BLOCK == 0, "a grain chunk holds whole blocks");
 
 /* Pass 2, first loop, over grains i0..i1-1: gravity and extra damping into
  * sfx, sfy, stq (indexed from i0), and in near[] whether the grain may touch a
@@ -232,7 +232,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     int near[SUM_BLOCK];
     const int n = g->n, t = omp_get_thread_num();
     for (int c; (c = share_next(runs, t, nth)) >= 0;) {
-        const int a = c * GRAIN_CHUNK, b = a + GRAIN_CHUNK < n ? a + GRAIN_CHUNK : n;
+        const int a = c * FORCES_GRAIN_CHUNK, b = a + FORCES_GRAIN_CHUNK < n ? a + FORCES_GRAIN_CHUNK : n;
         for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
             const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b, nb = i1 - i0;
             body_forces(x, y, vx, vy, g->w, m, g->ii, wpos, grav, damp, rmax, i0, i1, sfx, sfy, stq,
@@ -320,7 +320,7 @@ static double compute(sim *s, int mode, double h)
      * nth leaves the missing threads' runs to be stolen. */
     share_run *runs = util_alloc(2 * (size_t)nth, sizeof(share_run));
     share_init(runs, nth, (np + PAIR_CHUNK - 1) / PAIR_CHUNK);
-    share_init(runs + nth, nth, (s->g.n + GRAIN_CHUNK - 1) / GRAIN_CHUNK);
+    share_init(runs + nth, nth, (s->g.n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK);
     /* The forces of this pass act at the end of the step being taken. */
     const double ext = s->g.ex ? sim_ext_scale(s, s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt)) : 0.0;
 

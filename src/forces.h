@@ -5,6 +5,12 @@
 
 #include "sim.h"
 
+/* Grains per chunk of the force loop's pass over the grains, the unit its
+ * threads share out (share.h); whole blocks of that pass. A sum over grains
+ * (a wall's force) is split among threads only where its grains lie in
+ * several chunks, which is what test_threads checks that its run exercises. */
+#define FORCES_GRAIN_CHUNK 1024
+
 /* Computes g.fx, g.fy, g.tq for every grain, advances every spring xi in the
  * list by one step (so call it once per step, not to merely look), and sets
  * each wall's force and contact count. Deterministic: the bits do not depend

@@ -35,7 +35,7 @@ include(output.cmake)
 # The commands end to end (prepare, biaxial, output, checkpoints, bad input).
 add_test(NAME test_biaxial_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_biaxial.py $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
-set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 600)
+set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 1800)
 include(analyze.cmake)
 # Validation of the inclusion at N = 16384 (issue 4): 21 to 33 minutes on two
 # cores, label "long" (scripts/test.sh --long, not in CI); its two packings, runs
@@ -65,7 +65,14 @@ set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 300)
 add_test(NAME test_static_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_static.work)
-set_tests_properties(test_static_py PROPERTIES LABELS fast TIMEOUT 300)
+set_tests_properties(test_static_py PROPERTIES LABELS fast TIMEOUT 1200)
+# eshelby inclusion end to end (SPEC 6, 7) at N = 512: the response file, its
+# oddness in sigma*, alpha* = 0, the static response of the same snapshot, and
+# a bad call; about 10 s on two cores.
+add_test(NAME test_inclusion_fast_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion_fast.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_inclusion_fast.work)
+set_tests_properties(test_inclusion_fast_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, Slurm through a stand-in sbatch; about 5 minutes on two
 # cores, label "validation"; written anew to build/campaign.
@@ -80,3 +87,8 @@ add_test(NAME test_fuzz_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_fuzz.work --cases 200)
 set_tests_properties(test_fuzz_py PROPERTIES LABELS fuzz TIMEOUT 1800)
+# [threads] adapt beside busy tasks (issue 22): one thread, the same bits.
+add_test(NAME test_threads_adapt_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_threads_adapt.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_threads_adapt.work)
+set_tests_properties(test_threads_adapt_py PROPERTIES LABELS fast TIMEOUT 600)

@@ -5,8 +5,10 @@
 add_executable(test_analyze test_analyze.c)
 target_link_libraries(test_analyze PRIVATE eshelby_core)
 add_test(NAME test_analyze COMMAND test_analyze)
-add_test(NAME test_theory_cli COMMAND eshelby theory --exx 0.3 --eyy -0.7)
-set_tests_properties(test_theory_cli PROPERTIES PASS_REGULAR_EXPRESSION "theta_E 42\\.13")
+# The band angle of e* = (0.3, -0.7), and exit status 0 (expect_output.cmake).
+add_test(NAME test_theory_cli
+  COMMAND ${CMAKE_COMMAND} "-DEXPECT=theta_E 42\\.13" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_output.cmake
+          $<TARGET_FILE:eshelby> theory --exx 0.3 --eyy -0.7)
 add_test(NAME test_plot_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_inclusion.py
           $<TARGET_FILE:test_analyze> $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})

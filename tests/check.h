@@ -54,7 +54,8 @@ static inline void check_slots(const grains *g, int *slot)
 }
 
 /* Number of grains whose state (position, velocity, spin) differs in any bit
- * between two simulations, matched by id. */
+ * between two simulations, matched by id, plus the number of walls whose
+ * position, velocity, force or contact count differs. */
 static inline int check_state_diff(const sim *a, const sim *b)
 {
     const grains *ga = &a->g, *gb = &b->g;
@@ -71,20 +72,19 @@ static inline int check_state_diff(const sim *a, const sim *b)
         bad += memcmp(va, vb, sizeof va) != 0;
     }
     for (int k = 0; k < WALL_COUNT; k++) {
-        double wa[2] = {a->walls[k].pos, a->walls[k].vel}, wb[2] = {b->walls[k].pos, b->walls[k].vel};
-        bad += memcmp(wa, wb, sizeof wa) != 0;
+        const wall *wa = &a->walls[k], *wb = &b->walls[k];
+        double va[3] = {wa->pos, wa->vel, wa->force}, vb[3] = {wb->pos, wb->vel, wb->force};
+        bad += memcmp(va, vb, sizeof va) != 0 || wa->contacts != wb->contacts;
     }
     util_free(sa);
     util_free(sb);
     return bad;
 }
 
-/* A dense, static, jammed packing of n grains between fixed walls as stiff as
- * grains: packing_jammed, then FIRE until no net force exceeds 1e-6 of the
- * typical contact force at p0 (at_p0: after bringing the Love pressure to p0,
- * else at packing fraction 0.845, some ten p0). Velocities are zero; then mu
- * is set. Parameters are otherwise default. */
-static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at_p0)
+/* A dense packing of n grains between fixed walls as stiff as grains, jammed
+ * but not yet at rest: packing_jammed at packing fraction 0.845 (some ten p0).
+ * Parameters are default. */
+static inline void check_jammed(sim *s, int n, uint64_t seed)
 {
     params p = params_default();
     p.n = n;
@@ -95,11 +95,21 @@ static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at
     if (sim_derive(s, msg, sizeof msg) != 0)
         util_die("%s", msg);
     packing_jammed(s, 500);
-    double ftol = 1e-6 * p.pressure * 2.0 * s->m.r_mean;
+}
+
+/* The FIRE tolerance of check_packing: 1e-6 of the typical contact force at p0. */
+static inline double check_ftol(const sim *s) { return 1e-6 * s->p.pressure * 2.0 * s->m.r_mean; }
+
+/* A dense, static, jammed packing of n grains: check_jammed, then FIRE until
+ * no net force exceeds check_ftol (at_p0: after bringing the Love pressure to
+ * p0, else at packing fraction 0.845). Velocities are zero; then mu is set. */
+static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at_p0)
+{
+    check_jammed(s, n, seed);
     if (at_p0)
-        packing_at_pressure(s, 0.02, ftol, 50000);
+        packing_at_pressure(s, 0.02, check_ftol(s), 50000);
     else
-        packing_fire(s, ftol, 50000);
+        packing_fire(s, check_ftol(s), 50000);
     s->p.mu = mu;
 }
 

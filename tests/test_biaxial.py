@@ -18,9 +18,12 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      XDMF sidecar) as read by h5py; figures drawn.
   5. output never changes the trajectory: snapshots and rows at every step,
      or every 200 steps, give the same state at the same steps, bit for bit.
-  6. a run killed by SIGKILL at a random moment and resumed, and a run stopped
-     by SIGTERM and resumed, end bitwise identical to the uninterrupted run
-     (every dataset); the killed file stays readable up to its last flush.
+  6. a run killed by SIGKILL at a random point of its progress, and one
+     stopped by SIGTERM, both started on 2 threads: each was still running
+     (status -9, or 143 after its checkpoint; fewer rows than the
+     uninterrupted run), its file stays readable up to its last flush, and
+     resumed on 1 thread it ends bitwise identical to the uninterrupted run on
+     1 (every dataset).
   7. bad configurations: each class gets its message and status 2, and
      nothing is written or overwritten.
 """
@@ -177,37 +180,61 @@ def test_output_invariance(d, pk):
                   "observable %s equal at every common step" % name)
 
 
+def progress_until(p, fraction):
+    """Reads the progress lines of a running biaxial command (on its stderr)
+    until one reports at least `fraction` of the run; True when one did,
+    False when the command ended first."""
+    for line in p.stderr:
+        head = line.split("%", 1)[0]
+        try:
+            if float(head) >= 100.0 * fraction:
+                return True
+        except ValueError:
+            continue
+    return False
+
+
 def test_kill_resume(d, pk):
-    args = ["biaxial", "-q", "--from", pk, "--set", "biaxial.target_strain=0.01",
-            "--set", "biaxial.checkpoint_interval=0"] + FAST
+    """A run started on 2 threads, stopped at a random point between 15% and
+    45% of its progress (the progress lines, every 0.1 s, say where it is; the
+    run lasts seconds and writes a checkpoint every tenth of it), then resumed
+    on 1 thread, must end bitwise identical to the uninterrupted run on 1.
+    threads.adapt = 0 keeps each run on the threads it was given, even beside
+    busy tasks: the part run on 2 threads is kept short for that."""
+    args = ["biaxial", "--from", pk, "--set", "biaxial.target_strain=0.01", "--set", "biaxial.checkpoint_interval=0",
+            "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST
+    one, two = (dict(os.environ, OMP_NUM_THREADS=t) for t in ("1", "2"))
     ref = os.path.join(d, "ref.h5")
-    check(run(args + ["-o", ref]).returncode == 0, "uninterrupted reference run")
+    check(run(args + ["-q", "-o", ref], env=one).returncode == 0, "uninterrupted reference run, 1 thread")
+    with h5py.File(ref, "r") as f:
+        ref_rows = f["observables/step"].shape[0]
     rng = random.Random(12345)
     for sig in (signal.SIGKILL, signal.SIGTERM):
         out = os.path.join(d, "killed-%d.h5" % sig)
         ckpt = out[:-3] + ".ckpt"
-        p = subprocess.Popen([ESHELBY] + args + ["-o", out], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        while not os.path.exists(ckpt) and p.poll() is None:
-            time.sleep(0.01)
-        time.sleep(rng.uniform(0.05, 0.6))
+        at = rng.uniform(0.15, 0.45)
+        p = subprocess.Popen([ESHELBY] + args + ["-o", out], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True, env=two)
+        running = progress_until(p, at)
+        had_ckpt = os.path.exists(ckpt)
         p.send_signal(sig)
-        p.wait()
-        code = -p.returncode if p.returncode < 0 else p.returncode
-        check(code in (signal.SIGKILL, 128 + signal.SIGTERM, 0),
-              "signal %d: exit status %d (SIGKILL: 9; SIGTERM: 143 after a checkpoint)" % (sig, p.returncode))
-        if sig == signal.SIGTERM:
-            check(p.returncode == 128 + signal.SIGTERM, "SIGTERM: status 143, checkpoint written")
-            with h5py.File(out, "r") as f:  # closed cleanly: opens without SWMR
-                check(f["observables/step"].shape[0] > 0, "SIGTERM: output closed cleanly")
-        else:
-            with h5py.File(out, "r", swmr=True) as f:
-                rows = f["observables/step"].shape[0]
-                check(rows > 0 and f["particles/grains/position/value"].shape[0] >= 1,
-                      "SIGKILL: output readable with %d rows up to its last flush" % rows)
-        r = run(args + ["-o", out, "--resume"], env=dict(os.environ, OMP_NUM_THREADS="1"))
+        p.communicate()
+        check(running and had_ckpt, "signal %d sent at %.0f%% of the run, while it ran, after a checkpoint" % (sig, 100 * at))
+        want = -signal.SIGKILL if sig == signal.SIGKILL else 128 + signal.SIGTERM
+        check(p.returncode == want, "signal %d: exit status %d == %d (SIGKILL: killed; SIGTERM: 143 after a checkpoint)"
+              % (sig, p.returncode, want))
+        # Killed, the file is read as SWMR up to its last flush; stopped, it was closed cleanly.
+        with h5py.File(out, "r", swmr=sig == signal.SIGKILL) as f:
+            rows, frames = f["observables/step"].shape[0], f["particles/grains/position/value"].shape[0]
+            threads = int(f["parameters"].attrs["threads"])
+        check(0 < rows < ref_rows and frames >= 1,
+              "signal %d: output readable, %d rows (fewer than the reference's %d), %d snapshots"
+              % (sig, rows, ref_rows, frames))
+        check(threads == 2, "signal %d: the interrupted run was started on %d threads == 2" % (sig, threads))
+        r = run(args + ["-q", "-o", out, "--resume"], env=one)
         check(r.returncode == 0, "resume after signal %d exits 0: %s" % (sig, r.stderr.strip()[-300:]))
-        same_datasets(ref, out, "signal %d, resumed on 1 thread, against the uninterrupted run" % sig)
-        r = run(args + ["-o", out, "--resume"])
+        same_datasets(ref, out, "signal %d, started on 2 threads and resumed on 1, against the uninterrupted run on 1" % sig)
+        r = run(args + ["-q", "-o", out, "--resume"], env=one)
         check(r.returncode == 0 and "already complete" in r.stdout, "resuming a finished run does nothing")
 
 
