@@ -313,7 +313,8 @@ static const char BX_USAGE[] =
     "       eshelby biaxial [-c FILE.ini] [--set ...] -o RUN.h5 --resume\n"
     "Friction contact.mu on, the top wall driven down at biaxial.rate H0/T0, the right\n"
     "wall under walls.pressure, up to biaxial.target_strain (docs/CONFIG.md). Writes\n"
-    "RUN.h5 (H5MD), RUN.xdmf (ParaView) and RUN.ckpt (checkpoint, for --resume).\n";
+    "RUN.h5 (H5MD), RUN.xdmf (ParaView) and RUN.ckpt (checkpoint, for --resume); with\n"
+    "--force over an earlier run, RUN.partial.* until the new one is complete.\n";
 
 /* Starts a new run from a packing: returns 0 or an exit status. */
 static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
@@ -369,7 +370,17 @@ int biaxial_main(int argc, char **argv)
         cli_free(&c);
         return rc < 0 ? 0 : rc;
     }
-    char *ckpt = cli_sibling(c.output, ".ckpt");
+    /* With --force over an earlier run, the new one is staged in
+     * RUN.partial.{h5,xdmf,ckpt} and moved over RUN.* only when complete;
+     * --resume continues a staged run where there is one. */
+    char *staged = cli_sibling(c.output, ".partial.h5");
+    char *staged_ckpt = cli_sibling(staged, ".ckpt"), *final_ckpt = cli_sibling(c.output, ".ckpt");
+    const char *work = c.output;
+    struct stat sb;
+    if (c.resume ? stat(staged_ckpt, &sb) == 0 : c.force && (stat(c.output, &sb) == 0 ||
+                                                              stat(final_ckpt, &sb) == 0))
+        work = staged;
+    char *ckpt = cli_sibling(work, ".ckpt");
     char err[512];
     sim s;
     strain e;
@@ -405,7 +416,7 @@ int biaxial_main(int argc, char **argv)
         if (!same) {
             fprintf(stderr, "eshelby biaxial: the configuration differs from the one the run "
                             "started with (stored in %s); resume with the same -c and --set\n",
-                    c.output);
+                    work);
             rc = 2;
             goto done_sim;
         }
@@ -424,14 +435,14 @@ int biaxial_main(int argc, char **argv)
             rc = 1;
             goto done_sim;
         }
-        out = h5out_reopen(c.output, n, BX_NOBS, BX_OBS, bs.rows, bs.frames, err, sizeof err);
+        out = h5out_reopen(work, n, BX_NOBS, BX_OBS, bs.rows, bs.frames, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
             rc = 1;
             goto done_sim;
         }
         if (!c.quiet)
-            fprintf(stderr, "eshelby biaxial: resuming %s at step %ld, eps_yy = %.6g\n", c.output,
+            fprintf(stderr, "eshelby biaxial: resuming %s at step %ld, eps_yy = %.6g\n", work,
                     s.step, strain_yy(&e));
     } else {
         if (!c.from) {
@@ -441,14 +452,23 @@ int biaxial_main(int argc, char **argv)
             goto done_cli;
         }
         const char *exts[] = {".h5", ".xdmf", ".ckpt"};
-        if ((rc = cli_claim_output(&c, exts, 3)) != 0)
+        if (work == staged) {
+            if ((rc = cli_check_output(&c)) != 0)
+                goto done_cli;
+            char *staged_xdmf = cli_sibling(staged, ".xdmf");
+            remove(staged); /* what an earlier staged run left */
+            remove(staged_xdmf);
+            remove(staged_ckpt);
+            util_free(staged_xdmf);
+        } else if ((rc = cli_claim_output(&c, exts, 3)) != 0) {
             goto done_cli;
+        }
         strain_init(&e, cf->p.n);
         if ((rc = bx_start(&s, &e, &bs, &c)) != 0) {
             strain_destroy(&e);
             goto done_cli;
         }
-        out = create_output(&c, c.output, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
+        out = create_output(&c, work, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
             rc = 1;
@@ -518,10 +538,10 @@ int biaxial_main(int argc, char **argv)
         if (ckpt_step >= 0)
             snprintf(err, sizeof err, "the last checkpoint, %s (step %ld), holds a state that "
                      "passed the checks; %s holds %ld rows up to the failure",
-                     ckpt, ckpt_step, c.output, h5out_rows(out));
+                     ckpt, ckpt_step, work, h5out_rows(out));
         else
             snprintf(err, sizeof err, "no checkpoint was written yet (the packing %s is "
-                     "untouched); %s holds %ld rows up to the failure", c.from, c.output,
+                     "untouched); %s holds %ld rows up to the failure", c.from, work,
                      h5out_rows(out));
         health_report(&s, "biaxial", err);
         rc = 1;
@@ -533,12 +553,27 @@ int biaxial_main(int argc, char **argv)
         bs.rows = h5out_rows(out);
         bs.frames = h5out_frames(out);
         checkpoint_write(ckpt, &s, &e, &bs, sizeof bs, c.config_text);
-        printf("%s: eps_yy = %.6g reached at step %ld (t = %.4f T0); %ld rows, %ld snapshots\n",
-               c.output, eps_yy, s.step, s.t, bs.rows, bs.frames);
         rc = 0;
+        if (work == staged) { /* complete: over the earlier run */
+            rc = h5out_close_as(out, c.output, err, sizeof err);
+            out = NULL;
+            if (rc == 0 && rename(ckpt, final_ckpt) != 0) {
+                snprintf(err, sizeof err, "cannot rename %s to %s", ckpt, final_ckpt);
+                rc = -1;
+            }
+            if (rc) {
+                fprintf(stderr, "eshelby biaxial: %s\n", err);
+                rc = 1;
+            }
+        }
+        if (rc == 0)
+            printf("%s: eps_yy = %.6g reached at step %ld (t = %.4f T0); %ld rows, %ld snapshots\n",
+                   c.output, eps_yy, s.step, s.t, bs.rows, bs.frames);
     } else {
         fprintf(stderr, "eshelby biaxial: stopped by a signal at step %ld, eps_yy = %.6g; "
-                        "checkpoint written, continue with --resume\n", s.step, eps_yy);
+                        "checkpoint written, continue with --resume%s\n", s.step, eps_yy,
+                work == staged ? " (the run is staged in RUN.partial.*; RUN.h5 stays as it was "
+                                 "until it completes)" : "");
         rc = 128 + stopped;
     }
     frame_buf_free(&fb);
@@ -548,6 +583,9 @@ done_sim:
     sim_destroy(&s);
 done_cli:
     util_free(ckpt);
+    util_free(staged);
+    util_free(staged_ckpt);
+    util_free(final_ckpt);
     cli_free(&c);
     return rc;
 }

@@ -85,15 +85,14 @@ int sim_derive(sim *s, char *msg, int len)
         return -1;
     }
     /* The mean contact force at pressure p is about 2 r p: it overlaps two
-     * grains by 2 r p / k_N and a grain and a soft wall by 2 r p sqrt(N) / k_N,
-     * the larger; a radius or more of it is no packing. */
-    if (2.0 * p->pressure * rootn / p->kn >= 1.0) {
+     * grains by 2 r p / k_N; half a radius or more of it is no packing. (The
+     * soft walls, k_N / sqrt(N), take sqrt(N) times more: a radius at p0 near
+     * N = 10^6 with the default k_N, soft but stable.) */
+    if (2.0 * p->pressure / p->kn >= 0.5) {
         snprintf(msg, (size_t)len,
-                 "walls.pressure = %g p0 is too high for contact.kn = %g p0 at N = %d: the mean "
-                 "overlap would be %.3g radii between grains and %.3g radii with the soft walls "
-                 "(stiffness kn / sqrt(N)); walls.pressure must be below kn / (2 sqrt(N)) = %.4g p0",
-                 p->pressure, p->kn, g->n, 2.0 * p->pressure / p->kn,
-                 2.0 * p->pressure * rootn / p->kn, 0.5 * p->kn / rootn);
+                 "walls.pressure = %g p0 is too high for contact.kn = %g p0: the mean overlap "
+                 "between grains would be %.3g radii; walls.pressure must be below kn / 4 = %g p0",
+                 p->pressure, p->kn, 2.0 * p->pressure / p->kn, 0.25 * p->kn);
         return -1;
     }
     return 0;

@@ -30,8 +30,8 @@ void sim_destroy(sim *s);
 
 /* Derives model constants from params and radii; returns 0, or fills msg and
  * returns -1 when the parameters cannot give a stable run: dt > t_c / 10, a
- * pressure wall too light for dt, a pressure that squeezes grains through
- * each other or through the soft walls. */
+ * pressure wall too light for dt, a pressure that would squeeze grains half
+ * a radius into each other. */
 int sim_derive(sim *s, char *msg, int len);
 
 /* Sets wall stiffness and damping from the parameters and modes. */

@@ -92,3 +92,8 @@ add_test(NAME test_threads_adapt_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_threads_adapt.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_threads_adapt.work)
 set_tests_properties(test_threads_adapt_py PROPERTIES LABELS fast TIMEOUT 600)
+# --force over earlier outputs (issue 22): staged, replaced only when complete.
+add_test(NAME test_force_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_force.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_force.work)
+set_tests_properties(test_force_py PROPERTIES LABELS fast TIMEOUT 600)

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""--force replaces an output only once the new one is complete (issue 22): a
+prepare or biaxial run over earlier files, stopped by SIGTERM, leaves them as
+they were; the staged biaxial run resumes and, complete, replaces them, the same
+bits as a run straight through, its XDMF naming the final file.
+
+Usage: test_force.py ESHELBY WORKDIR
+"""
+import filecmp
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+ESHELBY, WORK = sys.argv[1], sys.argv[2]
+BASE = ["--set", "grains.n=256", "--set", "threads.adapt=0"]
+RUN = BASE + ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100",
+              "--set", "biaxial.checkpoint_interval=0", "--set", "biaxial.snapshot_strain=5e-4"]
+FAILS = []
+
+
+def check(ok, what):
+    print("  %s: %s" % ("ok" if ok else "FAIL", what))
+    if not ok:
+        FAILS.append(what)
+
+
+def path(name):
+    return os.path.join(WORK, name)
+
+
+def stopped(cmd, marker):
+    """Runs cmd, sends SIGTERM once `marker` exists, returns the exit status."""
+    p = subprocess.Popen([ESHELBY] + cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not os.path.exists(marker) and p.poll() is None and time.time() - t0 < 120:
+        time.sleep(0.05)
+    time.sleep(0.3)
+    p.send_signal(signal.SIGTERM)
+    p.communicate()
+    return p.returncode
+
+
+def main():
+    shutil.rmtree(WORK, ignore_errors=True)
+    os.makedirs(WORK)
+    pk = path("pk.h5")
+    check(subprocess.run([ESHELBY, "prepare", "-q", "-o", pk] + BASE).returncode == 0, "prepare")
+    shutil.copy(pk, path("pk_first.h5"))
+    rc = stopped(["prepare", "-q", "--force", "-o", pk] + BASE, path("pk.partial.h5"))
+    check(rc == 143, "prepare --force stopped by SIGTERM: exit %d (143)" % rc)
+    check(filecmp.cmp(pk, path("pk_first.h5"), shallow=False), "the earlier packing is untouched")
+
+    run = path("run.h5")
+    first = RUN + ["--set", "biaxial.target_strain=2e-3"]
+    check(subprocess.run([ESHELBY, "biaxial", "-q", "--from", pk, "-o", run] + first).returncode == 0,
+          "the earlier biaxial run")
+    shutil.copy(run, path("run_first.h5"))
+    longer = RUN + ["--set", "biaxial.target_strain=6e-3"]
+    rc = stopped(["biaxial", "-q", "--force", "--from", pk, "-o", run] + longer, path("run.partial.ckpt"))
+    check(rc == 143, "biaxial --force stopped by SIGTERM: exit %d (143)" % rc)
+    check(filecmp.cmp(run, path("run_first.h5"), shallow=False), "the earlier run is untouched")
+    r = subprocess.run([ESHELBY, "biaxial", "-q", "-o", run, "--resume"] + longer, capture_output=True, text=True)
+    check(r.returncode == 0, "the staged run resumes and completes: exit %d %s" % (r.returncode, r.stderr))
+    check(not any(f.startswith("run.partial") for f in os.listdir(WORK)), "no staged file is left")
+    straight = path("straight.h5")
+    subprocess.run([ESHELBY, "biaxial", "-q", "--from", pk, "-o", straight] + longer)
+    with h5py.File(run, "r") as a, h5py.File(straight, "r") as b:
+        for d in ("particles/grains/position/value", "observables/eps_yy/value"):
+            check(np.array_equal(a[d][:], b[d][:]), "%s: the staged run equals a straight one" % d)
+    with open(path("run.xdmf")) as f:
+        x = f.read()
+    check("run.h5:" in x and "partial" not in x, "the XDMF names run.h5")
+    print("test_force: %s" % ("%d check(s) failed" % len(FAILS) if FAILS else "all checks passed"))
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
