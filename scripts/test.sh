@@ -14,8 +14,9 @@
 #                               three frictions (about 35 to 45 minutes); run
 #                               and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
-#                               build-sanitize/, the fast tests and the fuzz
-#                               test of the configuration (label "fuzz")
+#                               build-sanitize/, the fast tests (but the
+#                               biaxial and static end-to-end ones) and the
+#                               fuzz test of the configuration (label "fuzz")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,8 +37,12 @@ if [ "$mode" = sanitize ]; then
   cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DESHELBY_SANITIZE=ON
   cmake --build build-sanitize -j "$jobs"
   # Leak checking cannot follow OpenMP's thread pool teardown reliably.
+  # The two slowest end-to-end tests (biaxial and static, 7 and 5 minutes on a
+  # slow host in Release) run in the Release pass only; the fuzz test drives
+  # the same commands, checkpoints and signals under the sanitizers.
   ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-sanitize -L "fast|fuzz" --output-on-failure
+    ctest --test-dir build-sanitize -L "fast|fuzz" -E "test_biaxial_py|test_static_py" \
+    --output-on-failure
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
