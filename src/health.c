@@ -5,8 +5,8 @@
 #include <stdio.h>
 
 #include "cells.h"
-#include "rsum.h"
 #include "sim.h"
+#include "util.h"
 
 static const char *const WALL_NAME[WALL_COUNT] = {"left", "bottom", "right", "top"};
 
@@ -53,17 +53,19 @@ int health_check(const sim *s, health_fault *f)
         }
 
     /* One pass over the grains: the lowest id with a non-finite value, the
-     * grains' outer surfaces, kinetic energy. */
+     * grains' outer surfaces, and kinetic energy summed in fixed blocks, each
+     * in storage order, then the blocks in order: the same bits for any
+     * thread count, and no range to overflow (an exact sum has one). */
+    enum { BLOCK = 4096 };
+    const int nblocks = (g->n + BLOCK - 1) / BLOCK;
+    double *ke = util_alloc((size_t)nblocks, sizeof(double));
     int nonfinite = INT_MAX;
     double xhi = -INFINITY, yhi = -INFINITY;
-    rsum ke;
-    rsum_zero(&ke);
-#pragma omp parallel
-    {
-        rsum part;
-        rsum_zero(&part);
-#pragma omp for schedule(static) reduction(min : nonfinite) reduction(max : xhi, yhi)
-        for (int i = 0; i < g->n; i++) {
+#pragma omp parallel for schedule(static) reduction(min : nonfinite) reduction(max : xhi, yhi)
+    for (int b = 0; b < nblocks; b++) {
+        const int i1 = (b + 1) * BLOCK < g->n ? (b + 1) * BLOCK : g->n;
+        double sum = 0.0;
+        for (int i = b * BLOCK; i < i1; i++) {
             double x = g->x[i], y = g->y[i];
             if (!isfinite(x + y + g->vx[i] + g->vy[i] + g->w[i])) {
                 nonfinite = g->id[i] < nonfinite ? g->id[i] : nonfinite;
@@ -71,12 +73,15 @@ int health_check(const sim *s, health_fault *f)
             }
             xhi = fmax(xhi, x + g->r[i]);
             yhi = fmax(yhi, y + g->r[i]);
-            rsum_add(&part, 0.5 * ((g->vx[i] * g->vx[i] + g->vy[i] * g->vy[i]) / g->im[i] +
-                                   g->w[i] * g->w[i] / g->ii[i]));
+            sum += 0.5 * ((g->vx[i] * g->vx[i] + g->vy[i] * g->vy[i]) / g->im[i] +
+                          g->w[i] * g->w[i] / g->ii[i]);
         }
-#pragma omp critical
-        rsum_merge(&ke, &part); /* integer merges: exact in any order */
+        ke[b] = sum;
     }
+    double ke_total = 0.0;
+    for (int b = 0; b < nblocks; b++)
+        ke_total += ke[b];
+    util_free(ke);
     if (nonfinite != INT_MAX) {
         f->kind = HEALTH_NONFINITE;
         f->id[0] = nonfinite;
@@ -115,7 +120,7 @@ int health_check(const sim *s, health_fault *f)
     }
 
     /* Kinetic energy per grain in p0 <a>, <a> = L0^2 / N: total / p0. */
-    double e = rsum_value(&ke) / s->p.pressure;
+    double e = ke_total / s->p.pressure;
     if (e > s->p.max_ke) {
         f->kind = HEALTH_KINETIC;
         f->value = e;

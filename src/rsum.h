@@ -4,8 +4,9 @@
  * give the same bits for any thread count and any storage order. Each term is
  * converted to a 128-bit fixed-point integer with 2^-RSUM_FRAC resolution;
  * integer addition is associative, so the total depends only on the set of
- * terms. Terms must satisfy |x| < 2^(126 - RSUM_FRAC); rsum_add flags larger
- * ones (and NaN) so the caller can report them instead of wrapping silently. */
+ * terms. Terms must satisfy |x| < 2^(126 - RSUM_FRAC), and so must the sum;
+ * rsum_add and rsum_merge flag larger ones (and NaN) so the caller can report
+ * them instead of wrapping silently. */
 #ifndef ESH_RSUM_H
 #define ESH_RSUM_H
 
@@ -37,13 +38,13 @@ static inline void rsum_add(rsum *s, double x)
      * bits, the low part at most 2^-RSUM_FRAC truncation (same for any order). */
     double hi = trunc(x);
     double lo = (x - hi) * 0x1p72;
-    s->acc += ((rsum_int)(int64_t)hi) * ((rsum_int)1 << RSUM_FRAC) + (rsum_int)trunc(lo);
+    rsum_int term = ((rsum_int)(int64_t)hi) * ((rsum_int)1 << RSUM_FRAC) + (rsum_int)trunc(lo);
+    s->bad |= __builtin_add_overflow(s->acc, term, &s->acc);
 }
 
 static inline void rsum_merge(rsum *s, const rsum *t)
 {
-    s->acc += t->acc;
-    s->bad |= t->bad;
+    s->bad |= __builtin_add_overflow(s->acc, t->acc, &s->acc) | t->bad;
 }
 
 static inline double rsum_value(const rsum *s)
