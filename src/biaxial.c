@@ -193,7 +193,8 @@ int biaxial_prepare_main(int argc, char **argv)
         return 2;
     }
     /* Written under a temporary name, moved over c.output when complete. */
-    char *partial = cli_sibling(c.output, ".partial.h5"), *partial_xdmf = cli_sibling(partial, ".xdmf");
+    char *partial = cli_sibling(c.output, ".partial.h5");
+    char *partial_xdmf = cli_sibling(partial, ".xdmf");
     remove(partial);
     remove(partial_xdmf);
     util_free(partial_xdmf);

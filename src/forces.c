@@ -232,7 +232,8 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     int near[SUM_BLOCK];
     const int n = g->n, t = omp_get_thread_num();
     for (int c; (c = share_next(runs, t, nth)) >= 0;) {
-        const int a = c * FORCES_GRAIN_CHUNK, b = a + FORCES_GRAIN_CHUNK < n ? a + FORCES_GRAIN_CHUNK : n;
+        const int a = c * FORCES_GRAIN_CHUNK;
+        const int b = a + FORCES_GRAIN_CHUNK < n ? a + FORCES_GRAIN_CHUNK : n;
         for (int i0 = a; i0 < b; i0 += SUM_BLOCK) {
             const int i1 = i0 + SUM_BLOCK < b ? i0 + SUM_BLOCK : b, nb = i1 - i0;
             body_forces(x, y, vx, vy, g->w, m, g->ii, wpos, grav, damp, rmax, i0, i1, sfx, sfy, stq,

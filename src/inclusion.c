@@ -343,8 +343,8 @@ static double *twin_run(sim *s, long steps, cli_progress *pr, cli_threads *th, i
         if (timestep_run(s, m)) {
             cli_progress_end(pr);
             char what[64];
-            snprintf(what, sizeof what, "twin %d; the biaxial run is untouched, nothing was written",
-                     which);
+            snprintf(what, sizeof what,
+                     "twin %d; the biaxial run is untouched, nothing was written", which);
             health_report(s, "inclusion", what);
             return NULL;
         }
