@@ -776,7 +776,13 @@ class Runner:
                                                   " (resumed from its checkpoint)" if resume else ""))
 
     def resumable(self, x):
-        ckpt = os.path.splitext(x.outputs[0])[0] + ".ckpt"
+        stem = os.path.splitext(x.outputs[0])[0]
+        ckpt = stem + ".ckpt"
+        # A run started with --force over an earlier one is staged in
+        # STEM.partial.* (eshelby biaxial --help): resumable once it has a
+        # checkpoint; before that, the earlier run's files are not its own.
+        if os.path.exists(stem + ".partial.h5"):
+            ckpt = stem + ".partial.ckpt"
         try:
             with open(self.s.stamp_path(x) + ".started") as f:
                 started = json.load(f)
