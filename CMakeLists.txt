@@ -39,13 +39,6 @@ if(ESHELBY_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ESHELBY_GIT
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ESHELBY_GIT)
-  set(ESHELBY_GIT "unknown")
-endif()
-
 add_library(eshelby_core STATIC
   src/analyze.c
   src/biaxial.c
@@ -76,6 +69,7 @@ add_library(eshelby_core STATIC
   src/stress.c
   src/timestep.c
   src/util.c
+  ${CMAKE_BINARY_DIR}/version.c
 )
 # GCC's generic tuning builds the contact kernel's gathers of grain data from
 # scalar loads and inserts; with the AVX-512 gather instruction the step loop
@@ -91,13 +85,22 @@ target_include_directories(eshelby_core PUBLIC src)
 target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES}
   ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} m)
+# The version, the source's git commit and the build flags (src/version.h),
+# written at every build.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" ESHELBY_BT)
-target_compile_definitions(eshelby_core PUBLIC
-  ESH_VERSION="${PROJECT_VERSION}" ESH_GIT="${ESHELBY_GIT}"
-  ESH_FLAGS="${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math${ESHELBY_FILE_FLAGS}")
+set(ESHELBY_FLAGS "${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math${ESHELBY_FILE_FLAGS}")
+add_custom_target(eshelby_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/version.c
+    -DVERSION=${PROJECT_VERSION} "-DFLAGS=${ESHELBY_FLAGS}" -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/version.c
+  COMMENT "Version and git commit" VERBATIM)
+add_dependencies(eshelby_core eshelby_version)
 
 add_executable(eshelby src/main.c src/bench.c src/run.c)
 target_link_libraries(eshelby PRIVATE eshelby_core)
+# HDF5's link flags carry a run path of their own, which CMake cannot rewrite
+# at install: the executable is linked with its final run path instead.
+set_target_properties(eshelby PROPERTIES BUILD_WITH_INSTALL_RPATH ON INSTALL_RPATH_USE_LINK_PATH ON)
 set(ESHELBY_PYTHON "/usr/bin/python3" CACHE FILEPATH
   "Python with numpy, h5py and matplotlib, for eshelby run and the Python tests")
 target_compile_definitions(eshelby PRIVATE ESH_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts"
@@ -108,3 +111,12 @@ add_subdirectory(tests)
 
 add_executable(eshelby_triad bench/triad.c)
 target_link_libraries(eshelby_triad PRIVATE eshelby_core)
+
+# cmake --install build [--prefix DIR]: DIR/bin/eshelby, with the study runner's
+# Python scripts and the shipped experiments in DIR/share/eshelby, where the
+# installed eshelby looks for them first (src/run.c).
+include(GNUInstallDirs)
+install(TARGETS eshelby RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scripts/ DESTINATION ${CMAKE_INSTALL_DATADIR}/eshelby/scripts
+  FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/eshelby/data)

@@ -22,13 +22,7 @@
 #include "moduli.h"
 #include "params.h"
 #include "util.h"
-
-#ifndef ESH_VERSION
-#define ESH_VERSION "unknown"
-#endif
-#ifndef ESH_GIT
-#define ESH_GIT "unknown"
-#endif
+#include "version.h"
 
 #define DEG (ESH_PI / 180.0) /* radians per degree */
 
@@ -732,9 +726,9 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     const analyze_opts *o = &res->o;
     const int K = ANALYZE_KMAX, cb = o->class_bins;
     fputs("{\n  \"eshelby_version\": ", f);
-    json_str(f, ESH_VERSION);
+    json_str(f, esh_version);
     json_key(f, "  ", "git");
-    json_str(f, ESH_GIT);
+    json_str(f, esh_git);
     json_key(f, "  ", "input");
     json_str(f, input);
     json_key(f, "  ", "fit_model");

@@ -12,13 +12,7 @@
 #include <unistd.h>
 
 #include "util.h"
-
-#ifndef ESH_GIT
-#define ESH_GIT "unknown"
-#endif
-#ifndef ESH_FLAGS
-#define ESH_FLAGS "unknown"
-#endif
+#include "version.h"
 
 static int usage_error(const cli *c, const char *usage, const char *fmt, const char *arg)
 {
@@ -201,10 +195,10 @@ h5out_meta cli_meta(const cli *c)
     h5out_meta m = {
         .config = c->config_text,
         .command = c->command_line,
-        .version = ESH_VERSION,
-        .git = ESH_GIT,
+        .version = esh_version,
+        .git = esh_git,
         .compiler = "gcc " __VERSION__,
-        .flags = ESH_FLAGS,
+        .flags = esh_flags,
         .threads = omp_get_max_threads(),
         .seed = c->cfg.p.seed,
     };

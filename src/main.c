@@ -11,10 +11,7 @@
 #include "moduli.h"
 #include "run.h"
 #include "static.h"
-
-#ifndef ESH_VERSION
-#define ESH_VERSION "unknown"
-#endif
+#include "version.h"
 
 static const char CONFIG_USAGE[] =
     "usage: eshelby config --defaults | --doc\n"
@@ -110,7 +107,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "bench"))
         return bench_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
-        printf("eshelby %s (git %s)\nbuild: %s\n", ESH_VERSION, ESH_GIT, ESH_FLAGS);
+        printf("eshelby %s (git %s)\nbuild: %s\n", esh_version, esh_git, esh_flags);
         return 0;
     }
     if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {

@@ -26,6 +26,26 @@ static const char *env_or(const char *name, const char *fallback)
     return v && *v ? v : fallback;
 }
 
+/* The folder of NAME (scripts or data): $ENV where set; else PREFIX/share/
+ * eshelby/NAME when this executable is PREFIX/bin/eshelby and that folder
+ * holds PROBE (an installed copy, cmake --install); else the source tree's. */
+static const char *find_dir(const char *env, const char *self, const char *name,
+                            const char *probe, const char *source, char *buf, size_t len)
+{
+    const char *v = getenv(env);
+    if (v && *v)
+        return v;
+    const char *slash = strrchr(self, '/');
+    if (slash) {
+        char file[PATH_MAX + 64];
+        snprintf(buf, len, "%.*s/../share/eshelby/%s", (int)(slash - self), self, name);
+        snprintf(file, sizeof file, "%s/%s", buf, probe);
+        if (!access(file, R_OK))
+            return buf;
+    }
+    return source;
+}
+
 int run_main(int argc, char **argv)
 {
     char self[PATH_MAX];
@@ -36,8 +56,10 @@ int run_main(int argc, char **argv)
     }
     self[len] = '\0';
     const char *python = env_or("ESHELBY_PYTHON", ESH_PYTHON);
-    char script[PATH_MAX];
-    snprintf(script, sizeof script, "%s/campaign.py", env_or("ESHELBY_SCRIPTS", ESH_SCRIPTS_DIR));
+    char scripts[PATH_MAX], data[PATH_MAX], script[PATH_MAX + 16];
+    snprintf(script, sizeof script, "%s/campaign.py",
+             find_dir("ESHELBY_SCRIPTS", self, "scripts", "campaign.py", ESH_SCRIPTS_DIR, scripts,
+                      sizeof scripts));
     if (access(script, R_OK)) {
         fprintf(stderr, "eshelby run: cannot read %s (set ESHELBY_SCRIPTS to the scripts folder)\n",
                 script);
@@ -52,7 +74,8 @@ int run_main(int argc, char **argv)
     args[k++] = "--eshelby";
     args[k++] = self;
     args[k++] = "--data";
-    args[k++] = (char *)env_or("ESHELBY_DATA", ESH_DATA_DIR);
+    args[k++] = (char *)find_dir("ESHELBY_DATA", self, "data", "experiments/quick.ini",
+                                 ESH_DATA_DIR, data, sizeof data);
     for (int i = 1; i < argc; i++)
         args[k++] = argv[i];
     args[k] = NULL;

@@ -22,6 +22,7 @@
 
 #include "h5out.h"
 #include "util.h"
+#include "version.h"
 
 enum { N = 500, NOBS = 3, ROWS_PER_FRAME = 3, MAXC = 40 };
 static const char *const names[NOBS] = {"eps_yy", "eps_v", "sigma_yy"};
@@ -94,8 +95,8 @@ int main(int argc, char **argv)
     for (int i = 0; i < N; i++)
         radius[i] = 0.5 + i / 1024.0;
     h5out_meta meta = {
-        .config = "[contact]\nmu = 0.5\n", .command = "h5out_crash", .version = ESH_VERSION,
-        .git = ESH_GIT, .compiler = "cc", .flags = "", .threads = 1, .seed = 7,
+        .config = "[contact]\nmu = 0.5\n", .command = "h5out_crash", .version = esh_version,
+        .git = esh_git, .compiler = "cc", .flags = "", .threads = 1, .seed = 7,
     };
     h5out *o = h5out_create(path, N, radius, NOBS, names, units, &meta, 4, err, sizeof err);
     if (!o) {

@@ -24,6 +24,7 @@
 
 #include "check.h"
 #include "h5out.h"
+#include "version.h"
 
 enum { NOBS = 3 };
 static const char *const obs_names[NOBS] = {"eps_yy", "eps_v", "sigma_yy"};
@@ -336,7 +337,7 @@ static h5out *create(const char *path, int n, int compression)
     for (long i = 0; i < n; i++)
         radius[i] = radius_of(i);
     h5out_meta meta = {
-        .config = "[contact]\nmu = 0.3\n", .command = "test_h5out", .version = ESH_VERSION,
+        .config = "[contact]\nmu = 0.3\n", .command = "test_h5out", .version = esh_version,
         .git = "abc123", .compiler = "cc", .flags = "-O3", .threads = 2,
         .seed = 18446744073709551557ull,
     };
