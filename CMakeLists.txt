@@ -47,6 +47,7 @@ add_library(eshelby_core STATIC
   src/cli.c
   src/config.c
   src/diag.c
+  src/export.c
   src/forces.c
   src/grains.c
   src/h5in.c

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package the project needs to build, test and benchmark.
 # Safe to run again: apt-get skips what is already installed.
+#   --viz  also ParaView (pvpython) and Xvfb, for scripts/render_paraview.py: Debian's
+#          ParaView renders through X, so without a display it runs under xvfb-run.
 set -euo pipefail
 
 packages=(
@@ -12,7 +14,15 @@ packages=(
   libsuitesparse-dev           # CHOLMOD: the static response's sparse Cholesky
   python3-numpy python3-h5py   # reading outputs in tests and scripts
   python3-matplotlib           # figures (scripts/)
+  python3-ase                  # tests/test_export.py reads the extended XYZ back with ASE
 )
+
+for arg in "$@"; do
+  case "$arg" in
+    --viz) packages+=(paraview python3-paraview xvfb xauth) ;;  # pvpython, xvfb-run
+    *) echo "usage: $0 [--viz]" >&2; exit 2 ;;
+  esac
+done
 
 if [ "$(id -u)" -ne 0 ]; then
   sudo=sudo

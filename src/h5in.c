@@ -137,6 +137,13 @@ int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errle
     bad = bad || read_row(file, "/particles/grains/box/walls/value", f, H5T_NATIVE_DOUBLE, st->walls, NULL);
     bad = bad || read_row(file, "/particles/grains/position/step", f, H5T_NATIVE_LONG, &st->step, NULL);
     bad = bad || read_row(file, "/particles/grains/position/time", f, H5T_NATIVE_DOUBLE, &st->time, NULL);
+    /* Stresses are optional: a reader of positions needs no more than h5out.h's core. */
+    if (!bad && H5Lexists(file, "/grains", H5P_DEFAULT) > 0 &&
+        H5Lexists(file, "/grains/stress", H5P_DEFAULT) > 0 &&
+        H5Lexists(file, "/grains/stress/value", H5P_DEFAULT) > 0) {
+        st->stress = util_alloc(3 * (size_t)n, sizeof(double));
+        bad = read_row(file, "/grains/stress/value", f, H5T_NATIVE_DOUBLE, st->stress, NULL);
+    }
     if (bad) {
         snprintf(err, (size_t)errlen, "'%s': frame %ld cannot be read", path, f);
         goto out;
@@ -175,6 +182,7 @@ void h5in_free(h5in_state *st)
     util_free(st->pos);
     util_free(st->vel);
     util_free(st->omega);
+    util_free(st->stress);
     util_free(st->config);
     memset(st, 0, sizeof *st);
 }

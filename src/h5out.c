@@ -412,8 +412,7 @@ static int check_names(int nobs, const char *const *names, char *err, int errlen
 
 /* ---- XDMF sidecar ----------------------------------------------------- */
 
-/* s with the XML special characters escaped. */
-static void xml_text(FILE *f, const char *s)
+void h5out_xml_text(FILE *f, const char *s)
 {
     for (; *s; s++) {
         switch (*s) {
@@ -424,6 +423,39 @@ static void xml_text(FILE *f, const char *s)
         default: fputc(*s, f);
         }
     }
+}
+
+void h5out_xdmf_data(FILE *f, const char *h5name, const char *dset, long n, int ncomp,
+                     const char *type)
+{
+    fprintf(f, "        <DataItem Dimensions=\"%ld", n);
+    if (ncomp > 1)
+        fprintf(f, " %d", ncomp);
+    const int bytes = !strcmp(type, "UChar") ? 1 : !strcmp(type, "Int") ? 4 : 8;
+    fprintf(f, "\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">", type, bytes);
+    h5out_xml_text(f, h5name);
+    fprintf(f, ":%s</DataItem>\n", dset);
+}
+
+void h5out_xdmf_attr(FILE *f, const char *h5name, const char *name, const char *kind,
+                     const char *center, const char *dset, long n, int ncomp, int comp,
+                     const char *type)
+{
+    fprintf(f, "      <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"%s\">\n", name, kind,
+            center);
+    if (comp < 0) {
+        h5out_xdmf_data(f, h5name, dset, n, ncomp, type);
+    } else {
+        /* start, stride and count per axis: column comp of all n rows. */
+        fprintf(f, "        <DataItem ItemType=\"HyperSlab\" Dimensions=\"%ld\" "
+                   "Type=\"HyperSlab\">\n", n);
+        fprintf(f, "          <DataItem Dimensions=\"3 2\" Format=\"XML\">0 %d 1 1 %ld 1"
+                   "</DataItem>\n", comp, n);
+        fputs("  ", f);
+        h5out_xdmf_data(f, h5name, dset, n, ncomp, type);
+        fputs("        </DataItem>\n", f);
+    }
+    fputs("      </Attribute>\n", f);
 }
 
 /* A HyperSlab DataItem: frame fr of dataset dset [F, N] (ncomp 0) or
@@ -450,7 +482,7 @@ static void xdmf_slab(FILE *f, const h5out *o, long fr, const char *dset, int nc
         fprintf(f, "          <DataItem Dimensions=\"%ld %ld %d\"", nf, n, ncomp);
     }
     fputs(" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">", f);
-    xml_text(f, o->h5name);
+    h5out_xml_text(f, o->h5name);
     fprintf(f, ":%s</DataItem>\n        </DataItem>\n", dset);
 }
 
@@ -493,7 +525,7 @@ static int xdmf_write(const h5out *o, char *why, int whylen)
         fputs("      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n", f);
         fprintf(f, "        <DataItem Dimensions=\"%d\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">",
                 o->n);
-        xml_text(f, o->h5name);
+        h5out_xml_text(f, o->h5name);
         fputs(":/grains/radius</DataItem>\n      </Attribute>\n", f);
         /* XDMF vectors have three components: the 2-D velocity goes as two scalars. */
         xdmf_scalar(f, o, fr, "vx", fr_path[FR_VEL], 2, 0);

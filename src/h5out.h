@@ -34,9 +34,13 @@
  *
  * An XDMF sidecar PATH.xdmf (PATH with its .h5 suffix replaced) describes the
  * snapshot series for ParaView: one polyvertex grid per frame with position,
- * velocity, omega, radius and stress; rewritten atomically at each flush. */
+ * velocity, omega, radius and stress; rewritten atomically at each flush. A
+ * snapshot's contacts as line segments (force chains): `eshelby export
+ * --format xdmf` (export.h). */
 #ifndef ESH_H5OUT_H
 #define ESH_H5OUT_H
+
+#include <stdio.h>
 
 typedef struct h5out h5out;
 
@@ -100,5 +104,21 @@ void h5out_close(h5out *o);
  * under a temporary name replaces the one at `path` only when complete.
  * Returns 0, or -1 with the reason in why (the file stays where it was). */
 int h5out_close_as(h5out *o, const char *path, char *why, int whylen);
+
+/* Writes s with the XML special characters escaped: file names in the
+ * XDMF sidecars (this one, the response's, the export's). */
+void h5out_xml_text(FILE *f, const char *s);
+
+/* XDMF pieces for the sidecars of other files (response.c, export.c): a
+ * DataItem naming dataset dset [n] (ncomp 1) or [n, ncomp] of file h5name,
+ * type "Float" (8 bytes), "Int" (4) or "UChar" (1); and an Attribute (kind
+ * "Scalar", "Tensor6", ...; center "Node" or "Cell") holding all of dset, or
+ * with comp >= 0 its column comp only, through a HyperSlab (nothing stored
+ * twice). */
+void h5out_xdmf_data(FILE *f, const char *h5name, const char *dset, long n, int ncomp,
+                     const char *type);
+void h5out_xdmf_attr(FILE *f, const char *h5name, const char *name, const char *kind,
+                     const char *center, const char *dset, long n, int ncomp, int comp,
+                     const char *type);
 
 #endif

@@ -7,6 +7,7 @@
 #include "bench.h"
 #include "biaxial.h"
 #include "config.h"
+#include "export.h"
 #include "inclusion.h"
 #include "moduli.h"
 #include "run.h"
@@ -71,6 +72,8 @@ static void usage(FILE *f)
           "  moduli    the anisotropic moduli of a state and the band angle they predict (JSON)\n"
           "  analyze   band angles, harmonics and radial collapse of a response (JSON)\n"
           "  theory    the 2-D Eshelby far field: theta_E, f(theta), anisotropic harmonics\n"
+          "  export    a snapshot for OVITO, ASE or ParaView (extended XYZ, LAMMPS dump, XDMF\n"
+          "            with the contact network)\n"
           "  run       a whole study from an experiment file: every stage, figures, report\n"
           "  config    check a configuration, or print the defaults (INI) or key table\n"
           "  bench     time the step loop on a dense frictional packing (JSON line)\n"
@@ -100,6 +103,8 @@ int main(int argc, char **argv)
         return analyze_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "theory"))
         return analyze_theory_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "export"))
+        return export_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "config"))
         return config_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "run"))

@@ -1,6 +1,7 @@
-/* response.c: the response file (layout in response.h). */
+/* response.c: the response file and its XDMF sidecar (layout in response.h). */
 #include "response.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -126,6 +127,41 @@ static void static_group(hid_t file, const response *rp, int *bad)
     close_group(g);
 }
 
+/* ---- XDMF sidecar ----------------------------------------------------- */
+
+/* Writes the sidecar to xtmp, naming the response file by the base name of
+ * its final path (the two lie side by side). Returns 0, or -1. */
+static int xdmf_write(const char *xtmp, const char *path, const response *rp)
+{
+    FILE *f = fopen(xtmp, "w");
+    if (!f)
+        return -1;
+    const char *slash = strrchr(path, '/');
+    const char *h5 = slash ? slash + 1 : path;
+    const int n = rp->n;
+    fputs("<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+          "<Xdmf Version=\"2.0\">\n  <Domain>\n    <Grid Name=\"response\" GridType=\"Uniform\">\n",
+          f);
+    fprintf(f, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%d\" "
+               "NodesPerElement=\"1\"/>\n", n);
+    /* XY: the reader puts z = 0, as for the run's sidecar (h5out.c). */
+    fputs("      <Geometry GeometryType=\"XY\">\n", f);
+    h5out_xdmf_data(f, h5, "/response/position", n, 2, "Float");
+    fputs("      </Geometry>\n", f);
+    h5out_xdmf_attr(f, h5, "dsigma", "Tensor6", "Node", "/response/dstress_tensor6", n, 6, -1,
+                    "Float");
+    const char *comp[3] = {"dsigma_xx", "dsigma_yy", "dsigma_xy"};
+    for (int k = 0; k < 3; k++)
+        h5out_xdmf_attr(f, h5, comp[k], "Scalar", "Node", "/response/dstress", n, 3, k, "Float");
+    h5out_xdmf_attr(f, h5, "radius", "Scalar", "Node", "/response/radius", n, 1, -1, "Float");
+    h5out_xdmf_attr(f, h5, "C", "Scalar", "Node", "/response/in_C", n, 1, -1, "UChar");
+    h5out_xdmf_attr(f, h5, "inside", "Scalar", "Node", "/response/inside", n, 1, -1, "UChar");
+    if (rp->stat)
+        h5out_xdmf_attr(f, h5, "kept", "Scalar", "Node", "/static/kept", n, 1, -1, "UChar");
+    fputs("    </Grid>\n  </Domain>\n</Xdmf>\n", f);
+    return (ferror(f) | fclose(f)) ? -1 : 0;
+}
+
 /* Writes PATH.tmp, then renames it over PATH. */
 int response_write(const char *path, const response *rp, char *err, int errlen)
 {
@@ -143,7 +179,8 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     int *id = util_alloc((size_t)n, sizeof(int));
     double *x = util_alloc((size_t)n, sizeof(double)), *y = util_alloc((size_t)n, sizeof(double));
     double *ds = util_alloc(3 * (size_t)n, sizeof(double));
-    unsigned char *in = util_alloc((size_t)n, 1);
+    double *t6 = util_alloc(6 * (size_t)n, sizeof(double));
+    unsigned char *in = util_alloc((size_t)n, 1), *in_c = util_alloc((size_t)n, 1);
     for (int k = 0; k < n; k++) {
         id[k] = k;
         x[k] = rp->pos0[2 * k] - inc->cx;
@@ -152,6 +189,19 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     }
     for (long k = 0; k < 3 * (long)n; k++)
         ds[k] = rp->st1[k] - rp->st0[k];
+    /* XDMF's Tensor6 order: xx, xy, xz, yy, yz, zz; a 2-D stress has no z terms. */
+    for (long k = 0; k < n; k++) {
+        const double *d = ds + 3 * k;
+        double *t = t6 + 6 * k;
+        t[0] = d[0];
+        t[1] = d[2];
+        t[3] = d[1];
+        t[2] = t[4] = t[5] = 0.0;
+    }
+    /* The grains the inclusion acts on: both of every pair of C. */
+    memset(in_c, 0, (size_t)n);
+    for (int k = 0; k < inc->nc; k++)
+        in_c[inc->in_id[k]] = in_c[inc->out_id[k]] = 1;
     put_data(file, "/response/id", H5T_NATIVE_INT, n, 1, id, NULL, &bad);
     put_data(file, "/response/x", H5T_NATIVE_DOUBLE, n, 1, x, "L0", &bad);
     put_data(file, "/response/y", H5T_NATIVE_DOUBLE, n, 1, y, "L0", &bad);
@@ -161,6 +211,8 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     put_data(file, "/response/stress1", H5T_NATIVE_DOUBLE, n, 3, rp->st1, "p0", &bad);
     put_data(file, "/response/dstress", H5T_NATIVE_DOUBLE, n, 3, ds, "p0", &bad);
     put_data(file, "/response/inside", H5T_NATIVE_UCHAR, n, 1, in, NULL, &bad);
+    put_data(file, "/response/dstress_tensor6", H5T_NATIVE_DOUBLE, n, 6, t6, "p0", &bad);
+    put_data(file, "/response/in_C", H5T_NATIVE_UCHAR, n, 1, in_c, NULL, &bad);
     put_data(file, "/inclusion/i", H5T_NATIVE_INT, inc->nc, 1, inc->in_id, NULL, &bad);
     put_data(file, "/inclusion/j", H5T_NATIVE_INT, inc->nc, 1, inc->out_id, NULL, &bad);
     put_data(file, "/inclusion/xo", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->xo, "L0", &bad);
@@ -170,7 +222,9 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     util_free(x);
     util_free(y);
     util_free(ds);
+    util_free(t6);
     util_free(in);
+    util_free(in_c);
     hid_t ig = open_group(file, "/inclusion", &bad);
     put_attr(ig, "dropped", H5T_NATIVE_INT, 0, NULL, &inc->dropped, &bad);
     close_group(ig);
@@ -216,12 +270,29 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     H5Gclose(pg);
     if (H5Fclose(file) < 0)
         bad = 1;
-    if (bad || rename(tmp, path) != 0) {
+    /* The sidecar is made before the file is renamed and renamed just after
+     * it, naming the final file: a failure leaves the earlier pair. */
+    char *xdmf = cli_sibling(path, ".xdmf");
+    char *xtmp = util_alloc(strlen(xdmf) + 8, 1);
+    sprintf(xtmp, "%s.tmp", xdmf);
+    int rc = 0;
+    if (!bad && xdmf_write(xtmp, path, rp) != 0) {
+        snprintf(err, (size_t)errlen, "cannot write '%s'", xtmp);
+        rc = -1;
+    } else if (bad || rename(tmp, path) != 0) {
         snprintf(err, (size_t)errlen, "cannot write '%s'", path);
+        rc = -1;
+    } else if (rename(xtmp, xdmf) != 0) {
+        snprintf(err, (size_t)errlen, "'%s' written, but its sidecar cannot be renamed to '%s': %s",
+                 path, xdmf, strerror(errno));
+        rc = -1;
+    }
+    if (rc) {
         remove(tmp);
-        util_free(tmp);
-        return -1;
+        remove(xtmp);
     }
     util_free(tmp);
-    return 0;
+    util_free(xtmp);
+    util_free(xdmf);
+    return rc;
 }

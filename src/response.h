@@ -4,7 +4,10 @@
  *   /response/id[n], x[n], y[n] (position relative to the centre of V [L0]),
  *            radius[n] [L0], position[n,2] [L0], stress0[n,3], stress1[n,3],
  *            dstress[n,3] = stress1 - stress0 (sxx, syy, sxy [p0], compression
- *            positive, SPEC 7), inside[n] (1: centre inside V)
+ *            positive, SPEC 7), inside[n] (1: centre inside V),
+ *            dstress_tensor6[n,6] (dstress in XDMF's Tensor6 order xx, xy,
+ *            xz, yy, yz, zz, the z terms 0 [p0]: for ParaView), in_C[n] (1: a
+ *            grain of a pair of C, one the inclusion's forces act on)
  *     attrs: alpha, sigma_star[2,2], R, centre[2], r_mean, n_C, M[2,2], D[2,2],
  *            check_residual, phi, eps_yy, mu, t_ramp, t_hold, n, p0, frame,
  *            step, steps, source, rate_factor, method ("dynamic" or "static")
@@ -25,7 +28,14 @@
  *            on j by i along n and t [p0 L0])
  *   /parameters attrs config, command, version, git, compiler, flags, threads,
  *            seed
- * Every dataset with a unit has a "unit" attribute. */
+ * Every dataset with a unit has a "unit" attribute.
+ *
+ * XDMF sidecar PATH.xdmf (PATH with .h5 replaced), for ParaView: one
+ * Polyvertex grid "response", XY geometry /response/position (z = 0), node
+ * attributes dsigma (Tensor6: the reader makes it a full 3x3 tensor),
+ * dsigma_xx, dsigma_yy, dsigma_xy (columns of dstress), radius, C (in_C),
+ * inside, and for static responses kept. Written beside the file's temporary
+ * and renamed just after it, naming the final file. */
 #ifndef ESH_RESPONSE_H
 #define ESH_RESPONSE_H
 
@@ -68,9 +78,10 @@ typedef struct {
     const response_static *stat; /* NULL for the twins */
 } response;
 
-/* Writes PATH.tmp, then renames it over PATH: a response file is whole or
- * absent, and an earlier one is replaced only once the new one is complete.
- * Returns 0, or -1 with a message. */
+/* Writes PATH.tmp and its sidecar's temporary, then renames them over PATH
+ * and PATH.xdmf: a response file is whole or absent, and an earlier one (with
+ * its sidecar) is replaced only once the new one is complete. Returns 0, or -1
+ * with a message. */
 int response_write(const char *path, const response *rp, char *err, int errlen);
 
 #endif

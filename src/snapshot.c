@@ -83,6 +83,34 @@ static long nearest_frame(const double *fe, const double *fk, long nf, double ep
     return best;
 }
 
+/* The contacts of snapshot `frame` into sv (ids, forces, springs). Returns 0,
+ * or -1 with a message. */
+static int read_contacts(snapshot *sv, const char *path, long frame, char *err, int errlen)
+{
+    long no, got;
+    long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
+    if (!off)
+        return -1;
+    if (no != 2 || off[1] < off[0]) {
+        snprintf(err, (size_t)errlen, "'%s': /contacts/offset of snapshot %ld is not an increasing "
+                                      "pair; a damaged file?", path, frame);
+        util_free(off);
+        return -1;
+    }
+    const long at = off[0], m = off[1] - off[0];
+    util_free(off);
+    sv->nc = m;
+    sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, at, m, &got, err, errlen);
+    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, at, m, &got, err, errlen) : NULL;
+    sv->fn = sv->cj ? h5in_read_range(path, "/contacts/fn", H5IN_DOUBLE, at, m, &got, err, errlen)
+                    : NULL;
+    sv->ft = sv->fn ? h5in_read_range(path, "/contacts/ft", H5IN_DOUBLE, at, m, &got, err, errlen)
+                    : NULL;
+    sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IN_DOUBLE, at, m, &got, err, errlen)
+                    : NULL;
+    return sv->xi ? 0 : -1;
+}
+
 int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int quiet, int window,
                   char *err, int errlen)
 {
@@ -147,24 +175,7 @@ int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int qu
     h5in_free(&first);
     if (h5in_read(path, frame, &sv->st, err, errlen))
         goto out;
-    long no, got;
-    long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
-    if (!off)
-        goto out;
-    if (no != 2 || off[1] < off[0]) {
-        snprintf(err, (size_t)errlen, "'%s': /contacts/offset of snapshot %ld is not an increasing "
-                                      "pair; a damaged file?", path, frame);
-        util_free(off);
-        goto out;
-    }
-    sv->nc = off[1] - off[0];
-    sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, off[0], sv->nc, &got, err, errlen);
-    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, off[0], sv->nc, &got, err, errlen) : NULL;
-    sv->fn = sv->cj ? h5in_read_range(path, "/contacts/fn", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
-    sv->ft = sv->fn ? h5in_read_range(path, "/contacts/ft", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
-    sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IN_DOUBLE, off[0], sv->nc, &got, err, errlen) : NULL;
-    util_free(off);
-    if (!sv->xi)
+    if (read_contacts(sv, path, frame, err, errlen))
         goto out;
     rc = 0;
 out:
@@ -178,6 +189,19 @@ out:
     if (rc)
         snapshot_free(sv);
     return rc;
+}
+
+int snapshot_load_plain(snapshot *sv, const char *path, long frame, char *err, int errlen)
+{
+    memset(sv, 0, sizeof *sv);
+    if (h5in_read(path, frame, &sv->st, err, errlen))
+        return -1;
+    sv->frame = frame < 0 ? sv->st.frames - 1 : frame;
+    if (read_contacts(sv, path, sv->frame, err, errlen)) {
+        snapshot_free(sv);
+        return -1;
+    }
+    return 0;
 }
 
 int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,

@@ -31,6 +31,12 @@ int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int qu
                   char *err, int errlen);
 void snapshot_free(snapshot *sv);
 
+/* Loads frame `frame` (-1: the last) of any file of the h5out.h layout, a
+ * packing as well as a biaxial run: grains, walls and contacts only (eps_yy,
+ * v_right and h0 are left 0: a packing has no such time series). Returns 0,
+ * or -1 with a message. */
+int snapshot_load_plain(snapshot *sv, const char *path, long frame, char *err, int errlen);
+
 /* Which snapshot a command asks for: --frame K, or --strain EPS with
  * optionally --quiet-time. */
 typedef struct {

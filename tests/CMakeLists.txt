@@ -73,6 +73,12 @@ add_test(NAME test_inclusion_fast_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion_fast.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_inclusion_fast.work)
 set_tests_properties(test_inclusion_fast_py PROPERTIES LABELS fast TIMEOUT 600)
+# eshelby export and the XDMF sidecars (response, contact network), read back by
+# ASE, xml.etree and h5py: N = 256, about 10 s on one core.
+add_test(NAME test_export_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_export.work)
+set_tests_properties(test_export_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, Slurm through a stand-in sbatch; about 5 minutes on two
 # cores, label "validation"; written anew to build/campaign.

@@ -1,0 +1,468 @@
+/* export.c: `eshelby export`, one snapshot for OVITO, ASE or ParaView
+ * (formats and layouts in export.h).
+ *
+ * The snapshot is read as `static` and `inclusion` read it (snapshot.c), so
+ * a packing and a biaxial run are read alike; every output goes through a
+ * temporary file renamed when complete, like every other output. */
+#define _POSIX_C_SOURCE 200809L
+#include "export.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <hdf5.h>
+
+#include "cli.h"
+#include "config.h"
+#include "h5out.h"
+#include "snapshot.h"
+#include "util.h"
+#include "version.h"
+#include "walls.h"
+
+static const char EXPORT_USAGE[] =
+    "usage: eshelby export --format extxyz|lammps|xdmf INPUT.h5\n"
+    "                      [--frame K | --strain EPS [--quiet-time]] -o OUT [--force] [-q]\n"
+    "Writes one snapshot of a biaxial run or a packing (the last; or snapshot K; or that\n"
+    "nearest eps_yy = EPS, as `eshelby static` picks it) for other viewers:\n"
+    "  extxyz  extended XYZ (OVITO, ASE): box, positions, radii, velocities, spins, stresses\n"
+    "  lammps  LAMMPS text dump, the same columns (OVITO)\n"
+    "  xdmf    OUT.xdmf and OUT.h5 (ParaView): the grains, and the contacts as line\n"
+    "          segments with their normal and tangential forces: the force chains\n"
+    "Units L0, T0, p0 (M0 = rho0 = p0 = 1), z = 0; layouts in src/export.h. An existing\n"
+    "output is replaced only with --force.\n"
+    "Exit status: 0 done, 1 writing failed, 2 bad usage or input (nothing written).\n";
+
+/* The units, for the extended XYZ comment line. */
+static const char EXPORT_UNITS[] =
+    "lengths L0, times T0, velocities L0/T0, omega 1/T0, stresses p0 (compression positive); "
+    "M0 = rho0 = p0 = 1";
+
+enum { FMT_EXTXYZ, FMT_LAMMPS, FMT_XDMF, FMT_COUNT };
+static const char *const fmt_name[FMT_COUNT] = {"extxyz", "lammps", "xdmf"};
+
+typedef struct {
+    int format;          /* FMT_*, -1 until given */
+    const char *input;
+    const char *output;  /* -o: the file written (xdmf: the XML, its data beside it) */
+    int force, quiet;
+    snapshot_pick pk;
+    char *command;       /* the command line, for the provenance */
+} export_opts;
+
+/* ---- options ---------------------------------------------------------- */
+
+/* Fills o from argv; 0 to go on, -1 after --help, 2 after saying what is
+ * wrong (all of it at once). */
+static int export_parse(int argc, char **argv, export_opts *o)
+{
+    *o = (export_opts){.format = -1};
+    char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
+    int nrest = 0;
+    if (snapshot_take_args(argc, argv, rest, &nrest, &o->pk, "export", EXPORT_USAGE)) {
+        util_free(rest);
+        return 2;
+    }
+    int problems = 0, format_given = 0;
+    for (int a = 1; a < nrest; a++) {
+        const char *s = rest[a];
+        const int has_arg = a + 1 < nrest;
+        if (!strcmp(s, "-h") || !strcmp(s, "--help")) {
+            fputs(EXPORT_USAGE, stdout);
+            util_free(rest);
+            return -1;
+        } else if (!strcmp(s, "--format") || !strcmp(s, "-o") || !strcmp(s, "--output")) {
+            if (!has_arg) {
+                fprintf(stderr, "eshelby export: %s needs a value\n", s);
+                problems++;
+            } else if (strcmp(s, "--format")) {
+                o->output = rest[++a];
+            } else {
+                const char *v = rest[++a];
+                format_given = 1;
+                for (int k = 0; k < FMT_COUNT; k++)
+                    if (!strcmp(v, fmt_name[k]))
+                        o->format = k;
+                if (o->format < 0) {
+                    fprintf(stderr, "eshelby export: --format '%s': one of extxyz, lammps, xdmf\n",
+                            v);
+                    problems++;
+                }
+            }
+        } else if (!strcmp(s, "--force")) {
+            o->force = 1;
+        } else if (!strcmp(s, "-q") || !strcmp(s, "--quiet")) {
+            o->quiet = 1;
+        } else if (s[0] == '-' && s[1]) {
+            fprintf(stderr, "eshelby export: unknown option '%s' (or its value is missing)\n", s);
+            problems++;
+        } else if (o->input) {
+            fprintf(stderr, "eshelby export: one input only ('%s', then '%s')\n", o->input, s);
+            problems++;
+        } else {
+            o->input = s;
+        }
+    }
+    util_free(rest);
+    const char *missing[] = {
+        format_given ? NULL : "--format extxyz|lammps|xdmf is needed",
+        o->input ? NULL : "no input file given",
+        o->output ? NULL : "an output file is needed (-o OUT)",
+        o->pk.frame >= 0 && o->pk.have_eps ? "--frame and --strain exclude each other" : NULL,
+        o->pk.quiet && !o->pk.have_eps ? "--quiet-time goes with --strain" : NULL,
+    };
+    for (size_t k = 0; k < sizeof missing / sizeof missing[0]; k++)
+        if (missing[k]) {
+            fprintf(stderr, "eshelby export: %s\n", missing[k]);
+            problems++;
+        }
+    if (problems) {
+        fputs(EXPORT_USAGE, stderr);
+        return 2;
+    }
+    cli c = {0};
+    cli_set_command(&c, argc, argv);
+    o->command = c.command_line;
+    return 0;
+}
+
+/* OUT with ".xdmf" replaced by ".h5" (or ".h5" appended): the xdmf format's
+ * data file. Caller frees. */
+static char *export_data_path(const char *out)
+{
+    size_t n = strlen(out);
+    if (n >= 5 && !strcmp(out + n - 5, ".xdmf"))
+        n -= 5;
+    char *s = util_alloc(n + 4, 1);
+    memcpy(s, out, n);
+    strcpy(s + n, ".h5");
+    return s;
+}
+
+/* The checks of every other command's output (cli.c): not the input, absent
+ * or --force, in a folder we may write. 0, or 2 after saying why. */
+static int export_check_output(const export_opts *o, const char *path)
+{
+    const cli c = {.cmd = "export", .output = path, .from = o->input, .force = o->force};
+    return cli_check_output(&c);
+}
+
+/* Reads the snapshot o asks for; 0, or 2 after saying why. */
+static int export_load(const export_opts *o, snapshot *sv)
+{
+    char err[512];
+    const int window = config_default().inclusion.quiet_window;
+    const int r = o->pk.have_eps ? snapshot_load(sv, o->input, -1, o->pk.eps, o->pk.quiet, window,
+                                                 err, sizeof err)
+                                 : snapshot_load_plain(sv, o->input, o->pk.frame, err, sizeof err);
+    if (r) {
+        fprintf(stderr, "eshelby export: %s\n", err);
+        return 2;
+    }
+    /* Contacts become cells on the grains: an id out of range would make a
+     * viewer read past its points. */
+    for (long k = 0; k < sv->nc; k++)
+        if (sv->ci[k] < 0 || sv->cj[k] <= sv->ci[k] || sv->cj[k] >= sv->st.n) {
+            fprintf(stderr, "eshelby export: '%s': snapshot %ld: contact %ld joins grains %d and "
+                            "%d of %d; a damaged file?\n",
+                    o->input, sv->frame, k, sv->ci[k], sv->cj[k], sv->st.n);
+            snapshot_free(sv);
+            return 2;
+        }
+    return 0;
+}
+
+/* ---- text formats ----------------------------------------------------- */
+
+/* Thickness of the slab a 3-D viewer sees: the largest diameter [L0]. */
+static double export_slab(const h5in_state *st)
+{
+    double r = 0.0;
+    for (int k = 0; k < st->n; k++)
+        r = fmax(r, st->radius[k]);
+    return 2.0 * r;
+}
+
+/* s inside an extended XYZ quoted value: '"' and '\' escaped. */
+static void quoted(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fputc('\\', f);
+        fputc(*s, f);
+    }
+}
+
+static void write_extxyz(FILE *f, const snapshot *sv, const char *source)
+{
+    const h5in_state *st = &sv->st;
+    const double *w = st->walls, lz = export_slab(st);
+    fprintf(f, "%d\n", st->n);
+    fprintf(f, "Lattice=\"%.17g 0 0 0 %.17g 0 0 0 %.17g\" Origin=\"%.17g %.17g %.17g\" ",
+            w[WALL_RIGHT] - w[WALL_LEFT], w[WALL_TOP] - w[WALL_BOTTOM], lz, w[WALL_LEFT],
+            w[WALL_BOTTOM], -0.5 * lz);
+    fprintf(f, "Properties=species:S:1:pos:R:3:radius:R:1:velo:R:3:omega:R:3%s pbc=\"F F F\" ",
+            st->stress ? ":sxx:R:1:syy:R:1:sxy:R:1" : "");
+    fprintf(f, "Time=%.17g Step=%ld frame=%ld source=\"", st->time, st->step, sv->frame);
+    quoted(f, source);
+    fprintf(f, "\" eshelby=\"%s (git %s)\" units=\"%s\"\n", esh_version, esh_git, EXPORT_UNITS);
+    for (int k = 0; k < st->n; k++) {
+        const double *x = st->pos + 2 * k, *v = st->vel + 2 * k;
+        fprintf(f, "H %.17g %.17g 0 %.17g %.17g %.17g 0 0 0 %.17g", x[0], x[1], st->radius[k], v[0],
+                v[1], st->omega[k]);
+        if (st->stress)
+            fprintf(f, " %.17g %.17g %.17g", st->stress[3 * k], st->stress[3 * k + 1],
+                    st->stress[3 * k + 2]);
+        fputc('\n', f);
+    }
+}
+
+static void write_lammps(FILE *f, const snapshot *sv)
+{
+    const h5in_state *st = &sv->st;
+    const double *w = st->walls, lz = export_slab(st);
+    fprintf(f, "ITEM: TIMESTEP\n%ld\nITEM: NUMBER OF ATOMS\n%d\n", st->step, st->n);
+    fprintf(f, "ITEM: BOX BOUNDS ff ff ff\n%.17g %.17g\n%.17g %.17g\n%.17g %.17g\n", w[WALL_LEFT],
+            w[WALL_RIGHT], w[WALL_BOTTOM], w[WALL_TOP], -0.5 * lz, 0.5 * lz);
+    fprintf(f, "ITEM: ATOMS id type x y z radius vx vy vz omegax omegay omegaz%s\n",
+            st->stress ? " sxx syy sxy" : "");
+    for (int k = 0; k < st->n; k++) {
+        const double *x = st->pos + 2 * k, *v = st->vel + 2 * k;
+        fprintf(f, "%d 1 %.17g %.17g 0 %.17g %.17g %.17g 0 0 0 %.17g", k + 1, x[0], x[1],
+                st->radius[k], v[0], v[1], st->omega[k]);
+        if (st->stress)
+            fprintf(f, " %.17g %.17g %.17g", st->stress[3 * k], st->stress[3 * k + 1],
+                    st->stress[3 * k + 2]);
+        fputc('\n', f);
+    }
+}
+
+/* ---- xdmf: the data file and its XML ---------------------------------- */
+
+static void put_text(hid_t obj, const char *name, const char *s, int *bad)
+{
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    const char *v = s ? s : "";
+    if (a < 0 || H5Awrite(a, t, &v) < 0)
+        *bad = 1;
+    if (a >= 0)
+        H5Aclose(a);
+    H5Sclose(sp);
+    H5Tclose(t);
+}
+
+static void put_num(hid_t obj, const char *name, hid_t ft, hid_t mt, const void *v, int *bad)
+{
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT);
+    if (a < 0 || H5Awrite(a, mt, v) < 0)
+        *bad = 1;
+    if (a >= 0)
+        H5Aclose(a);
+    H5Sclose(sp);
+}
+
+/* Dataset path [n] (ncomp 1) or [n, ncomp] of doubles, or of int32 when
+ * ints; parents created; unit: its "unit" attribute, or NULL. */
+static void put_data(hid_t file, const char *path, int ints, long n, int ncomp, const void *v,
+                     const char *unit, int *bad)
+{
+    hsize_t dims[2] = {(hsize_t)n, (hsize_t)ncomp};
+    hid_t sp = H5Screate_simple(ncomp > 1 ? 2 : 1, dims, NULL);
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    hid_t d = H5Dcreate2(file, path, ints ? H5T_STD_I32LE : H5T_IEEE_F64LE, sp, lcpl, H5P_DEFAULT,
+                         H5P_DEFAULT);
+    hid_t mt = ints ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE;
+    if (d < 0 || (n > 0 && H5Dwrite(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0))
+        *bad = 1;
+    if (d >= 0 && unit)
+        put_text(d, "unit", unit, bad);
+    if (d >= 0)
+        H5Dclose(d);
+    H5Pclose(lcpl);
+    H5Sclose(sp);
+}
+
+/* The xdmf format's data file at path (export.h). Returns 0, or -1. */
+static int write_data(const char *path, const snapshot *sv, const export_opts *o)
+{
+    const h5in_state *st = &sv->st;
+    hid_t file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file < 0)
+        return -1;
+    int bad = 0;
+    const long n = st->n, nc = sv->nc;
+    put_data(file, "/grains/position", 0, n, 2, st->pos, "L0", &bad);
+    put_data(file, "/grains/radius", 0, n, 1, st->radius, "L0", &bad);
+    put_data(file, "/grains/velocity", 0, n, 2, st->vel, "L0/T0", &bad);
+    put_data(file, "/grains/omega", 0, n, 1, st->omega, "1/T0", &bad);
+    if (st->stress)
+        put_data(file, "/grains/stress", 0, n, 3, st->stress, "p0", &bad);
+    int *nodes = util_alloc(2 * (size_t)nc + 1, sizeof(int));
+    for (long k = 0; k < nc; k++) {
+        nodes[2 * k] = sv->ci[k];
+        nodes[2 * k + 1] = sv->cj[k];
+    }
+    put_data(file, "/contacts/nodes", 1, nc, 2, nodes, NULL, &bad);
+    util_free(nodes);
+    put_data(file, "/contacts/fn", 0, nc, 1, sv->fn, "p0*L0", &bad);
+    put_data(file, "/contacts/ft", 0, nc, 1, sv->ft, "p0*L0", &bad);
+    hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (pg < 0) {
+        bad = 1;
+    } else {
+        put_text(pg, "source", o->input, &bad);
+        put_num(pg, "frame", H5T_STD_I64LE, H5T_NATIVE_LONG, &sv->frame, &bad);
+        put_num(pg, "step", H5T_STD_I64LE, H5T_NATIVE_LONG, &st->step, &bad);
+        put_num(pg, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st->time, &bad);
+        put_text(pg, "config", st->config, &bad); /* the source's configuration */
+        put_text(pg, "command", o->command, &bad);
+        put_text(pg, "version", esh_version, &bad);
+        put_text(pg, "git", esh_git, &bad);
+        put_text(pg, "flags", esh_flags, &bad);
+        H5Gclose(pg);
+    }
+    if (H5Fclose(file) < 0)
+        bad = 1;
+    return bad ? -1 : 0;
+}
+
+/* The XML of the xdmf format, naming the data file h5name. */
+static void write_xdmf(FILE *f, const snapshot *sv, const char *h5name)
+{
+    const h5in_state *st = &sv->st;
+    const long n = st->n;
+    fputs("<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+          "<Xdmf Version=\"2.0\">\n  <Domain>\n",
+          f);
+    for (int grid = 0; grid < 2; grid++) {
+        if (grid == 1 && sv->nc == 0)
+            break; /* a reader may trip over an empty topology */
+        fprintf(f, "    <Grid Name=\"%s\" GridType=\"Uniform\">\n", grid ? "contacts" : "grains");
+        fprintf(f, "      <Time Value=\"%.17g\"/>\n", st->time);
+        if (grid == 0) {
+            fprintf(f, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%ld\" "
+                       "NodesPerElement=\"1\"/>\n", n);
+        } else {
+            /* One segment per contact, between the centres of its grains. */
+            fprintf(f, "      <Topology TopologyType=\"Polyline\" NumberOfElements=\"%ld\" "
+                       "NodesPerElement=\"2\">\n", sv->nc);
+            h5out_xdmf_data(f, h5name, "/contacts/nodes", sv->nc, 2, "Int");
+            fputs("      </Topology>\n", f);
+        }
+        /* XY: the reader puts z = 0, as for the run's sidecar (h5out.c). */
+        fputs("      <Geometry GeometryType=\"XY\">\n", f);
+        h5out_xdmf_data(f, h5name, "/grains/position", n, 2, "Float");
+        fputs("      </Geometry>\n", f);
+        if (grid == 0) {
+            /* name, dataset, components, column (-1: all) */
+            const struct {
+                const char *name, *dset;
+                int ncomp, comp;
+            } at[] = {{"radius", "/grains/radius", 1, -1}, {"vx", "/grains/velocity", 2, 0},
+                      {"vy", "/grains/velocity", 2, 1},    {"omega", "/grains/omega", 1, -1},
+                      {"sxx", "/grains/stress", 3, 0},     {"syy", "/grains/stress", 3, 1},
+                      {"sxy", "/grains/stress", 3, 2}};
+            const int nat = st->stress ? 7 : 4;
+            for (int k = 0; k < nat; k++)
+                h5out_xdmf_attr(f, h5name, at[k].name, "Scalar", "Node", at[k].dset, n,
+                                at[k].ncomp, at[k].comp, "Float");
+        } else {
+            h5out_xdmf_attr(f, h5name, "fn", "Scalar", "Cell", "/contacts/fn", sv->nc, 1, -1,
+                            "Float");
+            h5out_xdmf_attr(f, h5name, "ft", "Scalar", "Cell", "/contacts/ft", sv->nc, 1, -1,
+                            "Float");
+        }
+        fputs("    </Grid>\n", f);
+    }
+    fputs("  </Domain>\n</Xdmf>\n", f);
+}
+
+/* ---- writing ---------------------------------------------------------- */
+
+/* PATH.tmp; caller frees. */
+static char *tmp_of(const char *path)
+{
+    char *t = util_alloc(strlen(path) + 5, 1);
+    sprintf(t, "%s.tmp", path);
+    return t;
+}
+
+/* Writes the text format of o to tmp; 0, or -1. */
+static int write_text(const char *tmp, const snapshot *sv, const export_opts *o, const char *h5name)
+{
+    FILE *f = fopen(tmp, "w");
+    if (!f)
+        return -1;
+    if (o->format == FMT_EXTXYZ)
+        write_extxyz(f, sv, o->input);
+    else if (o->format == FMT_LAMMPS)
+        write_lammps(f, sv);
+    else
+        write_xdmf(f, sv, h5name);
+    return (ferror(f) | fclose(f)) ? -1 : 0;
+}
+
+/* Writes every file of the export through temporaries, renamed when all are
+ * complete (the data file first, so that the XML never names a missing or
+ * half-written one). 0, or 1 after saying why. */
+static int export_write(const export_opts *o, const snapshot *sv, const char *data)
+{
+    char *tmp = tmp_of(o->output), *dtmp = data ? tmp_of(data) : NULL;
+    const char *slash = data ? strrchr(data, '/') : NULL;
+    const char *h5name = data ? (slash ? slash + 1 : data) : NULL;
+    const char *failed = NULL;
+    int sys = 0; /* errno of a failed rename */
+    if (data && write_data(dtmp, sv, o))
+        failed = dtmp;
+    else if (write_text(tmp, sv, o, h5name))
+        failed = tmp;
+    else if (data && rename(dtmp, data) != 0)
+        failed = data, sys = errno;
+    else if (rename(tmp, o->output) != 0)
+        failed = o->output, sys = errno;
+    if (failed) {
+        fprintf(stderr, "eshelby export: cannot write '%s'%s%s\n", failed, sys ? ": " : "",
+                sys ? strerror(sys) : "");
+        remove(tmp);
+        if (dtmp)
+            remove(dtmp);
+    }
+    util_free(tmp);
+    util_free(dtmp);
+    return failed ? 1 : 0;
+}
+
+int export_main(int argc, char **argv)
+{
+    export_opts o;
+    int rc = export_parse(argc, argv, &o);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    char *data = o.format == FMT_XDMF ? export_data_path(o.output) : NULL;
+    snapshot sv;
+    rc = export_check_output(&o, o.output);
+    if (rc == 0 && data)
+        rc = export_check_output(&o, data);
+    if (rc == 0)
+        rc = export_load(&o, &sv);
+    if (rc == 0) {
+        rc = export_write(&o, &sv, data);
+        if (rc == 0 && !o.quiet)
+            printf("%s%s%s: snapshot %ld (step %ld, t = %.6g T0) of %s: %d grains%s, %ld contacts "
+                   "(%s)\n", o.output, data ? " and " : "", data ? data : "", sv.frame, sv.st.step,
+                   sv.st.time, o.input, sv.st.n, sv.st.stress ? " with stresses" : "", sv.nc,
+                   fmt_name[o.format]);
+        snapshot_free(&sv);
+    }
+    util_free(data);
+    util_free(o.command);
+    return rc;
+}
