@@ -30,6 +30,31 @@ STATES = ("beginning", "max_density", "max_stress")
 RULES = ("free", "stuck")
 NPD = "not positive definite"
 
+# A response whose largest harmonic c_k exceeds this (per alpha* p0) is
+# flagged: the inclusion has set off a rearrangement, and what the fit
+# measures is that event, not the linear response. Linear responses stay
+# below about 10 (|b_4| 0.3 to 3 at the three states, docs/RESULTS.md; the
+# largest measured, 8.8, at 4096 grains late in a fast test); the quick
+# study's rearrangements at mu = 2 gave 157 and 200.
+HARMONIC_BOUND = 20.0
+WARN = "\u26a0 "  # the mark of a flagged response in the tables
+
+
+def flag_of(s):
+    """Why an analysis summary is not to be read as a linear response, or
+    None: its fit failed (no four bands, a non-finite number) or a harmonic
+    exceeds HARMONIC_BOUND."""
+    if s is None or "failed" in s:
+        return None
+    nums = list(s.get("harmonics") or []) + list(s.get("band_angles_deg") or [])
+    if not s.get("fit_ok", True) or len(s.get("band_angles_deg") or []) != 4 or \
+            not all(isinstance(v, (int, float)) and np.isfinite(v) for v in nums):
+        return "the fit failed"
+    top = max(abs(c) for c in s["harmonics"])
+    if top > HARMONIC_BOUND:
+        return "harmonics up to %.0f > %g per alpha* p0: a rearrangement" % (top, HARMONIC_BOUND)
+    return None
+
 
 def read_result(base):
     """BASE.json, or what BASE.failed.json says when the command exited 1
@@ -73,7 +98,8 @@ def measured(s):
     return {"eps_yy": s["eps_yy"], "band_angles_deg": s["band_angles_deg"],
             "band_angle_mean_deg": s["band_angle_mean_deg"],
             "band_angle_sem_deg": s["band_angle_sem_deg"], "harmonics": s["harmonics"],
-            "b2": b[1], "b4": b[3], "b6": b[5], "b6_over_b4": ratio(b[5], b[3])}
+            "b2": b[1], "b4": b[3], "b6": b[5], "b6_over_b4": ratio(b[5], b[3]),
+            "flag": flag_of(s)}
 
 
 def predicted(m):
@@ -157,6 +183,7 @@ def fig_maps(out, runs, study, path):
             s = run["inc"][lab]
             ax.set_xlabel(r"$\varepsilon_{yy}$ = %.3f%%   (limits $\pm$%.2g $p_0$)"
                           % (100 * s["eps_yy"], lim), fontsize=8)
+            warn(ax, flag_of(s))
             if i == 0:
                 ax.set_title(STATE_TITLES[lab], fontsize=10)
             if j == 0:
@@ -178,7 +205,11 @@ def fig_angles(runs, path):
             e, m, err = (np.array(v, dtype=float) for v in zip(*pts))
             ax.errorbar(100 * e, m, yerr=err, fmt="o-", color=c, ms=4, capsize=3,
                         label=r"$\mu_m$ = %g" % run["mu"])
+            bad = [(100 * x["eps_yy"], x["band_angle_mean_deg"]) for x in run["inc"].values()
+                   if flag_of(x) and x.get("band_angle_mean_deg") is not None]
+            ring(ax, bad)
     ax.axhline(45.0, color="0.3", lw=0.8, ls="--")
+    ring(ax, [], legend=any(flag_of(x) for run in runs for x in run["inc"].values()))
     ax.set_xlabel(r"$\varepsilon_{yy}$ [%]")
     ax.set_ylabel("band angle [deg] (mean of four, standard error)")
     ax.set_title("angle of the diagonal bands")
@@ -217,14 +248,41 @@ def draw_series(ax, rows, key, err=None):
             st["yerr"] = np.array([value(r[src], err) for r in rows], dtype=float)[keep]
         if np.isfinite(y).any():
             ax.errorbar(e[keep], y[keep], label=name, **st)
+        ring(ax, [(e[i], y[i]) for i, r in enumerate(rows) if r[src] and r[src].get("flag")])
         bad = [i for i, r in enumerate(rows) if r[src] and "failed" in r[src]]
         if bad:
             ax.plot(e[bad], np.full(len(bad), 0.04 * k - 0.01), "x", color=style["color"], ms=6,
                     transform=ax.get_xaxis_transform(), clip_on=False)
             fails += [(name, rows[i][src]["failed"], rows[i]["state"]) for i in bad]
+    ring(ax, [], legend=any(r[src] and r[src].get("flag") for r in rows for src, *_ in SOURCES))
     ax.set_xlabel(r"$\varepsilon_{yy}$ [%]")
     ax.grid(True, alpha=0.3)
     return fails
+
+
+def warn(ax, why):
+    """A flagged response's warning across the top of its panel."""
+    if why:
+        ax.text(0.5, 0.98, "WARNING: " + why, transform=ax.transAxes, ha="center", va="top",
+                fontsize=7, color="red", bbox=dict(fc="white", ec="red", lw=0.8, alpha=0.9),
+                zorder=10)
+
+
+def ring(ax, pts, legend=False):
+    """Red rings around flagged points (flag_of); with legend, their legend entry."""
+    pts = [(x, y) for x, y in pts if np.isfinite(y)]
+    if pts:
+        ax.plot(*zip(*pts), "o", ms=12, mfc="none", mec="red", mew=1.5, zorder=5)
+    if legend:
+        ax.plot([], [], "o", ms=10, mfc="none", mec="red", mew=1.5,
+                label="flagged (the table gives why)")
+
+
+def flag_note(runs, labels):
+    """The caption's warning on the flagged twins among these states."""
+    hits = ["mu = %g, %s (%s)" % (run["mu"], STATE_TITLES.get(lab, lab), flag_of(run["inc"][lab]))
+            for run in runs for lab in labels if flag_of(run["inc"].get(lab))]
+    return " WARNING, flagged: %s." % "; ".join(hits) if hits else ""
 
 
 def fail_note(fails):
@@ -311,19 +369,21 @@ def figures(out, study, runs):
         "fig5-theory.png", "Fig. 5: the theory's f(theta) for a compressive and a dilating "
         "eigenstrain.")))
     fig_maps(out, runs, study, add("fig6-maps.png", "Fig. 6: the response "
-             "dsigma_yy - dsigma_xx at the three states, one row per friction."))
+             "dsigma_yy - dsigma_xx at the three states, one row per friction."
+             + flag_note(runs, STATES)))
     mid = runs[len(runs) // 2]
     pi.cmd_collapse(SimpleNamespace(
         summary=os.path.join(out, mid["tag"], "inc-beginning.json"),
         out=add("fig7-collapse.png", "Fig. 7: the 1/r^2 collapse at the beginning, mu = %g."
-                % mid["mu"])))
+                % mid["mu"] + flag_note([mid], ("beginning",)))))
     fig_angles(runs, add("fig8-angles.png", "Fig. 8: the band angle against eps_yy, one curve "
-                         "per friction; the dashed line is 45 degrees."))
+                         "per friction; the dashed line is 45 degrees."
+                         + flag_note(runs, study["labels"])))
     pi.cmd_harmonics(SimpleNamespace(
         summaries=[os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
         label=[r"$\mu_m$ = %g" % r["mu"] for r in runs], signed=False,
         out=add("fig9-harmonics.png", "Fig. 9: the harmonic amplitudes c_k at the beginning, "
-                "per friction.")))
+                "per friction." + flag_note(runs, ("beginning",)))))
     for run in runs:
         if not run["static"] or all(r["moduli"] is None for r in run["static"]):
             continue  # a study made before the static stages
@@ -357,14 +417,36 @@ def numbers(out, study, runs):
                          "band_angle_sem_deg": s["band_angle_sem_deg"],
                          "harmonics": s["harmonics"], "b4": s["b4"], "b4_over_D": s["b4_over_D"],
                          "sliding_fraction": p.get("sliding_fraction"),
-                         "coordination": p.get("coordination"), "sigma_yy": p.get("sigma_yy")})
+                         "coordination": p.get("coordination"), "sigma_yy": p.get("sigma_yy"),
+                         "flag": flag_of(s)})
         res["frictions"].append({"mu": run["mu"], "peak_sigma_yy": st["peak_sigma_yy"],
                                  "eps_yy_at_peak": st["eps_yy_at_peak"],
                                  "max_eps_v": st["max_eps_v"],
                                  "eps_yy_at_max_eps_v": st["eps_yy_at_max_eps_v"],
                                  "states": rows, "static_every": st.get("static_every"),
                                  "static_series": run["static"]})
+    res["flagged"], res["responses"] = flagged(res)
     return res
+
+
+def flagged(res):
+    """Every flagged response ({mu, state, source, why}) and the number of
+    responses looked at (twins and static responses)."""
+    found, seen = [], set()
+    for fr in res["frictions"]:
+        for r in fr["states"]:
+            seen.add((fr["mu"], r["state"], "twins"))
+            if r["flag"]:
+                found.append({"mu": fr["mu"], "state": r["state"], "source": "twins",
+                              "why": r["flag"]})
+        for r in fr["static_series"]:
+            for src in ("static_free", "static_stuck"):
+                if r[src] and "failed" not in r[src]:
+                    seen.add((fr["mu"], r["state"], src))
+                    if r[src]["flag"]:
+                        found.append({"mu": fr["mu"], "state": r["state"],
+                                      "source": src.replace("_", " "), "why": r[src]["flag"]})
+    return found, len(seen)
 
 
 def f(v, spec="%.3g"):
@@ -382,15 +464,15 @@ def tables(res):
     out = [("Peak stress and maximum density per friction", lines)]
     for fr in res["frictions"]:
         t = ["| state | eps_yy | band angles [deg] | mean +- s.e. | b4 | c_1..c_8 (per alpha* p0) "
-             "| b4 / D | sliding | Z |", "|---|---|---|---|---|---|---|---|---|"]
+             "| b4 / D | sliding | Z | warning |", "|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(fr["states"], key=lambda r: r["eps_yy"]):
-            t.append("| %s | %s%% | %s | %s +- %s | %s | %s | %s | %s | %s |" % (
+            t.append("| %s | %s%% | %s | %s +- %s | %s | %s | %s | %s | %s | %s |" % (
                 STATE_TITLES.get(r["state"], r["state"]), f(100 * r["eps_yy"], "%.4f"),
                 ", ".join(f(a, "%.1f") for a in r["band_angles_deg"]),
                 f(r["band_angle_mean_deg"], "%.1f"), f(r["band_angle_sem_deg"], "%.1f"),
                 f(r["b4"], "%.3f"), " ".join(f(c, "%.2f") for c in r["harmonics"]),
                 f(r["b4_over_D"], "%.3f"), f(r["sliding_fraction"], "%.3f"),
-                f(r["coordination"], "%.3f")))
+                f(r["coordination"], "%.3f"), WARN + r["flag"] if r["flag"] else ""))
         out.append(("mu = %g" % fr["mu"], t))
         if any(r["moduli"] is not None for r in fr.get("static_series", [])):
             out.append(static_table(fr))
@@ -404,7 +486,7 @@ def cell(entry, key, spec, sem=None):
     if "failed" in entry:
         return entry["failed"]
     v = f(value(entry, key), spec)
-    return v + (" +- " + f(value(entry, sem), spec) if sem else "")
+    return (WARN if entry.get("flag") else "") + v + (" +- " + f(value(entry, sem), spec) if sem else "")
 
 
 def static_table(fr):
@@ -428,6 +510,11 @@ def static_table(fr):
     note = ["The moduli are those with sliding contacts free; the angles are the means of the "
             "four bands; - : no twins at the denser series (d1, d2, ... every %s of eps_yy)."
             % f(fr.get("static_every"), "%g")]
+    if any(r[k] and r[k].get("flag") for r in fr["static_series"]
+           for k in ("dynamic", "static_free", "static_stuck")):
+        note.append("%sbefore a value: that response is flagged (its fit failed, or a harmonic "
+                    "exceeds %g per alpha* p0: a rearrangement); the list is at the top."
+                    % (WARN, HARMONIC_BOUND))
     if failed:
         note.append("A reason in a cell: `eshelby static` or `eshelby moduli` exited with "
                     "status 1 there, for that reason (%s: the stiffness matrix of the contact "
@@ -455,7 +542,20 @@ def write(out, study, figs, res):
                  len(study["labels"]) - 3, " and every %g of eps_yy up to the maximum stress"
                  % study["static_every"] if study.get("static_every") else "",
                  res["eshelby_version"], res["git"], when))
-    md = ["# %s" % study["name"], "", intro, ""]
+    fl = res["flagged"]
+    flag_line = ("%d of the %d responses (twins and static) %s flagged: %s a rearrangement "
+                 "or a failed fit, not a linear response (a harmonic above %g per alpha* p0, or "
+                 "no four bands); their rows carry %s, their panels a red warning or ring."
+                 % (len(fl), res["responses"], "is" if len(fl) == 1 else "are",
+                    "it shows" if len(fl) == 1 else "each shows", HARMONIC_BOUND, WARN.strip())
+                 if fl else "No response is flagged: every fit holds four bands and every "
+                 "harmonic is below %g per alpha* p0." % HARMONIC_BOUND)
+    flag_rows = ["| mu | state | response | why |", "|---|---|---|---|"] + [
+        "| %g | %s | %s | %s |" % (x["mu"], STATE_TITLES.get(x["state"], x["state"]), x["source"],
+                                   x["why"]) for x in fl]
+    md = ["# %s" % study["name"], "", intro, "", ("**%s**" % flag_line) if fl else flag_line, ""]
+    if fl:
+        md += flag_rows + [""]
     for title, t, *note in tables(res):
         md += ["## " + title, ""] + t + [""]
         for n in note[0] if note else []:
@@ -470,7 +570,11 @@ def write(out, study, figs, res):
          "table{border-collapse:collapse;font-size:13px;margin-bottom:1em}"
          "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}img{max-width:100%}</style>",
          "</head><body>", "<h1>%s</h1>" % html.escape(study["name"]),
-         "<p>%s</p>" % html.escape(intro).replace("**", "")]
+         "<p>%s</p>" % html.escape(intro).replace("**", ""),
+         "<p%s>%s</p>" % (" style='color:#b00;font-weight:bold'" if fl else "",
+                          html.escape(flag_line))]
+    if fl:
+        h.append(md_table_to_html(flag_rows))
     for title, t, *note in tables(res):
         h += ["<h2>%s</h2>" % html.escape(title), md_table_to_html(t)]
         h += ["<p>%s</p>" % html.escape(n).replace("`", "") for n in (note[0] if note else [])]
