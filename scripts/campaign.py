@@ -33,6 +33,7 @@ import argparse
 import fnmatch
 import hashlib
 import json
+import math
 import os
 import shlex
 import signal
@@ -60,6 +61,15 @@ EXPERIMENT_KEYS = {
                      "from the beginning to the maximum stress, for the static response and "
                      "the moduli only (no twins); 0: none; at least biaxial.snapshot_strain"),
     "cores": (int, 0, 0, 4096, "cores to use; 0: all of this machine's"),
+    "slurm_time": (float, 0.0, 0.0, 8760.0, "Slurm: each job's time limit in hours; 0: the "
+                   "estimate of its stages on --slurm-cpus cores, times 1.5, plus 15 minutes, "
+                   "at most slurm_time_max"),
+    "slurm_time_max": (float, 24.0, 0.1, 8760.0, "Slurm: the longest time limit asked for "
+                       "(the partition's), in hours; a job that needs longer stops at a "
+                       "checkpoint and requeues itself"),
+    "slurm_signal": (int, 600, 30, 86400, "Slurm: seconds before the time limit at which a job "
+                     "is told to stop at a checkpoint and requeue itself"),
+    "slurm_requeues": (int, 20, 0, 10000, "Slurm: the most times one job requeues itself"),
 }
 
 
@@ -499,19 +509,69 @@ STATIC_COST = 1e7
 
 # ---- running ------------------------------------------------------------------
 
+PROBE_WORK = 1e7      # particle-steps per probe: 1 to 3 s on one thread here
+PROBE_AGREE = 0.10    # two probes within this of each other make a speed
+PROBE_TRIES = 4
+
+
+PROBE_KEEP = 900.0    # seconds a probe is reused on the same host (requeued and --only runs)
+
+
 def probe(study):
-    """One thread's speed and the time step, from a short bench run."""
+    """One thread's speed and the time step, from short bench runs on the
+    study's packing when it is there (else on a cached one of the same size):
+    repeated until two in a row agree within PROBE_AGREE, at most PROBE_TRIES
+    times. Returns (speed, dt, (slowest, fastest)); speed is the mean of the
+    two that agree, or None where no probe ran; without agreement it is the
+    median, and the range is the estimate's. A probe of this host less than
+    PROBE_KEEP seconds old (OUT/.stamps/probe.json) is used again."""
     n = min(study.n, 16384)
-    p = subprocess.run([study.eshelby, "bench", "--n", str(n), "--steps", "300"],
-                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-                       env=dict(os.environ, OMP_NUM_THREADS="1"))
-    if p.returncode:
-        return None, None
-    r = json.loads(p.stdout.strip().splitlines()[-1])
+    keep = study.path(".stamps", "probe.json")
+    host = os.uname().nodename
+    try:
+        with open(keep) as f:
+            last = json.load(f)
+        fresh = last["host"] == host and last["n"] == n and \
+            0 <= time.time() - last["time"] < PROBE_KEEP
+    except (OSError, ValueError, KeyError):
+        fresh = False
+    if fresh:
+        speeds, r = last["speeds"], last["bench"]
+    else:
+        speeds, r = bench_probe(study, n)
+        if speeds:
+            with open(keep + ".tmp", "w") as f:
+                json.dump({"host": host, "n": n, "time": time.time(), "speeds": speeds,
+                           "bench": r}, f)
+            os.replace(keep + ".tmp", keep)
+    if not speeds:
+        return None, None, None
+    agreed = len(speeds) > 1 and abs(speeds[-1] - speeds[-2]) <= PROBE_AGREE * max(speeds[-2:])
+    speed = 0.5 * (speeds[-1] + speeds[-2]) if agreed else sorted(speeds)[len(speeds) // 2]
     # the time step scales as the smallest grain's radius, as 1/sqrt(N) at fixed L0
     c_dt = float(study.config_value("numerics", "c_dt"))
     dt = r["dt"] * (r["n"] / study.n) ** 0.5 * c_dt / 0.02
-    return r["particle_steps_per_s"], dt
+    return speed, dt, None if agreed else (min(speeds), max(speeds))
+
+
+def bench_probe(study, n):
+    """The speeds of up to PROBE_TRIES bench runs of n grains, and the last
+    run's JSON line."""
+    packing = study.path("packing.h5")
+    src = ["--from", packing] if n == study.n and os.path.exists(packing) else \
+        ["--n", str(n), "--cache", study.path(".stamps", "probe-%d.bin" % n)]
+    cmd = [study.eshelby, "bench", "--steps", str(max(300, int(PROBE_WORK / n)))] + src
+    speeds, r = [], None
+    for _ in range(PROBE_TRIES):
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                           env=dict(os.environ, OMP_NUM_THREADS="1"))
+        if p.returncode:
+            break
+        r = json.loads(p.stdout.strip().splitlines()[-1])
+        speeds.append(r["particle_steps_per_s"])
+        if len(speeds) > 1 and abs(speeds[-1] - speeds[-2]) <= PROBE_AGREE * max(speeds[-2:]):
+            break
+    return speeds, r
 
 
 def plan_wall_time(study, todo, speed, cores):
@@ -556,6 +616,17 @@ def chain_costs(stages):
     return {i: chain(i) for i in stages}
 
 
+def keep_earlier(path):
+    """PATH, after moving an earlier log there to the first free STEM.K.log
+    (K = 1, 2, ...: the lower, the older)."""
+    if os.path.exists(path):
+        stem, k = path[:-len(".log")], 1
+        while os.path.exists("%s.%d.log" % (stem, k)):
+            k += 1
+        os.replace(path, "%s.%d.log" % (stem, k))
+    return path
+
+
 def last_line(path):
     """The last progress line a stage wrote to its log."""
     try:
@@ -568,16 +639,26 @@ def last_line(path):
 
 
 class Runner:
-    def __init__(self, study, quiet, news_every=60.0):
-        self.s, self.quiet, self.news_every = study, quiet, news_every
+    def __init__(self, study, quiet, news_every=60.0, cmdline=""):
+        self.s, self.quiet, self.news_every, self.cmdline = study, quiet, news_every, cmdline
         os.makedirs(study.path(".stamps"), exist_ok=True)
         os.makedirs(study.path("logs"), exist_ok=True)
         self.hasher = Hasher(study.path(".stamps", "hashes.json"))
         self.procs = {}
+        self.log = None
 
     def say(self, msg):
+        """A line of progress, on the console (unless quiet) and appended to
+        DIR/run.log with the date."""
         if not self.quiet:
             print("%s  %s" % (time.strftime("%H:%M:%S"), msg), flush=True)
+        if self.log is None:
+            self.log = open(self.s.path("run.log"), "a")
+            self.log.write("%s  ---- eshelby run %s (pid %d on %s)\n" % (
+                time.strftime("%Y-%m-%d %H:%M:%S"), self.cmdline, os.getpid(),
+                os.uname().nodename))
+        self.log.write("%s  %s\n" % (time.strftime("%Y-%m-%d %H:%M:%S"), msg))
+        self.log.flush()
 
     def setup(self):
         s = self.s
@@ -616,15 +697,22 @@ class Runner:
             self.say("%s: every stage is done (%d); the report is %s"
                      % (s.exp["name"], len(s.stages), s.path("report.html")))
             return 0
-        speed, dt = probe(s)
+        speed, dt, spread = probe(s)
         self.speed = speed
         if speed:
             s.estimate(dt)
             est = plan_wall_time(s, todo, speed, s.cores)
+            if spread:  # the probes disagreed: the range they give
+                lo, hi = plan_wall_time(s, todo, spread[1], s.cores), \
+                    plan_wall_time(s, todo, spread[0], s.cores)
+                when = "between %s and %s (the speed probes disagree: %.1f to %.1f M/s)" % (
+                    fmt_time(lo), fmt_time(hi), spread[0] * 1e-6, spread[1] * 1e-6)
+            else:
+                when = fmt_time(est)
             self.say("%s: %d of %d stages to run on %d cores, N = %d; probe %.1f M particle-steps/s "
                      "on one thread, dt %.3g T0: estimated %s"
                      % (s.exp["name"], len(todo), len(s.stages), s.cores, s.n, speed * 1e-6, dt,
-                        fmt_time(est)))
+                        when))
         else:
             est = None
             s.estimate(1.2e-5 * (4096.0 / s.n) ** 0.5)  # a guess, for the schedule only
@@ -762,7 +850,7 @@ class Runner:
         s = self.s
         resume = x.kind == "biaxial" and self.resumable(x)
         cmd = s.command(x, resume)
-        log = open(s.path("logs", x.id.replace("/", "_") + ".log"), "w")
+        log = open(keep_earlier(s.path("logs", x.id.replace("/", "_") + ".log")), "w")
         log.write("$ OMP_NUM_THREADS=%d %s\n" % (th, " ".join(shlex.quote(a) for a in cmd)))
         log.flush()
         env = dict(os.environ, OMP_NUM_THREADS=str(th))
@@ -891,6 +979,7 @@ def tolerate(failed, argv):
         else:
             cmds[-1].append(a)
     outs = [c[c.index("-o") + 1] for c in cmds if "-o" in c]
+    outs += [os.path.splitext(o)[0] + ".xdmf" for o in outs if o.endswith(".h5")]  # sidecars
     for path in [failed] + outs:
         if os.path.exists(path):
             os.remove(path)
@@ -919,13 +1008,80 @@ def tolerate(failed, argv):
 
 # ---- Slurm ----------------------------------------------------------------------
 
+def slurm_limit(seconds):
+    """A Slurm --time value, D-HH:MM:SS, rounded up to the minute."""
+    m = max(1, int(-(-seconds // 60)))
+    return "%d-%02d:%02d:00" % (m // 1440, m % 1440 // 60, m % 60)
+
+
+def job_times(study, groups, cpus):
+    """Each job's time limit in seconds: [experiment] slurm_time, or the
+    estimate of its longest task on cpus cores, times 1.5 plus 15 minutes;
+    at most slurm_time_max (a job that needs more requeues itself). None for
+    every job where the speed probe fails and slurm_time is 0."""
+    exp = study.exp
+    cap = exp["slurm_time_max"] * 3600.0
+    if exp["slurm_time"] > 0:
+        return {name: min(cap, exp["slurm_time"] * 3600.0) for name, _, _ in groups}
+    os.makedirs(study.path(".stamps"), exist_ok=True)
+    speed, dt, spread = probe(study)
+    if not speed:
+        return {name: None for name, _, _ in groups}
+    study.estimate(dt)
+    slow = spread[0] if spread else speed  # the slowest probe, where they disagree
+    times = {}
+    for name, tasks, _ in groups:
+        longest = 0.0
+        for task in tasks:
+            ids = sorted({i for w in task.split(",") for i in fnmatch.filter(study.stages, w)})
+            longest = max(longest, plan_wall_time(study, ids, slow, cpus))
+        times[name] = min(cap, 1.5 * longest + 900.0)
+    return times
+
+
+# A job's body: eshelby run in the background, so that the shell can take the
+# signal Slurm sends slurm_signal seconds before the limit. That signal is
+# USR1, not TERM, to tell the time limit from a scancel (TERM): on USR1 the
+# stages stop at their checkpoints (eshelby run exits 130) and the job
+# requeues itself, keeping its job id, so the jobs after it (afterok) wait for
+# the requeued run; on TERM it stops and stays stopped.
+JOB_BODY = """set -uo pipefail
+tasks=(%(tasks)s)
+export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-%(threads)d}
+limit=0
+%(eshelby)s run %(exp)s --output %(out)s --cores "$OMP_NUM_THREADS" \\
+    --only "${tasks[${SLURM_ARRAY_TASK_ID:-0}]}" &
+pid=$!
+trap 'limit=1; kill -TERM "$pid" 2>/dev/null' USR1
+trap 'kill -TERM "$pid" 2>/dev/null' TERM
+wait "$pid"; rc=$?
+while kill -0 "$pid" 2>/dev/null; do wait "$pid"; rc=$?; done  # a trap ended the wait
+if [ "$limit" = 1 ] && [ "$rc" = 130 ]; then
+  n=${SLURM_RESTART_COUNT:-0}
+  if [ "$n" -ge %(requeues)d ]; then
+    echo "$(date '+%%F %%T') stopped at the time limit after $n requeues" \\
+         "([experiment] slurm_requeues = %(requeues)d): not requeued;" \\
+         "run sh submit.sh again to go on" >&2
+    exit 1
+  fi
+  echo "$(date '+%%F %%T') stopped at its checkpoints before the time limit; requeued ($((n + 1)))"
+  scontrol requeue "$SLURM_JOB_ID" && exit 0
+  echo "scontrol requeue failed: run sh submit.sh again to go on from the checkpoints" >&2
+  exit 1
+fi
+exit "$rc"
+"""
+
+
 def write_slurm(study, folder, cpus):
     """A submit script: one job for the preparation, a job array for the
     biaxial tests (one task per friction, each also finding its states), one for
     the inclusions (one task per friction and state), one for the analyses, one
     for the static responses and moduli (one task per friction: all its labels,
     side by side on the task's cores; their number is known once the states
-    are) and one for the report, chained with afterok dependencies."""
+    are) and one for the report, chained with afterok dependencies. Each job
+    has a time limit, and requeues itself from its checkpoints when it nears
+    it (JOB_BODY)."""
     os.makedirs(folder, exist_ok=True)
     st = study.stages.values()
     fr = [mu_tag(m) for m in study.exp["frictions"]]
@@ -936,6 +1092,7 @@ def write_slurm(study, folder, cpus):
               ("inclusion", [x.id for x in st if x.kind == "inclusion"], ["biaxial"]),
               ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"]),
               ("report", ["report"], ["analyze", "static"])]
+    times = job_times(study, groups, cpus)
     exp = os.path.abspath(study.exp_path)
     out = os.path.abspath(study.out)
     lines = ["#!/bin/bash",
@@ -945,18 +1102,25 @@ def write_slurm(study, folder, cpus):
              "set -euo pipefail", 'cd "$(dirname "$0")"']
     for name, tasks, after in groups:
         threads = 1 if name in ("analyze", "report") else cpus
+        limit = 60 * math.ceil((times[name] or study.exp["slurm_time_max"] * 3600.0) / 60)
         script = os.path.join(folder, "%s.sbatch" % name)
         with open(script, "w") as f:
             f.write("#!/bin/bash\n#SBATCH --job-name=%s-%s\n#SBATCH --cpus-per-task=%d\n"
+                    "#SBATCH --time=%s\n#SBATCH --signal=B:USR1@%d\n#SBATCH --requeue\n"
+                    "#SBATCH --open-mode=append\n"
                     "#SBATCH --output=%s/logs/slurm-%s-%%A_%%a.log\n" % (
-                        study.exp["name"], name, threads, out, name))
+                        study.exp["name"], name, threads, slurm_limit(limit),
+                        min(study.exp["slurm_signal"], int(limit) // 2), out, name))
             if len(tasks) > 1:
                 f.write("#SBATCH --array=0-%d\n" % (len(tasks) - 1))
-            f.write("set -euo pipefail\ntasks=(%s)\n" % " ".join(shlex.quote(t) for t in tasks))
-            f.write("export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-%d}\n" % threads)
-            f.write("exec %s run %s --output %s --cores \"$OMP_NUM_THREADS\" --only "
-                    "\"${tasks[${SLURM_ARRAY_TASK_ID:-0}]}\"\n" % (
-                        shlex.quote(study.eshelby), shlex.quote(exp), shlex.quote(out)))
+            f.write("# time limit: %s\n" % (
+                "[experiment] slurm_time" if study.exp["slurm_time"] > 0 else
+                "the estimate (no speed probe: slurm_time_max)" if times[name] is None else
+                "1.5 x the estimate of the longest task + 15 min, at most slurm_time_max"))
+            f.write(JOB_BODY % {"tasks": " ".join(shlex.quote(t) for t in tasks),
+                                "threads": threads, "eshelby": shlex.quote(study.eshelby),
+                                "exp": shlex.quote(exp), "out": shlex.quote(out),
+                                "requeues": study.exp["slurm_requeues"]})
         dep = " --dependency=afterok:" + ":".join("$job_" + a for a in after) if after else ""
         lines.append('job_%s=$(sbatch --parsable%s %s.sbatch)' % (name, dep, name))
         lines.append('job_%s=${job_%s%%%%;*}; echo "%s: job $job_%s"' % (name, name, name, name))
@@ -1023,7 +1187,9 @@ def main(argv=None):
         if a.slurm:
             print(write_slurm(study, a.slurm, a.slurm_cpus))
             return 0
-        r = Runner(study, a.quiet, max(1.0, a.news))
+        user = [v for i, v in enumerate(argv) if v not in ("--eshelby", "--data")
+                and (i == 0 or argv[i - 1] not in ("--eshelby", "--data"))]
+        r = Runner(study, a.quiet, max(1.0, a.news), " ".join(map(shlex.quote, user)))
         if a.list:
             r.setup()
             done, guessed = set(), {}

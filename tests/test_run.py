@@ -16,13 +16,21 @@
    friction for the denser series its states will name, and writes no
    simulation output; `--slurm` writes job scripts that bash accepts, with one
    array task per friction, per inclusion and per analysis, and one per
-   friction for the static responses and moduli.
+   friction for the static responses and moduli; each with a time limit from
+   the estimate (or slurm_time, capped at slurm_time_max), the USR1 signal
+   before it and a requeue. (The requeue itself: test_campaign.)
 5. Bad experiment files: every problem at once with file:line, exit status 2,
-   no output folder.
+   no output folder. `--list | head -1` ends quietly; every subcommand's
+   --help exits 0; --version names the git commit and the build flags.
+6. `cmake --install` to a prefix: the installed eshelby, run from /, reads the
+   installed experiments and scripts.
 """
 import json
 import os
+import re
+import shlex
 import shutil
+import subprocess
 import sys
 
 import h5py
@@ -139,6 +147,45 @@ def main():
     check("--dependency=afterok:$job_biaxial static.sbatch" in sub and
           "--dependency=afterok:$job_analyze:$job_static report.sbatch" in sub,
           "submit.sh: the static job after the biaxial tests, the report after it and the analyses")
+    limits = {sc: re.search(r"^#SBATCH --time=(\d+)-(\d\d):(\d\d):00$", t, re.M)
+              for sc, t in arrays.items() if sc.endswith(".sbatch")}
+    mins = {sc: (int(m.group(1)) * 24 + int(m.group(2))) * 60 + int(m.group(3))
+            for sc, m in limits.items() if m}
+    check(len(mins) == 6 and all(15 < v <= 24 * 60 for v in mins.values()) and
+          mins["biaxial.sbatch"] >= mins["report.sbatch"] and
+          all("# time limit: 1.5 x the estimate" in arrays[sc] for sc in mins) and
+          all("#SBATCH --signal=B:USR1@%d" % min(600, 30 * mins[sc]) in t and
+              "#SBATCH --requeue" in t and "scontrol requeue" in t
+              for sc, t in arrays.items() if sc in mins),
+          "every job has a time limit from the estimate (over 15 minutes, at most 24 hours; the "
+          "biaxial tests' at least the report's), the USR1 signal 600 s before it (at most half the limit) "
+          "and requeues itself: %s" % mins)
+    capped = os.path.join(work, "capped.ini")
+    with open(capped, "w") as f:
+        f.write("[experiment]\nslurm_time = 30\nslurm_time_max = 12.5\nslurm_signal = 900\n"
+                "[grains]\nn = 4096\n")
+    rc, out, _ = run([esh, "run", capped, "--output", out_dir, "--slurm", slurm])
+    texts = [open(os.path.join(slurm, sc)).read() for sc in os.listdir(slurm) if sc.endswith(".sbatch")]
+    check(rc == 0 and len(texts) == 6 and
+          all("#SBATCH --time=0-12:30:00" in t and "#SBATCH --signal=B:USR1@900" in t for t in texts),
+          "slurm_time 30 h capped at slurm_time_max 12.5 h, the signal at slurm_signal")
+
+    # 5b. the command line's small promises
+    p = subprocess.Popen("%s run quick --output %s --list | head -1" % (esh, out_dir), shell=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    o, e = p.communicate()
+    check(o.startswith("prepare") and "Traceback" not in e and not e.strip(),
+          "--list | head -1: one line, nothing on stderr (%r)" % e[-200:])
+    helps = {}
+    for cmd in ("prepare", "biaxial", "inclusion", "static", "moduli", "analyze", "theory",
+                "export", "config", "run", "bench"):
+        rc, text, _ = run([esh, cmd, "--help"])
+        helps[cmd] = rc if "usage" in text.lower() else "no usage"
+    check(all(v == 0 for v in helps.values()), "every subcommand's --help prints its usage and "
+          "exits 0: %s" % helps)
+    rc, text, _ = run([esh, "--version"])
+    check(rc == 0 and re.match(r"eshelby \d+\.\d+\.\d+ \(git [0-9a-f]{7,}(-dirty)?\)\nbuild: \S+: .*-O", text),
+          "--version: the version, the git commit and the build flags: %r" % text)
 
     # 5. bad experiment files
     with open(bad, "w") as f:
@@ -162,6 +209,29 @@ def main():
     check(rc == 2 and "quick" in out and "paper" in out,
           "a missing experiment is refused, naming the shipped ones")
 
+    # 6. cmake --install: the installed eshelby runs studies from anywhere, with
+    # the scripts and experiments installed beside it (the installed quick.ini,
+    # renamed here, is the one it reads)
+    inst = os.path.join(work, "inst")
+    rc, text, _ = run(["cmake", "--install", os.path.dirname(esh), "--prefix", inst])
+    installed = os.path.join(inst, "bin", "eshelby")
+    share = os.path.join(inst, "share", "eshelby")
+    ok = rc == 0 and os.access(installed, os.X_OK) and \
+        os.path.exists(os.path.join(share, "scripts", "campaign.py")) and \
+        os.path.exists(os.path.join(share, "scripts", "report.py"))
+    check(ok, "cmake --install puts bin/eshelby and share/eshelby/{scripts,data} under the prefix")
+    if ok:
+        q = os.path.join(share, "data", "experiments", "quick.ini")
+        text = open(q).read().replace("name = quick", "name = installedquick\nslurm_time = 1")
+        with open(q, "w") as f:
+            f.write(text)
+        slurm2 = os.path.join(work, "slurm-inst")
+        rc, text, _ = run([installed, "run", "quick", "--output", os.path.join(work, "iq"),
+                           "--slurm", slurm2], cwd="/")
+        sb = open(os.path.join(slurm2, "prepare.sbatch")).read() if rc == 0 else text
+        check(rc == 0 and "--job-name=installedquick-prepare" in sb and
+              shlex.quote(installed) + " run " in sb,
+              "the installed eshelby, run from /, reads the installed experiment and scripts")
     print("test_run: %d failures" % len(FAILS))
     return 1 if FAILS else 0
 
