@@ -53,6 +53,7 @@ add_library(eshelby_core STATIC
   src/h5in.c
   src/h5out.c
   src/health.c
+  src/host.c
   src/inclusion.c
   src/json.c
   src/moduli.c

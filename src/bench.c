@@ -12,6 +12,7 @@
 #include "forces.h"
 #include "h5in.h"
 #include "health.h"
+#include "host.h"
 #include "packing.h"
 #include "timestep.h"
 #include "util.h"
@@ -229,12 +230,14 @@ int bench_main(int argc, char **argv)
            "\"neighbors_per_particle\": %.4f, \"contacts_per_particle\": %.4f, "
            "\"sliding_fraction\": %.4f, \"rebuilds\": %ld, \"setup_seconds\": %.3f, "
            "\"packing_fraction\": %.5f, \"sigma_xx\": %.5f, \"sigma_yy\": %.5f, "
-           "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d}\n",
+           "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d, \"cpu\": ",
            p.n, steps, omp_get_max_threads(), secs, (double)p.n * steps / secs,
            1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
            d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
            diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
            s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, mu, p.skin, p.reorder);
+    host_cpu_json(stdout);
+    fputs("}\n", stdout);
     sim_destroy(&s);
     return 0;
 }

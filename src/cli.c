@@ -11,6 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "host.h"
 #include "util.h"
 #include "version.h"
 
@@ -199,6 +200,7 @@ h5out_meta cli_meta(const cli *c)
         .git = esh_git,
         .compiler = "gcc " __VERSION__,
         .flags = esh_flags,
+        .cpu = host_cpu_text(),
         .threads = omp_get_max_threads(),
         .seed = c->cfg.p.seed,
     };

@@ -592,6 +592,8 @@ static herr_t write_meta(hid_t file, hid_t lcpl, const h5out_meta *meta)
         r |= attr_str(g, "git", meta->git);
         r |= attr_str(g, "compiler", meta->compiler);
         r |= attr_str(g, "flags", meta->flags);
+        if (meta->cpu)
+            r |= attr_str(g, "cpu", meta->cpu);
         r |= attr_num(g, "threads", H5T_STD_I32LE, H5T_NATIVE_INT, 1, &meta->threads, 1);
         r |= attr_num(g, "seed", H5T_STD_U64LE, H5T_NATIVE_ULLONG, 1, &meta->seed, 1);
     }

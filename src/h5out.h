@@ -4,7 +4,7 @@
  *   /h5md                      attrs version = [1, 1]; groups author (name),
  *                              creator (name = "eshelby", version)
  *   /parameters                attrs: config (the complete INI text), version,
- *                              git, compiler, flags, threads, seed, command
+ *                              git, compiler, flags, cpu, threads, seed, command
  *   /particles/grains/box      attrs dimension = 2, boundary = ["none", "none"];
  *                              edges/{step,time,value[F,2]} (width, height) and
  *                              the custom walls/{step,time,value[F,4]} (left,
@@ -49,6 +49,7 @@ typedef struct {
     const char *config;   /* complete configuration, INI text (config_write) */
     const char *command;  /* command line */
     const char *version, *git, *compiler, *flags;
+    const char *cpu;      /* the processor (host_cpu_text); NULL: not recorded */
     int threads;
     unsigned long long seed;
 } h5out_meta;

@@ -276,10 +276,10 @@ static void write_json(FILE *f, const cli *c, const snapshot *sv, const stiff_sy
     const h5out_meta meta = cli_meta(c);
     fputs("{\n  \"eshelby_version\": ", f);
     json_str(f, meta.version);
-    const char *prov[5][2] = {{"git", meta.git},           {"compiler", meta.compiler},
-                              {"flags", meta.flags},       {"command", meta.command},
-                              {"config", meta.config}};
-    for (int k = 0; k < 5; k++) {
+    const char *prov[6][2] = {{"git", meta.git},           {"compiler", meta.compiler},
+                              {"flags", meta.flags},       {"cpu", meta.cpu},
+                              {"command", meta.command}, {"config", meta.config}};
+    for (int k = 0; k < 6; k++) {
         json_key(f, "  ", prov[k][0]);
         json_str(f, prov[k][1] ? prov[k][1] : "");
     }

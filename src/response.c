@@ -264,6 +264,7 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     put_text(pg, "git", meta.git, &bad);
     put_text(pg, "compiler", meta.compiler, &bad);
     put_text(pg, "flags", meta.flags, &bad);
+    put_text(pg, "cpu", meta.cpu, &bad);
     put_attr(pg, "threads", H5T_NATIVE_INT, 0, NULL, &meta.threads, &bad);
     long seed = (long)meta.seed;
     put_attr(pg, "seed", H5T_NATIVE_LONG, 0, NULL, &seed, &bad);

@@ -26,7 +26,7 @@
  *            [L0], rotation[n] [rad], contacts/{i, j}[c] (ids of the kept
  *            contacts), contacts/{dfn, dft}[c] (first-order change of the force
  *            on j by i along n and t [p0 L0])
- *   /parameters attrs config, command, version, git, compiler, flags, threads,
+ *   /parameters attrs config, command, version, git, compiler, flags, cpu, threads,
  *            seed
  * Every dataset with a unit has a "unit" attribute.
  *

@@ -29,6 +29,8 @@ one is printed and the script exits 1 at the end.
    /inclusion/i and j; the sidecar names the final file and no temporary is
    left; `static --force` replaces the pair, a second run without it is
    refused (exit 2) and leaves the pair as it was.
+0. The run file's /parameters cpu names this machine's processor
+   (/proc/cpuinfo's model name, then family, model and caches).
 6. Bad calls exit 2 and write nothing: output = input, an existing output
    without --force (left unchanged), an unknown format, a missing input, a
    snapshot out of range, --frame with --strain. --help exits 0.
@@ -173,6 +175,12 @@ def main():
     if FAILS:
         return 1
     s = snapshot(rn, FRAME)
+    model = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                  if l.startswith("model name")), "unknown")
+    with h5py.File(rn, "r") as f:
+        cpu = f["parameters"].attrs.get("cpu", b"")
+    cpu = cpu.decode() if isinstance(cpu, bytes) else str(cpu)
+    check(cpu.startswith(model + " (family "), "the run file records its processor: %r" % cpu)
 
     # 1. extxyz.
     rc, out, _ = esh("export", "--format", "extxyz", pk, "-o", p("pk.xyz"))

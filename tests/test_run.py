@@ -21,7 +21,8 @@
    before it and a requeue. (The requeue itself: test_campaign.)
 5. Bad experiment files: every problem at once with file:line, exit status 2,
    no output folder. `--list | head -1` ends quietly; every subcommand's
-   --help exits 0; --version names the git commit and the build flags.
+   --help exits 0; --version names the git commit and the build flags; the
+   bench JSON names the processor (model, family, caches).
 6. `cmake --install` to a prefix: the installed eshelby, run from /, reads the
    installed experiments and scripts.
 """
@@ -183,6 +184,13 @@ def main():
         helps[cmd] = rc if "usage" in text.lower() else "no usage"
     check(all(v == 0 for v in helps.values()), "every subcommand's --help prints its usage and "
           "exits 0: %s" % helps)
+    rc, text, _ = run([esh, "bench", "--n", "256", "--steps", "10", "--relax", "10"])
+    model = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                  if l.startswith("model name")), "unknown")
+    cpu = json.loads(text.strip().splitlines()[-1]).get("cpu", {}) if rc == 0 else {}
+    check(cpu.get("model_name") == model and cpu.get("family", -1) >= 0 and
+          cpu.get("l2_kib", 0) > 0 and cpu.get("cpus", 0) == os.cpu_count(),
+          "the bench JSON names the processor, its family, model and caches: %s" % cpu)
     rc, text, _ = run([esh, "--version"])
     check(rc == 0 and re.match(r"eshelby \d+\.\d+\.\d+ \(git [0-9a-f]{7,}(-dirty)?\)\nbuild: \S+: .*-O", text),
           "--version: the version, the git commit and the build flags: %r" % text)
