@@ -2,21 +2,23 @@
 # Builds the project and runs its tests.
 #   scripts/test.sh             Release build in build/, every test but the
 #                               validations (labels "validation" and "long")
-#                               and the fuzz test (label "fuzz")
+#                               and the fuzz tests (labels "fuzz", "fuzz_long")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
-#   scripts/test.sh --validation  Release build, the validations CI runs: the
-#                               quick study end to end and the static response
-#                               against the twins at mu = 2 (about 12 minutes
-#                               on two cores)
+#   scripts/test.sh --validation  Release build, the validation CI runs: the
+#                               quick study end to end at N = 1024 (about 4
+#                               minutes on two cores)
 #   scripts/test.sh --long      Release build, the long validations, not in CI
-#                               (label "long"): the inclusion at N = 16384 and
-#                               the static response against the twins at all
-#                               three frictions (about 35 to 45 minutes); run
-#                               and report them at every change to the physics
+#                               (label "long": the inclusion at N = 16384, the
+#                               quick study at its own size, the static response
+#                               against the twins at mu = 2 and at all three
+#                               frictions; 1.5 to 2 hours), then all 200 fuzz
+#                               cases under the sanitizers (label "fuzz_long");
+#                               run and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests (but the
 #                               biaxial and static end-to-end ones) and the
-#                               fuzz test of the configuration (label "fuzz")
+#                               first 60 fuzz cases of the configuration
+#                               (label "fuzz")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,23 +35,30 @@ esac
 bash scripts/install-deps.sh
 jobs=$(nproc)
 
-if [ "$mode" = sanitize ]; then
+sanitize() {
   cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DESHELBY_SANITIZE=ON
   cmake --build build-sanitize -j "$jobs"
   # Leak checking cannot follow OpenMP's thread pool teardown reliably.
+  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-sanitize --output-on-failure "$@"
+}
+
+if [ "$mode" = sanitize ]; then
   # The two slowest end-to-end tests (biaxial and static, 7 and 5 minutes on a
   # slow host in Release) run in the Release pass only; the fuzz test drives
   # the same commands, checkpoints and signals under the sanitizers.
-  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-sanitize -L "fast|fuzz" -E "test_biaxial_py|test_static_py" \
-    --output-on-failure
+  sanitize -L "^(fast|fuzz)$" -E "test_biaxial_py|test_static_py"
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
   case "$mode" in
-    fast) ctest --test-dir build -L fast --output-on-failure ;;
-    validation) ctest --test-dir build -L validation --output-on-failure ;;
-    long) ctest --test-dir build -L long --output-on-failure ;;
+    fast) ctest --test-dir build -L "^fast$" --output-on-failure ;;
+    validation) ctest --test-dir build -L "^validation$" --output-on-failure ;;
+    long)  # both parts run; either failing fails the whole
+      rc=0
+      ctest --test-dir build -L "^long$" --output-on-failure || rc=$?
+      sanitize -L "^fuzz_long$" || rc=$?
+      exit "$rc" ;;
     *) ctest --test-dir build -LE "validation|long|fuzz" --output-on-failure ;;
   esac
 fi

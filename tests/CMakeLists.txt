@@ -45,13 +45,17 @@ add_test(NAME test_inclusion_py
           ${CMAKE_BINARY_DIR}/validation)
 set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 2700)
 # The static response against the dynamic twins (issue 15, 6d): N = 4096, two
-# seeds side by side. In CI (label "validation"): mu = 2, seeds 1..8, the
-# profiles' agreement asserted, about 5 minutes on two cores. Label "long": seeds
-# 1..24 with the standard-error condition too, mu = 0.6 and 0.2 printed, about 30.
+# seeds side by side; label "long" (scripts/test.sh --long, not in CI: 12 to 20
+# minutes on two cores of the slower Intel host, most of it the eight
+# preparations). test_static_twins_py: mu = 2, seeds 1..8, the profiles'
+# agreement asserted; test_static_twins_all_py: seeds 1..24 with the
+# standard-error condition too, mu = 0.6 and 0.2 printed, about 30 minutes.
+# (CI keeps the per-grain agreement of one static response with its twins at
+# N = 512: test_inclusion_fast_py.)
 add_test(NAME test_static_twins_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/static_twins --frictions 2 --seeds 8 --quick)
-set_tests_properties(test_static_twins_py PROPERTIES LABELS validation TIMEOUT 2700)
+set_tests_properties(test_static_twins_py PROPERTIES LABELS long TIMEOUT 2700)
 add_test(NAME test_static_twins_all_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/static_twins_all --frictions 2,0.6,0.2)
@@ -80,19 +84,32 @@ add_test(NAME test_export_py
           ${CMAKE_CURRENT_BINARY_DIR}/test_export.work)
 set_tests_properties(test_export_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
-# report, reruns, Slurm through a stand-in sbatch; about 5 minutes on two
-# cores, label "validation"; written anew to build/campaign.
+# report, reruns, flags, Slurm through a stand-in sbatch with a time limit.
+# In CI (label "validation") at N = 1024, everything but the band-angle bounds
+# of 4096 grains, about 4 minutes on two cores; label "long": the quick study
+# itself, N = 4096, 12 to 16 minutes. Written anew to build/campaign and
+# build/campaign-4096.
 add_test(NAME test_campaign_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.py $<TARGET_FILE:eshelby>
-          ${CMAKE_BINARY_DIR}/campaign)
+          ${CMAKE_BINARY_DIR}/campaign --n 1024)
 set_tests_properties(test_campaign_py PROPERTIES LABELS validation TIMEOUT 1800)
+add_test(NAME test_campaign_4096_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.py $<TARGET_FILE:eshelby>
+          ${CMAKE_BINARY_DIR}/campaign-4096)
+set_tests_properties(test_campaign_4096_py PROPERTIES LABELS long TIMEOUT 3600)
 # Random values inside every key's range at N = 256 (issue 22): each run ends
-# with exit status 0, 1 or 2 and a message, never a signal. Label "fuzz": run
-# under the sanitizers by `scripts/test.sh --sanitize` (CI), about 5 minutes.
+# with exit status 0, 1 or 2 and a message, never a signal. Run under the
+# sanitizers: label "fuzz", the first 60 cases (CI, `scripts/test.sh
+# --sanitize`, about 3 minutes), label "fuzz_long", all 200 from the same seed
+# (`scripts/test.sh --long`, about 8).
 add_test(NAME test_fuzz_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py $<TARGET_FILE:eshelby>
-          ${CMAKE_CURRENT_BINARY_DIR}/test_fuzz.work --cases 200)
+          ${CMAKE_CURRENT_BINARY_DIR}/test_fuzz.work --cases 60)
 set_tests_properties(test_fuzz_py PROPERTIES LABELS fuzz TIMEOUT 1800)
+add_test(NAME test_fuzz_all_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_fuzz_all.work --cases 200)
+set_tests_properties(test_fuzz_all_py PROPERTIES LABELS fuzz_long TIMEOUT 3600)
 # [threads] adapt beside busy tasks (issue 22): one thread, the same bits.
 add_test(NAME test_threads_adapt_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_threads_adapt.py $<TARGET_FILE:eshelby>
