@@ -41,6 +41,9 @@ endif()
 
 add_library(eshelby_core STATIC
   src/analyze.c
+  src/analyze_cmd.c
+  src/analyze_json.c
+  src/analyze_read.c
   src/biaxial.c
   src/cells.c
   src/checkpoint.c
@@ -49,6 +52,7 @@ add_library(eshelby_core STATIC
   src/diag.c
   src/export.c
   src/forces.c
+  src/fourier.c
   src/grains.c
   src/h5in.c
   src/h5out.c
@@ -69,6 +73,7 @@ add_library(eshelby_core STATIC
   src/stiffness.c
   src/strain.c
   src/stress.c
+  src/theory.c
   src/timestep.c
   src/util.c
   ${CMAKE_BINARY_DIR}/version.c

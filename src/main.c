@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "analyze.h"
+#include "analyze_cmd.h"
 #include "bench.h"
 #include "biaxial.h"
 #include "config.h"
@@ -12,6 +12,7 @@
 #include "moduli.h"
 #include "run.h"
 #include "static.h"
+#include "theory.h"
 #include "version.h"
 
 static const char CONFIG_USAGE[] =
@@ -102,7 +103,7 @@ int main(int argc, char **argv)
     if (!strcmp(cmd, "analyze"))
         return analyze_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "theory"))
-        return analyze_theory_main(argc - 1, argv + 1);
+        return theory_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "export"))
         return export_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "config"))

@@ -9,7 +9,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "analyze_json.h"
 #include "cli.h"
+#include "fourier.h"
 #include "inclusion.h"
 #include "json.h"
 #include "snapshot.h"
@@ -199,7 +201,7 @@ int moduli_predict(const double C[3][3], const double D[3], double R, double alp
     }
     for (int k = 0; k < ANALYZE_KMAX; k++)
         out->c[k] = hypot(out->a[k], out->b[k]);
-    analyze_band_angles(out->a0, out->a, out->b, ANALYZE_KMAX, &out->bands);
+    fourier_band_angles(out->a0, out->a, out->b, ANALYZE_KMAX, &out->bands);
     return 0;
 }
 

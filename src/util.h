@@ -31,6 +31,12 @@ void util_scan(int *a, int n);
  * (another spelling or a hard link of it). */
 int util_same_file(const char *a, const char *b);
 
+/* The whole of s as a finite number (strtod), or as a whole number in
+ * [-1e9, 1e9] (strtol, base 10): 0, or -1 with *v unchanged. For the options
+ * of the commands that take numbers one by one (analyze, theory). */
+int util_parse_double(const char *s, double *v);
+int util_parse_int(const char *s, int *v);
+
 /* Wall-clock seconds from a monotonic clock. */
 double util_now(void);
 

@@ -1,7 +1,8 @@
-# Analysis (analyze.c): the fits, band angles, theory and synthetic responses
-# in C; the eshelby theory command; and the Python test that runs
-# `eshelby analyze` and every subcommand of scripts/plot_inclusion.py on
-# test_analyze's synthetic files (ESHELBY_PYTHON, from output.cmake).
+# Analysis (analyze*.c, fourier.c, theory.c): the fits, band angles, theory
+# and synthetic responses in C; the eshelby theory command; and the Python
+# test that runs `eshelby analyze` and every subcommand of
+# scripts/plot_inclusion.py on test_analyze's synthetic files (ESHELBY_PYTHON,
+# from output.cmake).
 add_executable(test_analyze test_analyze.c)
 target_link_libraries(test_analyze PRIVATE eshelby_core)
 add_test(NAME test_analyze COMMAND test_analyze)

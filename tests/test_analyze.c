@@ -22,7 +22,11 @@
 #include <sys/stat.h>
 
 #include "analyze.h"
+#include "analyze_cmd.h"
+#include "analyze_read.h"
 #include "check.h"
+#include "fourier.h"
+#include "theory.h"
 
 #define DEG (ESH_PI / 180.0)
 
@@ -48,10 +52,10 @@ static void fit_exact(void)
     }
     for (int i = 0; i < 72; i++) {
         th[i] = 2.5 + 5.0 * i;
-        v[i] = analyze_series(th[i], a0, a, b, 8);
+        v[i] = fourier_series(th[i], a0, a, b, 8);
     }
     double f0, fa[8], fb[8], err = 0.0;
-    int rc = analyze_fit(th, v, 72, 8, &f0, fa, fb);
+    int rc = fourier_fit(th, v, 72, 8, &f0, fa, fb);
     CHECK(rc == 0, "fit failed");
     err = fabs(f0 - a0);
     for (int k = 0; k < 8; k++)
@@ -61,7 +65,7 @@ static void fit_exact(void)
     for (int i = 0; i < 72; i++)
         if (i < 12 || i % 5 == 0)
             v[i] = NAN;
-    rc = analyze_fit(th, v, 72, 8, &f0, fa, fb);
+    rc = fourier_fit(th, v, 72, 8, &f0, fa, fb);
     CHECK(rc == 0, "fit with empty bins failed");
     err = fabs(f0 - a0);
     for (int k = 0; k < 8; k++)
@@ -70,7 +74,7 @@ static void fit_exact(void)
     /* Fewer filled bins than the 17 unknowns: refused, NaN. */
     for (int i = 16; i < 72; i++)
         v[i] = NAN;
-    rc = analyze_fit(th, v, 72, 8, &f0, fa, fb);
+    rc = fourier_fit(th, v, 72, 8, &f0, fa, fb);
     CHECK(rc != 0 && isnan(f0) && isnan(fb[3]), "a fit on 4 bins was not refused");
 }
 
@@ -80,10 +84,10 @@ static void bands_known(void)
 {
     printf("band angles of known series\n");
     double a[8] = {0}, b[8] = {0};
-    analyze_bands bd;
+    fourier_bands bd;
     /* -cos 4theta: 45, 135, 225, 315; all four angles 45, sem 0. */
     b[3] = -1.0;
-    analyze_band_angles(0.0, a, b, 8, &bd);
+    fourier_band_angles(0.0, a, b, 8, &bd);
     for (int q = 0; q < 4; q++)
         CHECK_ABS(bd.theta_deg[q], 45.0 + 90.0 * q, 1e-6, "maximum of -cos 4theta");
     CHECK_ABS(bd.mean_deg, 45.0, 1e-6, "mean angle of -cos 4theta");
@@ -92,7 +96,7 @@ static void bands_known(void)
      * cos 2t1 = c2 / 4, and every band at t1 to the horizontal. */
     const double c2 = 0.12, t1 = 0.5 * acos(c2 / 4.0) / DEG;
     b[1] = c2;
-    analyze_band_angles(0.0, a, b, 8, &bd);
+    fourier_band_angles(0.0, a, b, 8, &bd);
     const double want[4] = {t1, 180.0 - t1, 180.0 + t1, 360.0 - t1};
     for (int q = 0; q < 4; q++)
         CHECK_ABS(bd.theta_deg[q], want[q], 1e-6, "maximum of -cos 4theta + 0.12 cos 2theta");
@@ -104,7 +108,7 @@ static void bands_known(void)
     memset(b, 0, sizeof b);
     a[3] = -sin(4.0 * delta * DEG);
     b[3] = -cos(4.0 * delta * DEG);
-    analyze_band_angles(0.0, a, b, 8, &bd);
+    fourier_band_angles(0.0, a, b, 8, &bd);
     for (int q = 0; q < 4; q++)
         CHECK_ABS(bd.theta_deg[q], 45.0 + delta + 90.0 * q, 1e-6, "maximum of a turned quadrupole");
     CHECK_ABS(bd.angle_deg[1], 45.0 - delta, 1e-6, "second angle of a turned quadrupole");
@@ -118,7 +122,7 @@ static void bands_known(void)
     b[1] = c2b;
     b[3] = -1.0;
     b[5] = c6;
-    analyze_band_angles(0.0, a, b, 8, &bd);
+    fourier_band_angles(0.0, a, b, 8, &bd);
     long double t = 45.0L * (long double)DEG;
     for (int it = 0; it < 60; it++) {
         long double fp = 4 * sinl(4 * t) - 6 * c6 * sinl(6 * t) - 2 * c2b * sinl(2 * t);
@@ -137,30 +141,29 @@ static void bands_known(void)
 static void theta_e(void)
 {
     printf("theta_E\n");
-    CHECK_ABS(analyze_theta_e(0.3, -0.7), 42.13, 1e-2, "theta_E (0.3, -0.7), contracting");
-    CHECK_ABS(analyze_theta_e(0.7, -0.3), 47.87, 1e-2, "theta_E (0.7, -0.3), dilating");
-    CHECK_ABS(analyze_theta_e(0.0, -1.0), 37.76, 1e-2, "theta_E lower end (exx -> 0)");
-    CHECK_ABS(analyze_theta_e(1.0, 0.0), 52.24, 1e-2, "theta_E upper end (eyy -> 0)");
-    CHECK_ABS(analyze_theta_e(0.0, -1.0), 0.5 * acos(0.25) / DEG, 1e-12, "theta_E = acos(1/4) / 2");
-    CHECK_ABS(analyze_theta_e(0.5, -0.5), 45.0, 1e-12, "theta_E isovolumic");
-    CHECK(isnan(analyze_theta_e(0.2, 0.2)), "theta_E of exx == eyy should be NaN");
+    CHECK_ABS(theory_theta_e(0.3, -0.7), 42.13, 1e-2, "theta_E (0.3, -0.7), contracting");
+    CHECK_ABS(theory_theta_e(0.7, -0.3), 47.87, 1e-2, "theta_E (0.7, -0.3), dilating");
+    CHECK_ABS(theory_theta_e(0.0, -1.0), 37.76, 1e-2, "theta_E lower end (exx -> 0)");
+    CHECK_ABS(theory_theta_e(1.0, 0.0), 52.24, 1e-2, "theta_E upper end (eyy -> 0)");
+    CHECK_ABS(theory_theta_e(0.0, -1.0), 0.5 * acos(0.25) / DEG, 1e-12, "theta_E = acos(1/4) / 2");
+    CHECK_ABS(theory_theta_e(0.5, -0.5), 45.0, 1e-12, "theta_E isovolumic");
+    CHECK(isnan(theory_theta_e(0.2, 0.2)), "theta_E of exx == eyy should be NaN");
     /* Strictly inside the range for exx > 0 > eyy. */
     for (int k = 1; k < 20; k++) {
-        double t = analyze_theta_e(0.05 * k, 0.05 * k - 1.0);
+        double t = theory_theta_e(0.05 * k, 0.05 * k - 1.0);
         CHECK(t > 37.76 && t < 52.25, "theta_E %g outside [37.76, 52.24]", t);
     }
     /* theta_E is the maximum of f: f as a series, band angles. */
     const double ex[3] = {0.3, 0.7, 0.9}, ey[3] = {-0.7, -0.3, -0.1};
     for (int k = 0; k < 3; k++) {
         double a[8] = {0}, b[8] = {0};
-        analyze_bands bd;
+        fourier_bands bd;
         /* f's cos 2theta and cos 4theta amplitudes from its values at 0 and 90 */
-        b[1] =
-            analyze_theory_f(0.0, ex[k], ey[k]) / 2.0 + analyze_theory_f(90.0, ex[k], ey[k]) / -2.0;
-        b[3] = analyze_theory_f(0.0, ex[k], ey[k]) - b[1];
+        b[1] = theory_f(0.0, ex[k], ey[k]) / 2.0 + theory_f(90.0, ex[k], ey[k]) / -2.0;
+        b[3] = theory_f(0.0, ex[k], ey[k]) - b[1];
         CHECK_ABS(b[1], -(ex[k] + ey[k]), 1e-15, "f's cos 2theta amplitude");
-        analyze_band_angles(0.0, a, b, 8, &bd);
-        CHECK_ABS(bd.theta_deg[0], analyze_theta_e(ex[k], ey[k]), 1e-6, "maximum of f = theta_E");
+        fourier_band_angles(0.0, a, b, 8, &bd);
+        CHECK_ABS(bd.theta_deg[0], theory_theta_e(ex[k], ey[k]), 1e-6, "maximum of f = theta_E");
     }
 }
 
@@ -200,8 +203,8 @@ static void aniso(void)
     const double lams[2] = {1.3, 0.4}, mus[2] = {0.7, 1.1};
     for (int c = 0; c < 2; c++) {
         double lam = lams[c], mu = mus[c], h = 1e-4 * (lam + 2 * mu);
-        analyze_aniso an;
-        CHECK(analyze_theory_aniso(lam, mu, 1.0, 0.8, 0.85, &an) == 0, "aniso refused");
+        theory_aniso an;
+        CHECK(theory_harmonics(lam, mu, 1.0, 0.8, 0.85, &an) == 0, "aniso refused");
         double h4 = aniso_harmonic(lam, mu, 0.0, 4);
         double d2 = (aniso_harmonic(lam, mu, h, 2) - aniso_harmonic(lam, mu, -h, 2)) / (2 * h);
         double d6 = (aniso_harmonic(lam, mu, h, 6) - aniso_harmonic(lam, mu, -h, 6)) / (2 * h);
@@ -212,18 +215,18 @@ static void aniso(void)
         CHECK_REL(an.b4, an.q4 * 0.8 / 0.85, 1e-14, "b4 = q4 dn / phi");
     }
     /* SPEC 8: stiffening along y (eps > 0) moves the bands above 45 degrees. */
-    analyze_aniso an;
-    analyze_theory_aniso(1.0, 1.0, 0.2, 1.0, 0.85, &an);
+    theory_aniso an;
+    theory_harmonics(1.0, 1.0, 0.2, 1.0, 0.85, &an);
     double a[8] = {0}, b[8] = {0};
     b[1] = an.b2;
     b[3] = an.b4;
     b[5] = an.b6;
-    analyze_bands bd;
-    analyze_band_angles(0.0, a, b, 8, &bd);
+    fourier_bands bd;
+    fourier_band_angles(0.0, a, b, 8, &bd);
     printf("  eps' %.3g: b2 %.4g b4 %.4g b6 %.4g, band angle %.3f\n", an.eps_p, an.b2, an.b4, an.b6,
            bd.mean_deg);
     CHECK(bd.mean_deg > 45.0, "eps > 0 should move the bands above 45 (%g)", bd.mean_deg);
-    CHECK(analyze_theory_aniso(1.0, 0.0, 0.1, 1.0, 1.0, &an) != 0 && isnan(an.b4),
+    CHECK(theory_harmonics(1.0, 0.0, 0.1, 1.0, 1.0, &an) != 0 && isnan(an.b4),
           "mu = 0 accepted");
 }
 

@@ -25,6 +25,7 @@
  *    place the bands above 45 degrees for eps > 0. */
 #include "check.h"
 #include "moduli.h"
+#include "theory.h"
 
 static void lattice_moduli(int nx, int ny, double phi_deg, moduli_result *m)
 {
@@ -113,8 +114,8 @@ static void prediction(void)
             const double ep = 0.01 * sgn, eps = ep * (lams[k] + 2.0 * mus[k]);
             orthorhombic(lams[k], mus[k], eps, C);
             CHECK(moduli_predict(C, D, R, alpha, p0, phi, &pr) == 0, "prediction refused");
-            analyze_aniso an;
-            analyze_theory_aniso(lams[k], mus[k], eps, dn, phi, &an);
+            theory_aniso an;
+            theory_harmonics(lams[k], mus[k], eps, dn, phi, &an);
             char what[80];
             snprintf(what, sizeof what, "eps' %+.2f: b_2 against (3 beta/2 - 1) eps' dn / phi", ep);
             CHECK_REL(pr.b[1], an.b2, 0.05, what);

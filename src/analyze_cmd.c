@@ -1,0 +1,412 @@
+/* analyze_cmd.c: `eshelby analyze` (analyze_cmd.h). Its steps, one function
+ * each: the options (parse_args, check_args), the summary's path
+ * (claim_output), the inputs read and pooled (load_inputs), the prediction
+ * from moduli (predict), the analysis, the summary written (write_summary)
+ * and what is printed (report). Every check that needs no input comes first,
+ * so that bad usage reads nothing and writes nothing. */
+#define _POSIX_C_SOURCE 200809L
+#include "analyze_cmd.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "analyze.h"
+#include "analyze_json.h"
+#include "analyze_read.h"
+#include "cli.h"
+#include "moduli.h"
+#include "util.h"
+
+static const char ANALYZE_USAGE[] =
+    "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [-q | --quiet]\n"
+    "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
+    "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
+    "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
+    "The angular analysis of an inclusion's response (SPEC 8): band angles and harmonics of\n"
+    "the 8-harmonic fit over rmin < r < rmax [L0], and the radial collapse. Writes the JSON\n"
+    "summary (default: RESPONSE with .h5 replaced by .json; --force replaces an existing one)\n"
+    "and prints a short one. --fit-at-centres fits the series at the bin centres (the paper's\n"
+    "literal recipe) instead of on each bin's grain-averaged basis. Several responses (other\n"
+    "centres, seeds or strains) are pooled: every grain's g = (dsyy - dsxx) r^2 / (R^2 alpha*\n"
+    "p0) with its own file's R and alpha*, all grains in one fit; -o is then required.\n"
+    "Each pooled file is also analysed alone (`realisations` in the summary), and one whose\n"
+    "fit leaves more than 3 times the median scatter of the files is flagged (three or more).\n"
+    "--moduli MODULI.json (from `eshelby moduli`) adds the far field those moduli predict\n"
+    "for this response's dipole (`prediction`: harmonics and band angles).\n";
+
+/* The command line. */
+typedef struct {
+    analyze_opts o;
+    const char *in;     /* the first response */
+    const char **more;  /* [nmore] the others, pooled with it */
+    int nmore;
+    const char *out;    /* -o, or NULL */
+    const char *moduli; /* --moduli, or NULL */
+    int force, quiet;
+    char *json;         /* the summary's path: out, or in with .h5 replaced by .json */
+} args;
+
+/* The responses read: pooled into one, and each analysed alone. */
+typedef struct {
+    analyze_response r;      /* every file's grains, normalised as the first's */
+    analyze_realisation *rs; /* [nr] each file alone; nr = 0 for a single file */
+    int nr;
+    double median;           /* of the files' own fit_resid (analyze_flag_outliers) */
+    char *names;             /* the files, space-separated, for the summary */
+} inputs;
+
+/* An option and where its value goes. */
+enum { OPT_NUMBER, OPT_WHOLE, OPT_FILE, OPT_FLAG };
+
+typedef struct {
+    const char *name;
+    int kind;  /* OPT_* */
+    void *dst; /* a double (OPT_NUMBER), an int (OPT_WHOLE), a const char * (OPT_FILE),
+                  or an int set to 1 (OPT_FLAG) */
+} option;
+
+static void args_free(args *c)
+{
+    util_free(c->more);
+    util_free(c->json);
+    memset(c, 0, sizeof *c);
+}
+
+/* Option op at argv[*i], its value taken from the next argument: 0, or 1
+ * after saying what is wrong. */
+static int take_option(const option *op, int argc, char **argv, int *i)
+{
+    const char *a = argv[*i];
+    if (op->kind == OPT_FLAG) {
+        *(int *)op->dst = 1;
+        return 0;
+    }
+    if (*i + 1 >= argc) {
+        fprintf(stderr, "eshelby analyze: %s needs %s\n", a,
+                op->kind == OPT_FILE ? "a file name" : "a value");
+        return 1;
+    }
+    const char *v = argv[++*i];
+    if (op->kind == OPT_FILE) {
+        *(const char **)op->dst = v;
+        return 0;
+    }
+    if (op->kind == OPT_NUMBER ? util_parse_double(v, op->dst) : util_parse_int(v, op->dst)) {
+        fprintf(stderr, "eshelby analyze: %s: '%s' is not a %s\n", a, v,
+                op->kind == OPT_NUMBER ? "number" : "whole number");
+        return 1;
+    }
+    return 0;
+}
+
+/* What the options leave to check: an input, -o for several, and options
+ * that make an analysis (caught before reading anything). Returns the number
+ * of problems, each reported. */
+static int check_args(const args *c)
+{
+    if (!c->in) {
+        fputs("eshelby analyze: no response file given\n", stderr);
+        return 1;
+    }
+    if (c->nmore && !c->out) {
+        fputs("eshelby analyze: several responses are pooled into one summary: give -o\n", stderr);
+        return 1;
+    }
+    analyze_response none = {.R = 1.0, .alpha = 1.0, .p0 = 1.0};
+    analyze_result probe;
+    char err[512];
+    if (analyze_run(&none, &c->o, &probe, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: %s\n", err);
+        return 1;
+    }
+    analyze_result_free(&probe);
+    return 0;
+}
+
+/* Fills c from argv. Returns 0 to go on (c is then the caller's to free),
+ * -1 after --help, 2 after reporting bad usage. */
+static int parse_args(int argc, char **argv, args *c)
+{
+    *c = (args){.o = analyze_opts_default(), .more = util_alloc((size_t)argc + 1, sizeof(char *))};
+    const option opts[] = {
+        {"--rmin", OPT_NUMBER, &c->o.rmin},
+        {"--rmax", OPT_NUMBER, &c->o.rmax},
+        {"--bins", OPT_WHOLE, &c->o.bins},
+        {"--classes-from", OPT_NUMBER, &c->o.class_from},
+        {"--classes-to", OPT_NUMBER, &c->o.class_to},
+        {"--class-width", OPT_NUMBER, &c->o.class_width},
+        {"--class-bins", OPT_WHOLE, &c->o.class_bins},
+        {"--collapse-rmax", OPT_NUMBER, &c->o.collapse_rmax},
+        {"-o", OPT_FILE, &c->out},
+        {"--output", OPT_FILE, &c->out},
+        {"--moduli", OPT_FILE, &c->moduli},
+        {"--force", OPT_FLAG, &c->force},
+        {"--quiet", OPT_FLAG, &c->quiet},
+        {"-q", OPT_FLAG, &c->quiet},
+        {"--fit-at-centres", OPT_FLAG, &c->o.at_centres},
+    };
+    const size_t nopt = sizeof opts / sizeof opts[0];
+    int problems = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        size_t k = 0;
+        while (k < nopt && strcmp(a, opts[k].name))
+            k++;
+        if (k < nopt) {
+            problems += take_option(&opts[k], argc, argv, &i);
+        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(ANALYZE_USAGE, stdout);
+            args_free(c);
+            return -1;
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "eshelby analyze: unknown option '%s'\n", a);
+            problems++;
+        } else if (c->in) {
+            c->more[c->nmore++] = a;
+        } else {
+            c->in = a;
+        }
+    }
+    if (!problems)
+        problems = check_args(c);
+    if (problems) {
+        fputs(ANALYZE_USAGE, stderr);
+        args_free(c);
+        return 2;
+    }
+    return 0;
+}
+
+/* Sets c->json, unless it is an input or exists without --force: then
+ * returns -1 after saying so. */
+static int claim_output(args *c)
+{
+    if (c->out) {
+        c->json = util_alloc(strlen(c->out) + 1, 1);
+        strcpy(c->json, c->out);
+    } else {
+        c->json = cli_sibling(c->in, ".json");
+    }
+    for (int k = -1; k < c->nmore; k++)
+        if (util_same_file(c->json, k < 0 ? c->in : c->more[k])) {
+            fprintf(stderr, "eshelby analyze: '%s' is an input; choose another output\n", c->json);
+            return -1;
+        }
+    struct stat st;
+    if (!c->force && stat(c->json, &st) == 0) {
+        fprintf(stderr, "eshelby analyze: '%s' exists; --force replaces it\n", c->json);
+        return -1;
+    }
+    return 0;
+}
+
+static void inputs_free(inputs *in)
+{
+    analyze_response_free(&in->r);
+    util_free(in->rs);
+    util_free(in->names);
+    memset(in, 0, sizeof *in);
+}
+
+/* Pooled file k, named name (k = 0: the first, already read into in->r):
+ * analysed alone into in->rs[k], then its grains appended to in->r. Returns
+ * 0, or -1 with a message in err. */
+static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o, char *err,
+                     int errlen)
+{
+    analyze_response b = {.n = 0};
+    const analyze_response *alone = &in->r;
+    if (k) {
+        if (analyze_read(name, &b, err, errlen) != 0)
+            return -1;
+        alone = &b;
+    }
+    analyze_result one;
+    int rc = analyze_run(alone, o, &one, err, errlen);
+    if (rc == 0) {
+        in->rs[k] = (analyze_realisation){name, one.n_fit, one.b4, one.bands.mean_deg,
+                                          one.fit_resid, 0};
+        analyze_result_free(&one);
+        if (k)
+            rc = analyze_response_pool(&in->r, k, &b, err, errlen);
+    }
+    analyze_response_free(&b);
+    return rc ? -1 : 0;
+}
+
+/* Reads c's responses into in: the first, then (when there are several) each
+ * analysed alone and pooled into it, and the outliers among them flagged.
+ * Returns 0, or -1 after saying why (in is then empty). */
+static int load_inputs(const args *c, inputs *in)
+{
+    char err[512];
+    memset(in, 0, sizeof *in);
+    if (analyze_read(c->in, &in->r, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: %s\n", err);
+        return -1;
+    }
+    size_t len = strlen(c->in) + 1;
+    for (int k = 0; k < c->nmore; k++)
+        len += strlen(c->more[k]) + 1;
+    in->names = util_alloc(len, 1);
+    strcpy(in->names, c->in);
+    /* Pooled files are also analysed one by one, to show which of them
+     * scatter far more than the others. */
+    in->nr = c->nmore ? c->nmore + 1 : 0;
+    in->rs = util_alloc((size_t)in->nr + 1, sizeof(analyze_realisation));
+    for (int k = 0; k < in->nr; k++) {
+        const char *name = k ? c->more[k - 1] : c->in;
+        if (pool_file(in, k, name, &c->o, err, sizeof err) != 0) {
+            fprintf(stderr, "eshelby analyze: '%s': %s\n", name, err);
+            inputs_free(in);
+            return -1;
+        }
+        if (k) {
+            strcat(in->names, " ");
+            strcat(in->names, name);
+        }
+    }
+    in->median = analyze_flag_outliers(in->rs, in->nr);
+    return 0;
+}
+
+/* The far field that the moduli of `path` (their C already in pred->C)
+ * predict for r's dipole: the pooled files' mean, with R and alpha* of the
+ * first. Returns 0, or -1 after saying why. */
+static int predict(const char *path, const analyze_response *r, analyze_prediction *pred)
+{
+    const double D3[3] = {r->D[0], r->D[3], 0.5 * (r->D[1] + r->D[2])};
+    double C[3][3]; /* a copy: moduli_predict clears pred first */
+    memcpy(C, pred->C, sizeof C);
+    if (!isfinite(r->phi) || moduli_predict(C, D3, r->R, r->alpha, r->p0, r->phi, pred)) {
+        fprintf(stderr, "eshelby analyze: --moduli: %s\n",
+                isfinite(r->phi) ? "its C is not strongly elliptic" : "the response has no phi");
+        return -1;
+    }
+    pred->source = path;
+    return 0;
+}
+
+/* Writes the summary beside json, then renames it: a reader never sees half
+ * a summary. Returns 0, or -1 after saying why. */
+static int write_summary(const char *json, const inputs *in, const analyze_result *res,
+                         const analyze_prediction *pp)
+{
+    char *tmp = util_alloc(strlen(json) + 5, 1);
+    sprintf(tmp, "%s.tmp", json);
+    int rc = -1;
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
+    } else {
+        analyze_write_json(f, &in->r, res, in->names, in->rs, in->nr, pp);
+        int bad = ferror(f);
+        bad |= fclose(f) != 0;
+        if (bad || rename(tmp, json) != 0) {
+            fprintf(stderr, "eshelby analyze: writing '%s' failed\n", json);
+            remove(tmp);
+        } else {
+            rc = 0;
+        }
+    }
+    util_free(tmp);
+    return rc;
+}
+
+static void print_summary(const char *in, const char *out, const analyze_response *r,
+                          const analyze_result *res, const analyze_realisation *rs, int nr)
+{
+    printf("eshelby analyze: %s -> %s\n", in, out);
+    printf("  grains %d (band fit: %d with %g < r < %g L0), n_C %d, R %.4g L0, alpha* %g, mu %g, "
+           "eps_yy %g\n",
+           r->n, res->n_fit, res->o.rmin, res->o.rmax, r->n_c, r->R, r->alpha, r->mu, r->eps_yy);
+    if (!res->fit_ok) {
+        printf("  band fit FAILED: too few filled bins\n");
+        return;
+    }
+    const fourier_bands *b = &res->bands;
+    printf("  band maxima  [deg]  %.3f %.3f %.3f %.3f\n", b->theta_deg[0], b->theta_deg[1],
+           b->theta_deg[2], b->theta_deg[3]);
+    printf("  band angles  [deg]  %.3f %.3f %.3f %.3f   mean %.3f +- %.3f\n", b->angle_deg[0],
+           b->angle_deg[1], b->angle_deg[2], b->angle_deg[3], b->mean_deg, b->sem_deg);
+    printf("  b4 %.4g (per alpha* p0), b4 over D %.4g (D_dev %.4g p0 L0^2)\n", res->b4,
+           res->b4_over_d, res->d_dev);
+    printf("  c_k k=1..8:");
+    for (int k = 0; k < ANALYZE_KMAX; k++)
+        printf(" %.3g", res->c[k]);
+    printf("\n  collapse: spread max %.3g over %d classes (r <= %g L0); b4 per class:",
+           res->spread_max, res->n_spread, res->o.collapse_rmax);
+    for (int k = 0; k < res->nclass; k++)
+        printf(" %.3g", res->b4_class[k]);
+    printf("\n  fit residual %.3g (RMS of the bin means about the series)\n", res->fit_resid);
+    for (int k = 0; k < nr; k++)
+        printf("  alone: %s: b4 %.4g, mean band angle %.3f, fit residual %.3g%s\n", rs[k].file,
+               rs[k].b4, rs[k].mean_deg, rs[k].resid, rs[k].outlier ? "  OUTLIER" : "");
+}
+
+
+/* After the summary is written: the short one and the prediction on stdout
+ * (unless --quiet), the outliers and a failed band fit on stderr. */
+static void report(const args *c, const inputs *in, const analyze_result *res,
+                   const analyze_prediction *pp)
+{
+    if (!c->quiet)
+        print_summary(in->names, c->json, &in->r, res, in->rs, in->nr);
+    if (!c->quiet && pp)
+        printf("  predicted from %s: b2 %.4g b4 %.4g b6 %.4g, band angles %.3f %.3f %.3f "
+               "%.3f, mean %.3f\n", c->moduli, pp->b[1], pp->b[3], pp->b[5],
+               pp->bands.angle_deg[0], pp->bands.angle_deg[1], pp->bands.angle_deg[2],
+               pp->bands.angle_deg[3], pp->bands.mean_deg);
+    for (int k = 0; k < in->nr; k++)
+        if (in->rs[k].outlier)
+            fprintf(stderr,
+                    "eshelby analyze: warning: '%s' scatters %.3g about its own fit, "
+                    "more than %g times the median %.3g of the %d pooled files, and "
+                    "weighs on the pooled result more than they do\n",
+                    in->rs[k].file, in->rs[k].resid, ANALYZE_OUTLIER, in->median, in->nr);
+    if (!res->fit_ok)
+        fprintf(stderr, "eshelby analyze: '%s': the band fit failed (too few filled bins)\n",
+                c->in);
+}
+
+int analyze_main(int argc, char **argv)
+{
+    args c;
+    int rc = parse_args(argc, argv, &c);
+    if (rc)
+        return rc < 0 ? 0 : rc;
+    rc = 2;
+    inputs in = {.nr = 0};
+    analyze_prediction pred, *pp = NULL;
+    analyze_result res;
+    char err[512];
+    if (claim_output(&c) != 0)
+        goto done;
+    if (c.moduli && moduli_read(c.moduli, pred.C, NULL, NULL, NULL, NULL, err, sizeof err)) {
+        fprintf(stderr, "eshelby analyze: --moduli: %s\n", err);
+        goto done;
+    }
+    if (load_inputs(&c, &in) != 0)
+        goto done;
+    if (c.moduli) {
+        if (predict(c.moduli, &in.r, &pred) != 0)
+            goto done;
+        pp = &pred;
+    }
+    if (analyze_run(&in.r, &c.o, &res, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: '%s': %s\n", c.in, err);
+        goto done;
+    }
+    if (write_summary(c.json, &in, &res, pp) == 0) {
+        rc = res.fit_ok ? 0 : 1;
+        report(&c, &in, &res, pp);
+    }
+    analyze_result_free(&res);
+done:
+    inputs_free(&in);
+    args_free(&c);
+    return rc;
+}

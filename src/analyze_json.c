@@ -1,0 +1,157 @@
+/* analyze_json.c: the JSON summary of an analysis (analyze_json.h). */
+#include "analyze_json.h"
+
+#include <math.h>
+
+#include "json.h"
+#include "version.h"
+
+void analyze_write_prediction(FILE *f, const analyze_prediction *p, const char *indent)
+{
+    json_key(f, indent, "a");
+    json_arr(f, p->a, ANALYZE_KMAX);
+    json_key(f, indent, "b");
+    json_arr(f, p->b, ANALYZE_KMAX);
+    json_key(f, indent, "harmonics");
+    json_arr(f, p->c, ANALYZE_KMAX);
+    json_key(f, indent, "b2");
+    json_num(f, p->b[1]);
+    json_key(f, indent, "b4");
+    json_num(f, p->b[3]);
+    json_key(f, indent, "b6");
+    json_num(f, p->b[5]);
+    json_key(f, indent, "band_angles_deg");
+    json_arr(f, p->bands.angle_deg, 4);
+    json_key(f, indent, "band_angle_mean_deg");
+    json_num(f, p->bands.mean_deg);
+}
+
+void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
+                        const char *input, const analyze_realisation *rs, int nr,
+                        const analyze_prediction *pred)
+{
+    const analyze_opts *o = &res->o;
+    const int K = ANALYZE_KMAX, cb = o->class_bins;
+    fputs("{\n  \"eshelby_version\": ", f);
+    json_str(f, esh_version);
+    json_key(f, "  ", "git");
+    json_str(f, esh_git);
+    json_key(f, "  ", "input");
+    json_str(f, input);
+    json_key(f, "  ", "fit_model");
+    json_str(f, o->at_centres ? "bin centres" : "bin-averaged basis");
+    fprintf(f,
+            ",\n  \"options\": {\"rmin\": %.15g, \"rmax\": %.15g, \"bins\": %d, \"classes_from\": "
+            "%.15g, \"classes_to\": %.15g, \"class_width\": %.15g, \"class_bins\": %d, "
+            "\"collapse_rmax\": %.15g, \"kmax\": %d}",
+            o->rmin, o->rmax, o->bins, o->class_from, o->class_to, o->class_width, cb,
+            o->collapse_rmax, K);
+    fprintf(f, ",\n  \"n\": %d", r->n);
+    json_key(f, "  ", "n_C");
+    json_num(f, r->n_c >= 0 ? r->n_c : NAN);
+    const struct {
+        const char *key;
+        double v;
+    } scal[] = {{"R", r->R},           {"alpha", r->alpha},   {"p0", r->p0},
+                {"phi", r->phi},       {"eps_yy", r->eps_yy}, {"mu", r->mu},
+                {"r_mean", r->r_mean}, {"t_ramp", r->t_ramp}, {"t_hold", r->t_hold},
+                {"D_dev", res->d_dev}};
+    for (size_t k = 0; k < sizeof scal / sizeof scal[0]; k++) {
+        json_key(f, "  ", scal[k].key);
+        json_num(f, scal[k].v);
+    }
+    json_key(f, "  ", "centre");
+    json_arr(f, r->centre, 2);
+    json_key(f, "  ", "sigma_star");
+    json_tensor(f, r->sigma_star);
+    json_key(f, "  ", "M");
+    json_tensor(f, r->M);
+    json_key(f, "  ", "D");
+    json_tensor(f, r->D);
+    fprintf(f, ",\n  \"n_grains_fit\": %d,\n  \"fit_ok\": %s", res->n_fit,
+            res->fit_ok ? "true" : "false");
+    json_key(f, "  ", "band_maxima_deg");
+    json_arr(f, res->bands.theta_deg, 4);
+    json_key(f, "  ", "band_angles_deg");
+    json_arr(f, res->bands.angle_deg, 4);
+    json_key(f, "  ", "band_angle_mean_deg");
+    json_num(f, res->bands.mean_deg);
+    json_key(f, "  ", "band_angle_sem_deg");
+    json_num(f, res->bands.sem_deg);
+    fputs(",\n  \"fourier\": {\"a0\": ", f);
+    json_num(f, res->a0);
+    fputs(", \"a\": ", f);
+    json_arr(f, res->a, K);
+    fputs(", \"b\": ", f);
+    json_arr(f, res->b, K);
+    fputc('}', f);
+    json_key(f, "  ", "harmonics");
+    json_arr(f, res->c, K);
+    json_key(f, "  ", "b4");
+    json_num(f, res->b4);
+    json_key(f, "  ", "b4_over_D");
+    json_num(f, res->b4_over_d);
+    json_key(f, "  ", "fit_residual_rms");
+    json_num(f, res->fit_resid);
+    fputs(",\n  \"fit_profile\": {\n    \"bin_centres_deg\": ", f);
+    json_arr(f, res->fit_centres, o->bins);
+    json_key(f, "    ", "values");
+    json_arr(f, res->fit_values, o->bins);
+    json_key(f, "    ", "counts");
+    json_iarr(f, res->fit_counts, o->bins);
+    fputs("\n  },\n  \"collapse\": {\n    \"class_edges\": ", f);
+    json_arr(f, res->class_edges, res->nclass + 1);
+    json_key(f, "    ", "bin_centres_deg");
+    json_arr(f, res->bin_centres, cb);
+    json_key(f, "    ", "profiles");
+    fputc('[', f);
+    for (int k = 0; k < res->nclass; k++) {
+        fputs(k ? ",\n      " : "\n      ", f);
+        json_arr(f, res->profiles + (size_t)k * cb, cb);
+    }
+    fputs("]", f);
+    json_key(f, "    ", "counts");
+    fputc('[', f);
+    for (int k = 0; k < res->nclass; k++) {
+        fputs(k ? ",\n      " : "\n      ", f);
+        json_iarr(f, res->counts + (size_t)k * cb, cb);
+    }
+    fputs("]", f);
+    json_key(f, "    ", "b4_per_class");
+    json_arr(f, res->b4_class, res->nclass);
+    json_key(f, "    ", "spread_per_class");
+    json_arr(f, res->spread_class, res->nclass);
+    fprintf(f, ",\n    \"spread_classes\": %d", res->n_spread);
+    json_key(f, "    ", "spread_max");
+    json_num(f, res->spread_max);
+    fputs("\n  }", f);
+    if (nr > 0) {
+        fputs(",\n  \"realisations\": [", f);
+        for (int k = 0; k < nr; k++) {
+            fputs(k ? ",\n    {\"file\": " : "\n    {\"file\": ", f);
+            json_str(f, rs[k].file);
+            fprintf(f, ", \"n_grains_fit\": %d, \"b4\": ", rs[k].n_fit);
+            json_num(f, rs[k].b4);
+            fputs(", \"band_angle_mean_deg\": ", f);
+            json_num(f, rs[k].mean_deg);
+            fputs(", \"fit_residual_rms\": ", f);
+            json_num(f, rs[k].resid);
+            fprintf(f, ", \"outlier\": %s}", rs[k].outlier ? "true" : "false");
+        }
+        fputs("\n  ]", f);
+    }
+    if (pred) {
+        fputs(",\n  \"prediction\": {\n    \"moduli\": ", f);
+        json_str(f, pred->source ? pred->source : "");
+        json_key(f, "    ", "C");
+        fputc('[', f);
+        for (int k = 0; k < 3; k++) {
+            fputs(k ? ", " : "", f);
+            json_arr(f, pred->C[k], 3);
+        }
+        fputc(']', f);
+        analyze_write_prediction(f, pred, "    ");
+        fputs("\n  }", f);
+    }
+    fputs("\n}\n", f);
+}

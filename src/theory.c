@@ -1,0 +1,232 @@
+/* theory.c: the 2-D Eshelby far field (theory.h) and `eshelby theory`. */
+#include "theory.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "analyze.h"
+#include "fourier.h"
+#include "moduli.h"
+#include "params.h"
+#include "util.h"
+
+#define DEG (ESH_PI / 180.0) /* radians per degree */
+
+double theory_f(double theta_deg, double exx, double eyy)
+{
+    return -(exx + eyy) * cos(2.0 * theta_deg * DEG) - (exx - eyy) * cos(4.0 * theta_deg * DEG);
+}
+
+double theory_theta_e(double exx, double eyy)
+{
+    if (eyy == exx)
+        return NAN;
+    double c = (exx + eyy) / (4.0 * (eyy - exx));
+    if (!(fabs(c) <= 1.0))
+        return NAN;
+    return 0.5 * acos(c) / DEG;
+}
+
+/* SPEC 8 and the paper's appendix B. The paper's Eq. (aniso) is the strain
+ * deviator in Fourier space; its bracket (right to first order in eps, SPEC 9;
+ * tests/test_analyze.c checks it against the exact Green function) holds
+ * cos 2phi, cos^2 2phi and cos^3 2phi. A homogeneous angular factor cos n phi
+ * transforms to (-1)^(n/2) n cos n theta / (2 pi r^2), and the stress deviator
+ * sigma_xx - sigma_yy = 2 mu (e_xx - e_yy) - eps (e_xx + e_yy) adds the
+ * constitutive eps term. Together, with the overall sign of the isotropic
+ * solution (appendix A, Eq. dev_2D):
+ *   (sigma_xx - sigma_yy) pi r^2 / (S sigma*) =
+ *       -2 beta cos 4theta + (3 beta/2 - 1) eps' cos 2theta + (3 beta/2) eps' cos 6theta,
+ * which are SPEC's amplitudes, q4, q2 and q6: the first-order ones are in the
+ * same unit as the quadrupole, not divided by it. Assumed here, as SPEC 8 does
+ * for b_4: the measured far field is set by the physical dipole instead of
+ * S sigma* (dn = D_dev / (pi R^2 alpha* p0)), and per-grain stresses average
+ * to the continuum stress / phi, so every q_k is multiplied by dn / phi. The
+ * theory's tension-positive sigma_xx - sigma_yy is the compression-positive
+ * dsigma_yy - dsigma_xx that g is made of (SPEC 9). */
+int theory_harmonics(double lambda, double mu, double eps, double dn, double phi,
+                     theory_aniso *out)
+{
+    out->beta = out->eps_p = out->q4 = out->q2 = out->q6 = out->b4 = out->b2 = out->b6 = NAN;
+    out->dn = dn;
+    out->phi = phi;
+    if (!(mu > 0.0) || !(lambda + 2.0 * mu > 0.0) || !(phi > 0.0) || !isfinite(lambda) ||
+        !isfinite(mu) || !isfinite(eps) || !isfinite(dn) || !isfinite(phi))
+        return -1;
+    out->beta = (lambda + mu) / (lambda + 2.0 * mu);
+    out->eps_p = eps / (lambda + 2.0 * mu);
+    out->q4 = -2.0 * out->beta;
+    out->q2 = (1.5 * out->beta - 1.0) * out->eps_p;
+    out->q6 = 1.5 * out->beta * out->eps_p;
+    out->b4 = out->q4 * dn / phi;
+    out->b2 = out->q2 * dn / phi;
+    out->b6 = out->q6 * dn / phi;
+    return 0;
+}
+
+static const char THEORY_USAGE[] =
+    "usage: eshelby theory [--exx E --eyy E] [--lambda L --mu M [--eps E] [--dn DN] [--phi PHI]]\n"
+    "                      [--moduli MODULI.json] [--table FILE.csv]\n"
+    "The 2-D Eshelby far field (SPEC 8). f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos "
+    "4theta\n"
+    "for the eigenstrain e* = diag(exx, eyy) (default 0.5, -0.5): theta_E and the extrema.\n"
+    "With the Lame moduli: the harmonics of an orthorhombic matrix (lambda_xxxx = L + 2M - E,\n"
+    "lambda_yyyy = L + 2M + E), for a dipole DN = D_dev / (pi R^2 alpha* p0) (default 1) and\n"
+    "packing fraction PHI (default 1), and their band angles. --moduli prints the exact far\n"
+    "field that the moduli measured by `eshelby moduli` predict for their state's dipole, beside\n"
+    "SPEC 8's first order. --table writes theta_deg,f for theta = 0..360 step 1 (replacing FILE).\n";
+
+int theory_main(int argc, char **argv)
+{
+    double exx = 0.5, eyy = -0.5, lambda = NAN, mu = NAN, eps = 0.0, dn = 1.0, phi = 1.0;
+    int have_exx = 0, have_eyy = 0, problems = 0;
+    const char *table = NULL;
+    struct {
+        const char *name;
+        double *v;
+        int *seen;
+    } num[] = {{"--exx", &exx, &have_exx}, {"--eyy", &eyy, &have_eyy}, {"--lambda", &lambda, NULL},
+               {"--mu", &mu, NULL},        {"--eps", &eps, NULL},      {"--dn", &dn, NULL},
+               {"--phi", &phi, NULL}};
+    int moduli = 0;
+    const char *moduli_file = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        size_t k, nk = sizeof num / sizeof num[0];
+        for (k = 0; k < nk; k++)
+            if (!strcmp(a, num[k].name))
+                break;
+        if (!strcmp(a, "--moduli")) {
+            if (i + 1 >= argc) {
+                fputs("eshelby theory: --moduli needs a file name\n", stderr);
+                problems++;
+            } else {
+                moduli_file = argv[++i];
+            }
+        } else if (k < nk) {
+            if (i + 1 >= argc || util_parse_double(argv[i + 1], num[k].v)) {
+                fprintf(stderr, "eshelby theory: %s needs a number\n", a);
+                problems++;
+            }
+            if (num[k].seen)
+                *num[k].seen = 1;
+            else
+                moduli = 1;
+            i++;
+        } else if (!strcmp(a, "--table")) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "eshelby theory: --table needs a file name\n");
+                problems++;
+            } else {
+                table = argv[++i];
+            }
+        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            fputs(THEORY_USAGE, stdout);
+            return 0;
+        } else {
+            fprintf(stderr, "eshelby theory: unknown argument '%s'\n", a);
+            problems++;
+        }
+    }
+    if (have_exx != have_eyy) {
+        fputs("eshelby theory: give both --exx and --eyy\n", stderr);
+        problems++;
+    }
+    theory_aniso an;
+    if (moduli && theory_harmonics(lambda, mu, eps, dn, phi, &an) != 0) {
+        fputs(
+            "eshelby theory: the harmonics need --lambda and --mu with mu > 0, lambda + 2 mu > 0, "
+            "and phi > 0\n",
+            stderr);
+        problems++;
+    }
+    double mC[3][3], mD[3], mR, malpha, mphi;
+    char err[512];
+    if (!problems && moduli_file &&
+        moduli_read(moduli_file, mC, mD, &mR, &malpha, &mphi, err, sizeof err)) {
+        fprintf(stderr, "eshelby theory: --moduli: %s\n", err);
+        problems++;
+    }
+    if (problems) {
+        fputs(THEORY_USAGE, stderr);
+        return 2;
+    }
+    /* f as a series: b_2 = -(exx + eyy), b_4 = -(exx - eyy). */
+    double a[ANALYZE_KMAX] = {0}, b[ANALYZE_KMAX] = {0}, nb[ANALYZE_KMAX] = {0};
+    b[1] = -(exx + eyy);
+    b[3] = -(exx - eyy);
+    nb[1] = -b[1];
+    nb[3] = -b[3];
+    fourier_bands mx, mn;
+    fourier_band_angles(0.0, a, b, ANALYZE_KMAX, &mx);
+    fourier_band_angles(0.0, a, nb, ANALYZE_KMAX, &mn);
+    printf("eshelby theory: e* = (%g, %g), f(theta) = %g cos 2theta %+g cos 4theta\n", exx, eyy,
+           b[1] + 0.0, b[3] + 0.0); /* + 0.0: no "-0" */
+    printf("  theta_E %.4f deg (cos 2theta_E = (exx + eyy) / (4 (eyy - exx)))\n",
+           theory_theta_e(exx, eyy));
+    printf("  maxima of f in [0, 90]: %.4f deg, f = %.6g\n", mx.theta_deg[0],
+           theory_f(mx.theta_deg[0], exx, eyy));
+    printf("  minima of f in [0, 90]: %.4f deg, f = %.6g; f(0) = %.6g, f(90) = %.6g\n",
+           mn.theta_deg[0], theory_f(mn.theta_deg[0], exx, eyy),
+           theory_f(0.0, exx, eyy), theory_f(90.0, exx, eyy));
+    if (moduli) {
+        double za[ANALYZE_KMAX] = {0}, ab[ANALYZE_KMAX] = {0};
+        ab[1] = an.b2;
+        ab[3] = an.b4;
+        ab[5] = an.b6;
+        fourier_bands ba;
+        fourier_band_angles(0.0, za, ab, ANALYZE_KMAX, &ba);
+        printf("anisotropic matrix: lambda %g, mu %g, eps %g; beta %.6g, eps' %.6g\n", lambda, mu,
+               eps, an.beta, an.eps_p);
+        printf("  SPEC 8 amplitudes per S sigma* / (pi r^2): cos4 %.6g, cos2 %.6g, cos6 %.6g\n",
+               an.q4, an.q2, an.q6);
+        printf("  expected fit (times dn / phi = %g / %g): b4 %.6g, b2 %.6g, b6 %.6g\n", dn, phi,
+               an.b4, an.b2, an.b6);
+        printf("  band angles of that series [deg]: %.4f %.4f %.4f %.4f, mean %.4f\n",
+               ba.angle_deg[0], ba.angle_deg[1], ba.angle_deg[2], ba.angle_deg[3], ba.mean_deg);
+    }
+    if (moduli_file) {
+        analyze_prediction pr;
+        moduli_result mr;
+        memcpy(mr.C, mC, sizeof mC);
+        moduli_derive(&mr);
+        if (moduli_predict(mC, mD, mR, malpha, 1.0, mphi, &pr)) {
+            fprintf(stderr, "eshelby theory: --moduli: the C of '%s' is not strongly elliptic\n",
+                    moduli_file);
+            return 2;
+        }
+        const double dm = 0.5 * (mD[0] - mD[1]) / (ESH_PI * mR * mR * malpha);
+        theory_aniso fo;
+        theory_harmonics(mr.lambda, mr.mu, mr.eps, dm, mphi, &fo);
+        printf("moduli of %s: C11 %.6g C22 %.6g C12 %.6g C66 %.6g C16 %.4g C26 %.4g [p0]\n",
+               moduli_file, mC[0][0], mC[1][1], 0.5 * (mC[0][1] + mC[1][0]), mC[2][2],
+               0.5 * (mC[0][2] + mC[2][0]), 0.5 * (mC[1][2] + mC[2][1]));
+        printf("  isotropic part lambda %.6g, mu %.6g; eps %.6g, eps' %.6g, beta %.6g; dipole dn "
+               "%.6g, phi %.6g\n", mr.lambda, mr.mu, mr.eps, mr.eps_p, mr.beta, dm, mphi);
+        printf("  exact far field: b2 %.6g b4 %.6g b6 %.6g (c_k:", pr.b[1], pr.b[3], pr.b[5]);
+        for (int k = 0; k < ANALYZE_KMAX; k++)
+            printf(" %.4g", pr.c[k]);
+        printf(")\n  band angles [deg]: %.4f %.4f %.4f %.4f, mean %.4f\n", pr.bands.angle_deg[0],
+               pr.bands.angle_deg[1], pr.bands.angle_deg[2], pr.bands.angle_deg[3],
+               pr.bands.mean_deg);
+        printf("  SPEC 8 to first order in eps': b2 %.6g b4 %.6g b6 %.6g\n", fo.b2, fo.b4, fo.b6);
+    }
+    if (table) {
+        FILE *f = fopen(table, "w");
+        if (!f) {
+            fprintf(stderr, "eshelby theory: cannot write '%s': %s\n", table, strerror(errno));
+            return 2;
+        }
+        fputs("theta_deg,f\n", f);
+        for (int t = 0; t <= 360; t++)
+            fprintf(f, "%d,%.15g\n", t, theory_f(t, exx, eyy));
+        if (fclose(f) != 0) {
+            fprintf(stderr, "eshelby theory: writing '%s' failed\n", table);
+            return 2;
+        }
+        printf("  wrote %s\n", table);
+    }
+    return 0;
+}
