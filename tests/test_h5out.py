@@ -9,7 +9,10 @@
     lands anywhere in a frame; a writer at ~10 ms per frame is mostly
     writing). For each killed file:
     - h5py opens it read-only with swmr=True as it is, and (on a copy) after
-      `h5clear -s` without swmr; plain read-only opening of the file as left is
+      `h5clear -s --increment=0` without swmr (a kill in the middle of a
+      flush can leave data past the end the superblock records: `-s` alone
+      then fails on 3 of 150 random kills, measured; --increment=0 moves the
+      recorded end to the file's); plain read-only opening of the file as left is
       reported, not required (HDF5 1.10 refuses it: the writer's mark is set);
     - every frame reported flushed (K) is there and bit for bit what the
       writer computed from the frame number (formulas in h5out_crash.c), as are
@@ -217,10 +220,10 @@ def crash_case(crash, tmp, name, sleep_s):
     if h5clear:
         copy = os.path.join(tmp, name + "-cleared.h5")
         shutil.copyfile(path, copy)
-        r = subprocess.run([h5clear, "-s", copy], capture_output=True, text=True)
-        check(r.returncode == 0, "h5clear -s failed: %s" % r.stderr)
+        r = subprocess.run([h5clear, "-s", "--increment=0", copy], capture_output=True, text=True)
+        check(r.returncode == 0, "h5clear -s --increment=0 failed: %s" % r.stderr)
         with h5py.File(copy, "r") as f:
-            check_frames(f, name + " (after h5clear -s)", k)
+            check_frames(f, name + " (after h5clear -s --increment=0)", k)
     else:
         print("  h5clear not found: that check skipped")
     r = subprocess.run([crash, path, "resume", str(k)], capture_output=True, text=True)
