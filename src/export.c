@@ -17,6 +17,8 @@
 #include "cli.h"
 #include "config.h"
 #include "h5out.h"
+#include "h5put.h"
+#include "host.h"
 #include "snapshot.h"
 #include "util.h"
 #include "version.h"
@@ -241,55 +243,6 @@ static void write_lammps(FILE *f, const snapshot *sv)
 
 /* ---- xdmf: the data file and its XML ---------------------------------- */
 
-static void put_text(hid_t obj, const char *name, const char *s, int *bad)
-{
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, H5T_VARIABLE);
-    H5Tset_cset(t, H5T_CSET_UTF8);
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    const char *v = s ? s : "";
-    if (a < 0 || H5Awrite(a, t, &v) < 0)
-        *bad = 1;
-    if (a >= 0)
-        H5Aclose(a);
-    H5Sclose(sp);
-    H5Tclose(t);
-}
-
-static void put_num(hid_t obj, const char *name, hid_t ft, hid_t mt, const void *v, int *bad)
-{
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0 || H5Awrite(a, mt, v) < 0)
-        *bad = 1;
-    if (a >= 0)
-        H5Aclose(a);
-    H5Sclose(sp);
-}
-
-/* Dataset path [n] (ncomp 1) or [n, ncomp] of doubles, or of int32 when
- * ints; parents created; unit: its "unit" attribute, or NULL. */
-static void put_data(hid_t file, const char *path, int ints, long n, int ncomp, const void *v,
-                     const char *unit, int *bad)
-{
-    hsize_t dims[2] = {(hsize_t)n, (hsize_t)ncomp};
-    hid_t sp = H5Screate_simple(ncomp > 1 ? 2 : 1, dims, NULL);
-    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    H5Pset_create_intermediate_group(lcpl, 1);
-    hid_t d = H5Dcreate2(file, path, ints ? H5T_STD_I32LE : H5T_IEEE_F64LE, sp, lcpl, H5P_DEFAULT,
-                         H5P_DEFAULT);
-    hid_t mt = ints ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE;
-    if (d < 0 || (n > 0 && H5Dwrite(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0))
-        *bad = 1;
-    if (d >= 0 && unit)
-        put_text(d, "unit", unit, bad);
-    if (d >= 0)
-        H5Dclose(d);
-    H5Pclose(lcpl);
-    H5Sclose(sp);
-}
-
 /* The xdmf format's data file at path (export.h). Returns 0, or -1. */
 static int write_data(const char *path, const snapshot *sv, const export_opts *o)
 {
@@ -299,34 +252,35 @@ static int write_data(const char *path, const snapshot *sv, const export_opts *o
         return -1;
     int bad = 0;
     const long n = st->n, nc = sv->nc;
-    put_data(file, "/grains/position", 0, n, 2, st->pos, "L0", &bad);
-    put_data(file, "/grains/radius", 0, n, 1, st->radius, "L0", &bad);
-    put_data(file, "/grains/velocity", 0, n, 2, st->vel, "L0/T0", &bad);
-    put_data(file, "/grains/omega", 0, n, 1, st->omega, "1/T0", &bad);
+    h5put_data(file, "/grains/position", H5T_NATIVE_DOUBLE, n, 2, st->pos, "L0", &bad);
+    h5put_data(file, "/grains/radius", H5T_NATIVE_DOUBLE, n, 1, st->radius, "L0", &bad);
+    h5put_data(file, "/grains/velocity", H5T_NATIVE_DOUBLE, n, 2, st->vel, "L0/T0", &bad);
+    h5put_data(file, "/grains/omega", H5T_NATIVE_DOUBLE, n, 1, st->omega, "1/T0", &bad);
     if (st->stress)
-        put_data(file, "/grains/stress", 0, n, 3, st->stress, "p0", &bad);
+        h5put_data(file, "/grains/stress", H5T_NATIVE_DOUBLE, n, 3, st->stress, "p0", &bad);
     int *nodes = util_alloc(2 * (size_t)nc + 1, sizeof(int));
     for (long k = 0; k < nc; k++) {
         nodes[2 * k] = sv->ci[k];
         nodes[2 * k + 1] = sv->cj[k];
     }
-    put_data(file, "/contacts/nodes", 1, nc, 2, nodes, NULL, &bad);
+    h5put_data(file, "/contacts/nodes", H5T_NATIVE_INT, nc, 2, nodes, NULL, &bad);
     util_free(nodes);
-    put_data(file, "/contacts/fn", 0, nc, 1, sv->fn, "p0*L0", &bad);
-    put_data(file, "/contacts/ft", 0, nc, 1, sv->ft, "p0*L0", &bad);
+    h5put_data(file, "/contacts/fn", H5T_NATIVE_DOUBLE, nc, 1, sv->fn, "p0*L0", &bad);
+    h5put_data(file, "/contacts/ft", H5T_NATIVE_DOUBLE, nc, 1, sv->ft, "p0*L0", &bad);
     hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (pg < 0) {
         bad = 1;
     } else {
-        put_text(pg, "source", o->input, &bad);
-        put_num(pg, "frame", H5T_STD_I64LE, H5T_NATIVE_LONG, &sv->frame, &bad);
-        put_num(pg, "step", H5T_STD_I64LE, H5T_NATIVE_LONG, &st->step, &bad);
-        put_num(pg, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st->time, &bad);
-        put_text(pg, "config", st->config, &bad); /* the source's configuration */
-        put_text(pg, "command", o->command, &bad);
-        put_text(pg, "version", esh_version, &bad);
-        put_text(pg, "git", esh_git, &bad);
-        put_text(pg, "flags", esh_flags, &bad);
+        h5put_text(pg, "source", o->input, &bad);
+        h5put_attr(pg, "frame", H5T_NATIVE_LONG, 0, NULL, &sv->frame, &bad);
+        h5put_attr(pg, "step", H5T_NATIVE_LONG, 0, NULL, &st->step, &bad);
+        h5put_attr(pg, "time", H5T_NATIVE_DOUBLE, 0, NULL, &st->time, &bad);
+        h5put_text(pg, "config", st->config, &bad); /* the source's configuration */
+        h5put_text(pg, "command", o->command, &bad);
+        h5put_text(pg, "version", esh_version, &bad);
+        h5put_text(pg, "git", esh_git, &bad);
+        h5put_text(pg, "flags", esh_flags, &bad);
+        h5put_text(pg, "cpu", host_cpu_text(), &bad);
         H5Gclose(pg);
     }
     if (H5Fclose(file) < 0)
