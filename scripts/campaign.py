@@ -512,9 +512,12 @@ STATIC_COST = 1e7
 PROBE_WORK = 1e7      # particle-steps per probe: 1 to 3 s on one thread here
 PROBE_AGREE = 0.10    # two probes within this of each other make a speed
 PROBE_TRIES = 4
-
-
 PROBE_KEEP = 900.0    # seconds a probe is reused on the same host (requeued and --only runs)
+
+
+def agree(speeds):
+    """Whether the last two probes agree within PROBE_AGREE."""
+    return len(speeds) > 1 and abs(speeds[-1] - speeds[-2]) <= PROBE_AGREE * max(speeds[-2:])
 
 
 def probe(study):
@@ -546,7 +549,7 @@ def probe(study):
             os.replace(keep + ".tmp", keep)
     if not speeds:
         return None, None, None
-    agreed = len(speeds) > 1 and abs(speeds[-1] - speeds[-2]) <= PROBE_AGREE * max(speeds[-2:])
+    agreed = agree(speeds)
     speed = 0.5 * (speeds[-1] + speeds[-2]) if agreed else sorted(speeds)[len(speeds) // 2]
     # the time step scales as the smallest grain's radius, as 1/sqrt(N) at fixed L0
     c_dt = float(study.config_value("numerics", "c_dt"))
@@ -569,7 +572,7 @@ def bench_probe(study, n):
             break
         r = json.loads(p.stdout.strip().splitlines()[-1])
         speeds.append(r["particle_steps_per_s"])
-        if len(speeds) > 1 and abs(speeds[-1] - speeds[-2]) <= PROBE_AGREE * max(speeds[-2:]):
+        if agree(speeds):
             break
     return speeds, r
 
@@ -1115,7 +1118,7 @@ def write_slurm(study, folder, cpus):
                 f.write("#SBATCH --array=0-%d\n" % (len(tasks) - 1))
             f.write("# time limit: %s\n" % (
                 "[experiment] slurm_time" if study.exp["slurm_time"] > 0 else
-                "the estimate (no speed probe: slurm_time_max)" if times[name] is None else
+                "slurm_time_max (the speed probe failed)" if times[name] is None else
                 "1.5 x the estimate of the longest task + 15 min, at most slurm_time_max"))
             f.write(JOB_BODY % {"tasks": " ".join(shlex.quote(t) for t in tasks),
                                 "threads": threads, "eshelby": shlex.quote(study.eshelby),
