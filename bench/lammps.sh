@@ -15,7 +15,8 @@
 #            the LAMMPS binary has the OPENMP package (Debian's does not)
 # Prints a table of M particle-steps/s and the ratio ours / LAMMPS (> 1: ours
 # faster), the contacts per grain both codes see (the check that they run the
-# same packing), and writes everything to bench/results/lammps-<host>-<N>.json.
+# same packing), and writes everything to
+# bench/results/lammps-<host>-f<CPUID family>m<model>-<N>.json.
 # LAMMPS logs and the data file stay in a folder under /tmp (printed).
 # Environment: RUNS (1), MU (0.6), SKIN (0.3 mean radii), WARMUP (10 LAMMPS
 # steps before the timed run), LMP (LAMMPS binary; else found on PATH or
@@ -121,7 +122,10 @@ for r in $(seq "$runs"); do
   done
 done
 
-result=bench/results/lammps-$host-$n.json
+# Every host of this project's kind is called vm: the file is named after the
+# processor's CPUID family and model too, so that hosts do not overwrite each other.
+cpuid=$(awk -F': *' '/^cpu family/{f=$2} /^model\t/{m=$2} END{print "f" f "m" m}' /proc/cpuinfo)
+result=bench/results/lammps-$host-$cpuid-$n.json
 model=$(lscpu 2> /dev/null | sed -n 's/^Model name: *//p' | head -1)
 git_rev=$(git rev-parse --short HEAD 2> /dev/null || echo unknown)
 git diff --quiet HEAD -- src 2> /dev/null || git_rev="$git_rev+dirty"
