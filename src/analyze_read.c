@@ -10,6 +10,7 @@
 #include <hdf5.h>
 
 #include "h5in.h"
+#include "h5put.h"
 #include "util.h"
 
 /* `count` doubles of an attribute of obj (integers are converted): 0, 1 when
@@ -77,10 +78,7 @@ int analyze_read(const char *path, analyze_response *r, char *err, int errlen)
         return -1;
     }
     fclose(probe);
-    H5E_auto2_t func;
-    void *data;
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* our messages, not the library's stack */
+    h5_quiet q = h5_quiet_begin(); /* our messages, not the library's stack */
     hid_t file = h5in_open(path);
     hid_t g = -1;
     int rc = -1;
@@ -167,7 +165,7 @@ out:
         H5Gclose(g);
     if (file >= 0)
         H5Fclose(file);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
+    h5_quiet_end(q);
     if (rc)
         analyze_response_free(r);
     return rc;

@@ -6,6 +6,7 @@
 
 #include <hdf5.h>
 
+#include "h5put.h"
 #include "util.h"
 
 /* Reads rows [at, at+1) of a dataset of rank 1 to 3 into buf. */
@@ -94,10 +95,7 @@ hid_t h5in_open(const char *path)
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen)
 {
     memset(st, 0, sizeof *st);
-    H5E_auto2_t func;
-    void *data;
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    h5_quiet q = h5_quiet_begin();
     hid_t file = h5in_open(path);
     int rc = -1;
     if (file < 0) {
@@ -157,7 +155,7 @@ int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errle
 out:
     if (file >= 0)
         H5Fclose(file);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
+    h5_quiet_end(q);
     if (rc)
         h5in_free(st);
     return rc;
@@ -190,10 +188,7 @@ void h5in_free(h5in_state *st)
 void *h5in_read_range(const char *path, const char *dset, int type, long start, long count,
                       long *got, char *err, int errlen)
 {
-    H5E_auto2_t func;
-    void *data;
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    h5_quiet q = h5_quiet_begin();
     void *buf = NULL;
     *got = 0;
     hid_t file = h5in_open(path), d = -1, fs = -1, ms = -1;
@@ -246,6 +241,6 @@ out:
         H5Dclose(d);
     if (file >= 0)
         H5Fclose(file);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
+    h5_quiet_end(q);
     return buf;
 }

@@ -23,6 +23,7 @@
 
 #include <hdf5.h>
 
+#include "h5put.h"
 #include "util.h"
 
 enum {
@@ -110,23 +111,6 @@ static void h5_reason(char buf[256])
     if (!buf[0])
         snprintf(buf, 256, "HDF5 gave no reason");
 }
-
-/* HDF5's automatic printing of the error stack, off while failures are
- * expected outcomes (probing a file to reopen) and restored afterwards. */
-typedef struct {
-    H5E_auto2_t func;
-    void *data;
-} h5_quiet;
-
-static h5_quiet quiet_begin(void)
-{
-    h5_quiet q;
-    H5Eget_auto2(H5E_DEFAULT, &q.func, &q.data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    return q;
-}
-
-static void quiet_end(h5_quiet q) { H5Eset_auto2(H5E_DEFAULT, q.func, q.data); }
 
 /* A variable-length UTF-8 string type: h5py reads it as str. */
 static hid_t str_type(void)
@@ -733,14 +717,14 @@ h5out *h5out_create(const char *path, int n, const double *radius, int nobs,
         seterr(err, errlen, "%s: cannot set up HDF5 file access", path);
         return NULL;
     }
-    h5_quiet q = quiet_begin();
+    h5_quiet q = h5_quiet_begin();
     errno = 0;
     hid_t file = H5Fcreate(path, H5F_ACC_EXCL, H5P_DEFAULT, fapl);
     int sys = errno;
     char why[256];
     if (file < 0)
         h5_reason(why);
-    quiet_end(q);
+    h5_quiet_end(q);
     H5Pclose(fapl);
     if (file < 0) {
         seterr(err, errlen, "%s: cannot create HDF5 file: %s", path, sys ? strerror(sys) : why);
@@ -933,7 +917,7 @@ h5out *h5out_reopen(const char *path, int n, int nobs, const char *const *obs_na
         return NULL;
     }
     h5out *o = h5out_new(path, n, nobs);
-    h5_quiet q = quiet_begin();
+    h5_quiet q = h5_quiet_begin();
     o->file = H5Fopen(path, H5F_ACC_RDWR, fapl);
     char why[256];
     h5_reason(why); /* before the next call clears the error stack */
@@ -951,7 +935,7 @@ h5out *h5out_reopen(const char *path, int n, int nobs, const char *const *obs_na
     } else {
         r = reopen_file(o, obs_names, nrows, nframes, err, errlen);
     }
-    quiet_end(q);
+    h5_quiet_end(q);
     if (r < 0) {
         h5out_release(o);
         return NULL;

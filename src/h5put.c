@@ -84,3 +84,16 @@ void h5put_close_group(hid_t g)
     if (g >= 0)
         H5Gclose(g);
 }
+
+h5_quiet h5_quiet_begin(void)
+{
+    h5_quiet q;
+    H5Eget_auto2(H5E_DEFAULT, &q.func, &q.data);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    return q;
+}
+
+void h5_quiet_end(h5_quiet q)
+{
+    H5Eset_auto2(H5E_DEFAULT, q.func, q.data);
+}

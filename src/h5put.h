@@ -1,5 +1,6 @@
 /* h5put.h: writing the small HDF5 files of single results (responses,
- * exports): attributes and datasets with their units, each call adding to a
+ * exports), and silencing the library's error printing for every reader and
+ * writer. Attributes and datasets with their units, each call adding to a
  * "bad" flag instead of returning, so that a writer checks once at the end.
  * File types are fixed and little-endian whatever the memory type: int ->
  * int32, long -> int64, unsigned char -> uint8, double -> float64; texts are
@@ -30,5 +31,16 @@ void h5put_data(hid_t file, const char *path, hid_t mt, long n, int ncomp, const
  * written to it then fail too, and h5put_close_group skips it). */
 hid_t h5put_open_group(hid_t file, const char *name, int *bad);
 void h5put_close_group(hid_t g);
+
+/* HDF5's automatic printing of its error stack, off while a failure is an
+ * outcome the caller reports in its own words (a missing dataset, a file to
+ * reopen), and restored afterwards: q = h5_quiet_begin(); ...;
+ * h5_quiet_end(q). For readers and writers alike. */
+typedef struct {
+    H5E_auto2_t func;
+    void *data;
+} h5_quiet;
+h5_quiet h5_quiet_begin(void);
+void h5_quiet_end(h5_quiet q);
 
 #endif

@@ -25,6 +25,7 @@
 #include "stiffness.h"
 #include "stress.h"
 #include "timestep.h"
+#include "h5put.h"
 #include "util.h"
 
 /* ---- V, C and F* ---------------------------------------------------------- */
@@ -260,10 +261,7 @@ static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
 static int reuse_unperturbed(const char *path, const cli *c, const snapshot *sv, long steps,
                              double *st0, double *pos0, char *err, int errlen)
 {
-    H5E_auto2_t func;
-    void *data;
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    h5_quiet q = h5_quiet_begin();
     hid_t file = h5in_open(path);
     int rc = -1, n = sv->st.n;
     char *src = NULL, *cfg = NULL, *mine = NULL, *theirs = NULL;
@@ -314,7 +312,7 @@ out:
     util_free(theirs);
     if (file >= 0)
         H5Fclose(file);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
+    h5_quiet_end(q);
     return rc;
 }
 
