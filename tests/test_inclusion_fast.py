@@ -44,7 +44,6 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import time
 
@@ -53,7 +52,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check  # noqa: E402
+from checklist import FAILS, check, eshelby, packing_and_run, tail, text  # noqa: E402
 
 N = 512
 BASE = ["--set", "grains.n=%d" % N]
@@ -63,22 +62,12 @@ FRAME = 1
 ALPHA = 1e-6
 INC = BASE + ["--frame", str(FRAME), "--set", "inclusion.t_ramp=0.05", "--set", "inclusion.t_hold=0.05",
               "--set", "inclusion.force_bearing=1"]
-ONE_THREAD = dict(os.environ, OMP_NUM_THREADS="1")
+ONE_THREAD = {"OMP_NUM_THREADS": "1"}
 
 
 def run(esh, args):
     """(exit status, stdout, stderr, seconds) of `eshelby ARGS` on one thread."""
-    t = time.time()
-    p = subprocess.run([esh] + args, capture_output=True, text=True, env=ONE_THREAD)
-    return p.returncode, p.stdout, p.stderr, time.time() - t
-
-
-def tail(s):
-    return s.strip().replace("\n", " | ")[-300:]
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
+    return eshelby(esh, args, ONE_THREAD)
 
 
 def alpha(a):
@@ -135,12 +124,7 @@ def main():
     w = lambda name: os.path.join(work, name)  # noqa: E731
     t_all = time.time()
 
-    rc, _, err, dt = run(esh, ["prepare", "-q", "-o", w("pack.h5")] + BASE)
-    check(rc == 0, "prepare, N = %d: exit %d (%.1f s) %s" % (N, rc, dt, tail(err)))
-    rc, _, err, dt = run(esh, ["biaxial", "-q", "--from", w("pack.h5"), "-o", w("run.h5")] + BIAXIAL)
-    check(rc == 0, "biaxial to eps_yy = 1e-4: exit %d (%.1f s) %s" % (rc, dt, tail(err)))
-    if rc:
-        print("test_inclusion_fast: no biaxial run, nothing more to test")
+    if not packing_and_run(esh, work, BASE, BIAXIAL, "to eps_yy = 1e-4", ONE_THREAD):
         return 1
     inc = ["inclusion", "-q", "--from", w("run.h5")] + INC
 

@@ -46,7 +46,6 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import time
 
@@ -55,7 +54,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check  # noqa: E402
+from checklist import FAILS, check, eshelby, packing_and_run, tail, text  # noqa: E402
 
 N = 1024
 BASE = ["--set", "grains.n=%d" % N]
@@ -65,16 +64,7 @@ FRAME = 0
 UNSOLVABLE = 1
 
 
-def run(esh, args, env=None):
-    """(exit status, stdout, stderr, seconds) of `eshelby ARGS`."""
-    t = time.time()
-    p = subprocess.run([esh] + args, capture_output=True, text=True,
-                       env=dict(os.environ, **env) if env else None)
-    return p.returncode, p.stdout, p.stderr, time.time() - t
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
+run = eshelby  # (exit status, stdout, stderr, seconds) of `eshelby ARGS`
 
 
 def sha(path):
@@ -90,10 +80,6 @@ def rel(a, b):
     """|a - b| / |b|, L2 over every entry."""
     nb = np.linalg.norm(b)
     return np.linalg.norm(a - b) / nb if nb > 0 else np.linalg.norm(a - b)
-
-
-def tail(s):
-    return s.strip().replace("\n", " | ")[-300:]
 
 
 def first(s):
@@ -112,12 +98,7 @@ def main():
     t_all = time.time()
 
     # The packing and the biaxial run, once.
-    rc, _, err, dt = run(esh, ["prepare", "-q", "-o", w("pack.h5")] + BASE)
-    check(rc == 0, "prepare, N = %d: exit %d (%.1f s) %s" % (N, rc, dt, tail(err)))
-    rc, _, err, dt = run(esh, ["biaxial", "-q", "--from", w("pack.h5"), "-o", w("run.h5")] + BIAXIAL)
-    check(rc == 0, "biaxial to eps_yy = 2e-4: exit %d (%.1f s) %s" % (rc, dt, tail(err)))
-    if rc:
-        print("test_static: no biaxial run, nothing more to test")
+    if not packing_and_run(esh, work, BASE, BIAXIAL, "to eps_yy = 2e-4"):
         return 1
     with h5py.File(w("run.h5"), "r") as f:
         fsteps = f["particles/grains/position/step"][:]
