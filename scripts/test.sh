@@ -5,7 +5,7 @@
 #                               and the fuzz tests (labels "fuzz", "fuzz_long")
 #   scripts/test.sh --fast      Release build, only the tests labelled "fast"
 #   scripts/test.sh --validation  Release build, the validation CI runs: the
-#                               quick study end to end at N = 1024 (about 4
+#                               quick study end to end at N = 1024 (4 to 5
 #                               minutes on two cores)
 #   scripts/test.sh --long      Release build, the long validations, not in CI
 #                               (label "long": the inclusion at N = 16384, the

@@ -86,7 +86,7 @@ set_tests_properties(test_export_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, flags, Slurm through a stand-in sbatch with a time limit.
 # In CI (label "validation") at N = 1024, everything but the band-angle bounds
-# of 4096 grains, about 4 minutes on two cores; label "long": the quick study
+# of 4096 grains, 4 to 5 minutes on two cores; label "long": the quick study
 # itself, N = 4096, 12 to 16 minutes. Written anew to build/campaign and
 # build/campaign-4096.
 add_test(NAME test_campaign_py
