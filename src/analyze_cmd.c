@@ -295,8 +295,7 @@ static int predict(const char *path, const analyze_response *r, analyze_predicti
 static int write_summary(const char *json, const inputs *in, const analyze_result *res,
                          const analyze_prediction *pp)
 {
-    char *tmp = util_alloc(strlen(json) + 5, 1);
-    sprintf(tmp, "%s.tmp", json);
+    char *tmp = util_tmp_path(json);
     int rc = -1;
     FILE *f = fopen(tmp, "w");
     if (!f) {

@@ -41,8 +41,7 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     grains *g = &s->g;
     const int n = g->n;
     neigh_save_history(&s->nl, g); /* springs by ids; the next rebuild saves again */
-    char *tmp = util_alloc(strlen(path) + 8, 1);
-    sprintf(tmp, "%s.tmp", path);
+    char *tmp = util_tmp_path(path);
     io o = {fopen(tmp, "wb"), 1};
     if (!o.f)
         util_die("cannot write checkpoint '%s': %s", tmp, strerror(errno));

@@ -341,14 +341,6 @@ static void write_xdmf(FILE *f, const snapshot *sv, const char *h5name)
 
 /* ---- writing ---------------------------------------------------------- */
 
-/* PATH.tmp; caller frees. */
-static char *tmp_of(const char *path)
-{
-    char *t = util_alloc(strlen(path) + 5, 1);
-    sprintf(t, "%s.tmp", path);
-    return t;
-}
-
 /* Writes the text format of o to tmp; 0, or -1. */
 static int write_text(const char *tmp, const snapshot *sv, const export_opts *o, const char *h5name)
 {
@@ -369,7 +361,7 @@ static int write_text(const char *tmp, const snapshot *sv, const export_opts *o,
  * half-written one). 0, or 1 after saying why. */
 static int export_write(const export_opts *o, const snapshot *sv, const char *data)
 {
-    char *tmp = tmp_of(o->output), *dtmp = data ? tmp_of(data) : NULL;
+    char *tmp = util_tmp_path(o->output), *dtmp = data ? util_tmp_path(data) : NULL;
     const char *slash = data ? strrchr(data, '/') : NULL;
     const char *h5name = data ? (slash ? slash + 1 : data) : NULL;
     const char *failed = NULL;

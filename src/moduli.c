@@ -414,8 +414,7 @@ int moduli_main(int argc, char **argv)
                         "tensor is not positive definite along some direction); nothing written\n");
         goto done;
     }
-    char *tmp = util_alloc(strlen(c.output) + 8, 1);
-    sprintf(tmp, "%s.tmp", c.output);
+    char *tmp = util_tmp_path(c.output);
     FILE *f = fopen(tmp, "w");
     if (!f) {
         fprintf(stderr, "eshelby moduli: cannot create '%s'\n", tmp);

@@ -91,8 +91,7 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
 {
     const inclusion *inc = rp->inc;
     const int n = rp->n;
-    char *tmp = util_alloc(strlen(path) + 8, 1);
-    sprintf(tmp, "%s.tmp", path);
+    char *tmp = util_tmp_path(path);
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file < 0) {
         snprintf(err, (size_t)errlen, "cannot create '%s'", tmp);
@@ -198,8 +197,7 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     /* The sidecar is made before the file is renamed and renamed just after
      * it, naming the final file: a failure leaves the earlier pair. */
     char *xdmf = cli_sibling(path, ".xdmf");
-    char *xtmp = util_alloc(strlen(xdmf) + 8, 1);
-    sprintf(xtmp, "%s.tmp", xdmf);
+    char *xtmp = util_tmp_path(xdmf);
     int rc = 0;
     if (!bad && xdmf_write(xtmp, path, rp) != 0) {
         snprintf(err, (size_t)errlen, "cannot write '%s'", xtmp);

@@ -99,6 +99,13 @@ void util_scan(int *a, int n)
     util_free(part);
 }
 
+char *util_tmp_path(const char *path)
+{
+    char *t = util_alloc(strlen(path) + 5, 1);
+    sprintf(t, "%s.tmp", path);
+    return t;
+}
+
 double util_now(void)
 {
     struct timespec ts;

@@ -37,6 +37,10 @@ int util_same_file(const char *a, const char *b);
 int util_parse_double(const char *s, double *v);
 int util_parse_int(const char *s, int *v);
 
+/* PATH.tmp, where an output is written before it is renamed over PATH (a
+ * file is whole or absent); caller frees. */
+char *util_tmp_path(const char *path);
+
 /* Wall-clock seconds from a monotonic clock. */
 double util_now(void);
 
