@@ -17,7 +17,7 @@
 _Static_assert(ANALYZE_KMAX <= FOURIER_KMAX, "the fits take at most FOURIER_KMAX harmonics");
 
 enum {
-    NCOL_MAX = 2 * ANALYZE_KMAX + 1, /* unknowns of the largest fit */
+    NCOL_MAX = ANALYZE_NCOL, /* unknowns of the largest fit */
     BINS_MAX = 36000,                /* angular bins at most (0.01 degree) */
     CLASSES_MAX = 10000,
 };
@@ -80,6 +80,32 @@ static void finish_bins(const double *sum, const int *cnt, double *bsum, int nb,
     }
 }
 
+int analyze_fit_sums(const double *sum, const int *cnt, double *basis, int nb, int at_centres,
+                     double *values, double *centres, double *a0, double *a, double *b,
+                     double *resid)
+{
+    finish_bins(sum, cnt, basis, nb, at_centres, values, centres);
+    int ok = fourier_fit_basis(basis, values, nb, ANALYZE_KMAX, a0, a, b) == 0;
+    *resid = NAN;
+    if (ok) {
+        double sq = 0.0;
+        int filled = 0;
+        for (int k = 0; k < nb; k++) {
+            if (!cnt[k])
+                continue;
+            const double *row = basis + (size_t)k * NCOL_MAX;
+            double fitted = *a0 * row[0];
+            for (int q = 1; q <= ANALYZE_KMAX; q++)
+                fitted += a[q - 1] * row[2 * q - 1] + b[q - 1] * row[2 * q];
+            double e = values[k] - fitted;
+            sq += e * e;
+            filled++;
+        }
+        *resid = sqrt(sq / filled);
+    }
+    return ok;
+}
+
 int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result *res, char *err,
                 int errlen)
 {
@@ -106,6 +132,8 @@ int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result
     res->fit_centres = util_alloc((size_t)nb, sizeof(double));
     res->fit_values = util_alloc((size_t)nb, sizeof(double));
     res->fit_counts = util_alloc((size_t)nb, sizeof(int));
+    res->fit_sum = util_alloc((size_t)nb, sizeof(double));
+    res->fit_basis_sum = util_alloc((size_t)nb * NCOL_MAX, sizeof(double));
     res->class_edges = util_alloc((size_t)nclass + 1, sizeof(double));
     res->bin_centres = util_alloc((size_t)cb, sizeof(double));
     res->profiles = util_alloc(ncb, sizeof(double));
@@ -147,28 +175,12 @@ int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result
     }
 
     /* Band fit. */
-    finish_bins(fsum, res->fit_counts, fbas, nb, o->at_centres, res->fit_values, res->fit_centres);
-    res->fit_ok =
-        fourier_fit_basis(fbas, res->fit_values, nb, ANALYZE_KMAX, &res->a0, res->a, res->b) == 0;
+    memcpy(res->fit_sum, fsum, (size_t)nb * sizeof(double));
+    memcpy(res->fit_basis_sum, fbas, (size_t)nb * NCOL_MAX * sizeof(double));
+    res->fit_ok = analyze_fit_sums(fsum, res->fit_counts, fbas, nb, o->at_centres, res->fit_values,
+                                   res->fit_centres, &res->a0, res->a, res->b, &res->fit_resid);
     for (int k = 0; k < ANALYZE_KMAX; k++)
         res->c[k] = sqrt(res->a[k] * res->a[k] + res->b[k] * res->b[k]);
-    res->fit_resid = NAN;
-    if (res->fit_ok) {
-        double sq = 0.0;
-        int filled = 0;
-        for (int k = 0; k < nb; k++) {
-            if (!res->fit_counts[k])
-                continue;
-            const double *row = fbas + (size_t)k * NCOL_MAX;
-            double fitted = res->a0 * row[0];
-            for (int q = 1; q <= ANALYZE_KMAX; q++)
-                fitted += res->a[q - 1] * row[2 * q - 1] + res->b[q - 1] * row[2 * q];
-            double e = res->fit_values[k] - fitted;
-            sq += e * e;
-            filled++;
-        }
-        res->fit_resid = sqrt(sq / filled);
-    }
     if (res->fit_ok)
         fourier_band_angles(res->a0, res->a, res->b, ANALYZE_KMAX, &res->bands);
     else
@@ -263,6 +275,8 @@ void analyze_result_free(analyze_result *res)
     util_free(res->fit_centres);
     util_free(res->fit_values);
     util_free(res->fit_counts);
+    util_free(res->fit_sum);
+    util_free(res->fit_basis_sum);
     util_free(res->class_edges);
     util_free(res->bin_centres);
     util_free(res->profiles);

@@ -19,6 +19,7 @@
 #include "fourier.h"
 
 #define ANALYZE_KMAX 8 /* harmonics of every fit (SPEC 8), at most FOURIER_KMAX */
+#define ANALYZE_NCOL (2 * ANALYZE_KMAX + 1) /* columns of a fit's basis */
 
 typedef struct {
     double rmin, rmax;    /* band fit annulus [L0]; default 0.1, 0.3 */
@@ -50,6 +51,9 @@ typedef struct {
     double *fit_centres; /* [bins] bin centres [deg] */
     double *fit_values;  /* [bins] bin means of g, NaN when empty */
     int *fit_counts;     /* [bins] */
+    double *fit_sum;     /* [bins] sum of g over each bin's grains */
+    double *fit_basis_sum; /* [bins][ANALYZE_NCOL] sum of their basis rows (fourier_basis):
+                              with fit_sum and fit_counts, what realisations add up to pooled */
     double fit_resid;    /* RMS over the filled bins of (bin mean - fitted series): the scatter
                             the fit leaves, in the units of g (NaN when the fit failed) */
     /* collapse */
@@ -71,6 +75,18 @@ typedef struct {
 int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result *res, char *err,
                 int errlen);
 void analyze_result_free(analyze_result *res);
+
+/* The band fit of binned grains, as analyze_run makes it: over nb bins of
+ * cnt[k] grains with sum[k] the sum of their g and basis[k] the sum of their
+ * basis rows (ANALYZE_NCOL each; divided in place into the bin's mean row, or
+ * replaced by the row at the bin centre with at_centres), the bin means into
+ * values (NaN when empty), the centres [deg], the series of order ANALYZE_KMAX
+ * into a0, a, b, and the RMS of (bin mean - series) over the filled bins into
+ * resid. Returns 1 when the fit succeeded, else 0 (coefficients and resid
+ * NaN). Sums of several responses' bins give their pooled fit. */
+int analyze_fit_sums(const double *sum, const int *cnt, double *basis, int nb, int at_centres,
+                     double *values, double *centres, double *a0, double *a, double *b,
+                     double *resid);
 
 /* One of several pooled responses, analysed on its own. */
 typedef struct {

@@ -142,14 +142,34 @@ double fourier_series_slope(double theta_deg, const double *a, const double *b, 
  * only resolves the angle to about sqrt(machine epsilon) (1e-6 degree); the
  * zero of the analytic slope is found to round-off, so bisect on the slope
  * inside the best grid cell. */
-static double quadrant_max(double lo, double a0, const double *a, const double *b, int kmax)
+enum { GRID_NPT = 9000 }; /* grid points per quadrant */
+#define GRID_STEP 0.01      /* grid [deg] */
+
+/* The series at grid point i of the quadrant from lo: from the tabulated
+ * basis when there is one (the same products in the same order as
+ * fourier_series, so the same value to the bit), else computed. */
+static double grid_value(const fourier_grid *g, int q, int i, double lo, double a0,
+                         const double *a, const double *b, int kmax)
 {
-    const double step = 0.01; /* grid [deg] */
-    const int npt = 9000;
+    if (!g)
+        return fourier_series(lo + GRID_STEP * i, a0, a, b, kmax);
+    const double *row = g->basis + ((size_t)q * GRID_NPT + (size_t)i) * (size_t)(2 * kmax);
+    double f = a0;
+    for (int k = 1; k <= kmax; k++)
+        f += a[k - 1] * row[2 * k - 2] + b[k - 1] * row[2 * k - 1];
+    return f;
+}
+
+static double quadrant_max(const fourier_grid *g, int q, double a0, const double *a,
+                           const double *b, int kmax)
+{
+    const double lo = 90.0 * q;
+    const double step = GRID_STEP;
+    const int npt = GRID_NPT;
     int ib = 0;
     double best = -INFINITY;
     for (int i = 0; i < npt; i++) {
-        double v = fourier_series(lo + step * i, a0, a, b, kmax);
+        double v = grid_value(g, q, i, lo, a0, a, b, kmax);
         if (v > best) {
             best = v;
             ib = i;
@@ -179,11 +199,32 @@ static double quadrant_max(double lo, double a0, const double *a, const double *
     return t;
 }
 
-void fourier_band_angles(double a0, const double *a, const double *b, int kmax,
-                         fourier_bands *out)
+void fourier_grid_init(fourier_grid *g, int kmax)
+{
+    g->kmax = kmax;
+    g->basis = util_alloc((size_t)4 * GRID_NPT * (size_t)(2 * kmax), sizeof(double));
+    for (int q = 0; q < 4; q++)
+        for (int i = 0; i < GRID_NPT; i++) {
+            double t = (90.0 * q + GRID_STEP * i) * DEG;
+            double *row = g->basis + ((size_t)q * GRID_NPT + (size_t)i) * (size_t)(2 * kmax);
+            for (int k = 1; k <= kmax; k++) {
+                row[2 * k - 2] = sin(k * t);
+                row[2 * k - 1] = cos(k * t);
+            }
+        }
+}
+
+void fourier_grid_free(fourier_grid *g)
+{
+    util_free(g->basis);
+    g->basis = NULL;
+}
+
+static void band_angles(const fourier_grid *g, double a0, const double *a, const double *b,
+                        int kmax, fourier_bands *out)
 {
     for (int q = 0; q < 4; q++)
-        out->theta_deg[q] = quadrant_max(90.0 * q, a0, a, b, kmax);
+        out->theta_deg[q] = quadrant_max(g, q, a0, a, b, kmax);
     out->angle_deg[0] = out->theta_deg[0];
     out->angle_deg[1] = 180.0 - out->theta_deg[1];
     out->angle_deg[2] = out->theta_deg[2] - 180.0;
@@ -196,4 +237,16 @@ void fourier_band_angles(double a0, const double *a, const double *b, int kmax,
         s += (out->angle_deg[q] - m) * (out->angle_deg[q] - m);
     out->mean_deg = m;
     out->sem_deg = sqrt(s / 3.0) / 2.0;
+}
+
+void fourier_band_angles(double a0, const double *a, const double *b, int kmax,
+                         fourier_bands *out)
+{
+    band_angles(NULL, a0, a, b, kmax, out);
+}
+
+void fourier_band_angles_grid(const fourier_grid *g, double a0, const double *a, const double *b,
+                              fourier_bands *out)
+{
+    band_angles(g, a0, a, b, g->kmax, out);
 }

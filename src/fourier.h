@@ -47,4 +47,19 @@ typedef struct {
 void fourier_band_angles(double a0, const double *a, const double *b, int kmax,
                          fourier_bands *out);
 
+/* The search grid's basis tabulated once, for the band angles of many
+ * series of one order (a bootstrap's): 4 x 9000 points x 2 kmax values. */
+typedef struct {
+    int kmax;
+    double *basis;
+} fourier_grid;
+
+void fourier_grid_init(fourier_grid *g, int kmax);
+void fourier_grid_free(fourier_grid *g);
+
+/* fourier_band_angles on the tabulated grid: the same result to the bit
+ * (the grid holds the very sines and cosines fourier_series computes). */
+void fourier_band_angles_grid(const fourier_grid *g, double a0, const double *a, const double *b,
+                              fourier_bands *out);
+
 #endif
