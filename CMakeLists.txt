@@ -50,6 +50,7 @@ add_library(eshelby_core STATIC
   src/cli.c
   src/config.c
   src/diag.c
+  src/ensemble.c
   src/export.c
   src/forces.c
   src/fourier.c

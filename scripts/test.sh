@@ -16,7 +16,8 @@
 #                               run and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests (but the
-#                               biaxial and static end-to-end ones) and the
+#                               biaxial and static end-to-end ones and the
+#                               bootstrap's coverage) and the
 #                               first 60 fuzz cases of the configuration
 #                               (label "fuzz")
 set -euo pipefail
@@ -46,8 +47,9 @@ sanitize() {
 if [ "$mode" = sanitize ]; then
   # The two slowest end-to-end tests (biaxial and static, 7 and 5 minutes on a
   # slow host in Release) run in the Release pass only; the fuzz test drives
-  # the same commands, checkpoints and signals under the sanitizers.
-  sanitize -L "^(fast|fuzz)$" -E "test_biaxial_py|test_static_py"
+  # the same commands, checkpoints and signals under the sanitizers. So does
+  # the bootstrap's coverage: test_ensemble runs the same code.
+  sanitize -L "^(fast|fuzz)$" -E "test_biaxial_py|test_static_py|test_ensemble_coverage"
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"

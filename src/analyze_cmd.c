@@ -9,6 +9,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -17,6 +18,7 @@
 #include "analyze_json.h"
 #include "analyze_read.h"
 #include "cli.h"
+#include "ensemble.h"
 #include "moduli.h"
 #include "util.h"
 
@@ -25,6 +27,7 @@ static const char ANALYZE_USAGE[] =
     "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
     "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
+    "         [--bootstrap 1000] [--bootstrap-seed 1]\n"
     "The angular analysis of an inclusion's response (SPEC 8): band angles and harmonics of\n"
     "the 8-harmonic fit over rmin < r < rmax [L0], and the radial collapse. Writes the JSON\n"
     "summary (default: RESPONSE with .h5 replaced by .json; --force replaces an existing one)\n"
@@ -35,7 +38,12 @@ static const char ANALYZE_USAGE[] =
     "Each pooled file is also analysed alone (`realisations` in the summary), and one whose\n"
     "fit leaves more than 3 times the median scatter of the files is flagged (three or more).\n"
     "--moduli MODULI.json (from `eshelby moduli`) adds the far field those moduli predict\n"
-    "for this response's dipole (`prediction`: harmonics and band angles).\n";
+    "for this response's dipole (`prediction`: harmonics and band angles).\n"
+    "Two or more files are also an ensemble (`ensemble` in the summary): per angular bin the\n"
+    "mean of the files' bin means and its standard error, the mean and standard error of\n"
+    "their band angles and b_4, and 68% and 95% bootstrap intervals of the pooled fit's\n"
+    "harmonics and band angles from --bootstrap resamples of the files (0: none), drawn\n"
+    "from --bootstrap-seed.\n";
 
 /* The command line. */
 typedef struct {
@@ -46,6 +54,8 @@ typedef struct {
     const char *out;    /* -o, or NULL */
     const char *moduli; /* --moduli, or NULL */
     int force, quiet;
+    int resamples;      /* --bootstrap */
+    double boot_seed;   /* --bootstrap-seed, a whole number */
     char *json;         /* the summary's path: out, or in with .h5 replaced by .json */
 } args;
 
@@ -53,6 +63,7 @@ typedef struct {
 typedef struct {
     analyze_response r;      /* every file's grains, normalised as the first's */
     analyze_realisation *rs; /* [nr] each file alone; nr = 0 for a single file */
+    analyze_result *alone;   /* [nr] their analyses */
     int nr;
     double median;           /* of the files' own fit_resid (analyze_flag_outliers) */
     char *names;             /* the files, space-separated, for the summary */
@@ -115,6 +126,13 @@ static int check_args(const args *c)
         fputs("eshelby analyze: several responses are pooled into one summary: give -o\n", stderr);
         return 1;
     }
+    if (c->resamples < 0 || !(c->boot_seed >= 0.0 && c->boot_seed < 0x1p53) ||
+        c->boot_seed != floor(c->boot_seed)) {
+        fprintf(stderr, "eshelby analyze: --bootstrap needs a whole number >= 0 (got %d), "
+                        "--bootstrap-seed one in [0, 2^53) (got %g)\n",
+                c->resamples, c->boot_seed);
+        return 1;
+    }
     analyze_response none = {.R = 1.0, .alpha = 1.0, .p0 = 1.0};
     analyze_result probe;
     char err[512];
@@ -130,7 +148,10 @@ static int check_args(const args *c)
  * -1 after --help, 2 after reporting bad usage. */
 static int parse_args(int argc, char **argv, args *c)
 {
-    *c = (args){.o = analyze_opts_default(), .more = util_alloc((size_t)argc + 1, sizeof(char *))};
+    *c = (args){.o = analyze_opts_default(),
+                .more = util_alloc((size_t)argc + 1, sizeof(char *)),
+                .resamples = ENSEMBLE_RESAMPLES,
+                .boot_seed = ENSEMBLE_SEED};
     const option opts[] = {
         {"--rmin", OPT_NUMBER, &c->o.rmin},
         {"--rmax", OPT_NUMBER, &c->o.rmax},
@@ -147,6 +168,8 @@ static int parse_args(int argc, char **argv, args *c)
         {"--quiet", OPT_FLAG, &c->quiet},
         {"-q", OPT_FLAG, &c->quiet},
         {"--fit-at-centres", OPT_FLAG, &c->o.at_centres},
+        {"--bootstrap", OPT_WHOLE, &c->resamples},
+        {"--bootstrap-seed", OPT_NUMBER, &c->boot_seed},
     };
     const size_t nopt = sizeof opts / sizeof opts[0];
     int problems = 0;
@@ -206,13 +229,17 @@ static int claim_output(args *c)
 static void inputs_free(inputs *in)
 {
     analyze_response_free(&in->r);
+    for (int k = 0; k < in->nr && in->alone; k++)
+        analyze_result_free(&in->alone[k]);
+    util_free(in->alone);
     util_free(in->rs);
     util_free(in->names);
     memset(in, 0, sizeof *in);
 }
 
 /* Pooled file k, named name (k = 0: the first, already read into in->r):
- * analysed alone into in->rs[k], then its grains appended to in->r. Returns
+ * analysed alone into in->alone[k] and in->rs[k], then its grains appended
+ * to in->r. Returns
  * 0, or -1 with a message in err. */
 static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o, char *err,
                      int errlen)
@@ -224,12 +251,11 @@ static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o,
             return -1;
         alone = &b;
     }
-    analyze_result one;
-    int rc = analyze_run(alone, o, &one, err, errlen);
+    analyze_result *one = &in->alone[k];
+    int rc = analyze_run(alone, o, one, err, errlen);
     if (rc == 0) {
-        in->rs[k] = (analyze_realisation){name, one.n_fit, one.b4, one.bands.mean_deg,
-                                          one.fit_resid, 0};
-        analyze_result_free(&one);
+        in->rs[k] = (analyze_realisation){name, one->n_fit, one->b4, one->bands.mean_deg,
+                                          one->fit_resid, 0};
         if (k)
             rc = analyze_response_pool(&in->r, k, &b, err, errlen);
     }
@@ -257,6 +283,7 @@ static int load_inputs(const args *c, inputs *in)
      * scatter far more than the others. */
     in->nr = c->nmore ? c->nmore + 1 : 0;
     in->rs = util_alloc((size_t)in->nr + 1, sizeof(analyze_realisation));
+    in->alone = util_alloc((size_t)in->nr + 1, sizeof(analyze_result));
     for (int k = 0; k < in->nr; k++) {
         const char *name = k ? c->more[k - 1] : c->in;
         if (pool_file(in, k, name, &c->o, err, sizeof err) != 0) {
@@ -293,7 +320,7 @@ static int predict(const char *path, const analyze_response *r, analyze_predicti
 /* Writes the summary beside json, then renames it: a reader never sees half
  * a summary. Returns 0, or -1 after saying why. */
 static int write_summary(const char *json, const inputs *in, const analyze_result *res,
-                         const analyze_prediction *pp)
+                         const analyze_prediction *pp, const ensemble *ens)
 {
     char *tmp = util_tmp_path(json);
     int rc = -1;
@@ -301,7 +328,7 @@ static int write_summary(const char *json, const inputs *in, const analyze_resul
     if (!f) {
         fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
     } else {
-        analyze_write_json(f, &in->r, res, in->names, in->rs, in->nr, pp);
+        analyze_write_json(f, &in->r, res, in->names, in->rs, in->nr, pp, ens);
         int bad = ferror(f);
         bad |= fclose(f) != 0;
         if (bad || rename(tmp, json) != 0) {
@@ -346,14 +373,27 @@ static void print_summary(const char *in, const char *out, const analyze_respons
                rs[k].b4, rs[k].mean_deg, rs[k].resid, rs[k].outlier ? "  OUTLIER" : "");
 }
 
+/* The ensemble's lines of the short summary. */
+static void print_ensemble(const ensemble *e)
+{
+    printf("  ensemble of %d: mean band angle %.3f +- %.3f (sem over the files), b4 %.4g +- %.3g\n",
+           e->k, e->band_mean, e->band_sem, e->b4_mean, e->b4_sem);
+    printf("  bootstrap (%d resamples, seed %llu, %d failed): pooled mean band angle 68%% "
+           "[%.3f, %.3f] 95%% [%.3f, %.3f]; b4 68%% [%.4g, %.4g] 95%% [%.4g, %.4g]\n",
+           e->resamples, (unsigned long long)e->seed, e->failed, e->mean_angle.lo68,
+           e->mean_angle.hi68, e->mean_angle.lo95, e->mean_angle.hi95, e->b[3].lo68,
+           e->b[3].hi68, e->b[3].lo95, e->b[3].hi95);
+}
 
 /* After the summary is written: the short one and the prediction on stdout
  * (unless --quiet), the outliers and a failed band fit on stderr. */
 static void report(const args *c, const inputs *in, const analyze_result *res,
-                   const analyze_prediction *pp)
+                   const analyze_prediction *pp, const ensemble *ens)
 {
     if (!c->quiet)
         print_summary(in->names, c->json, &in->r, res, in->rs, in->nr);
+    if (!c->quiet && ens)
+        print_ensemble(ens);
     if (!c->quiet && pp)
         printf("  predicted from %s: b2 %.4g b4 %.4g b6 %.4g, band angles %.3f %.3f %.3f "
                "%.3f, mean %.3f\n", c->moduli, pp->b[1], pp->b[3], pp->b[5],
@@ -381,6 +421,7 @@ int analyze_main(int argc, char **argv)
     inputs in = {.nr = 0};
     analyze_prediction pred, *pp = NULL;
     analyze_result res;
+    ensemble ens, *pe = NULL;
     char err[512];
     if (claim_output(&c) != 0)
         goto done;
@@ -399,10 +440,21 @@ int analyze_main(int argc, char **argv)
         fprintf(stderr, "eshelby analyze: '%s': %s\n", c.in, err);
         goto done;
     }
-    if (write_summary(c.json, &in, &res, pp) == 0) {
-        rc = res.fit_ok ? 0 : 1;
-        report(&c, &in, &res, pp);
+    if (in.nr >= 2 && c.resamples > 0) {
+        if (ensemble_run(in.alone, in.nr, c.resamples, (uint64_t)c.boot_seed, &ens, err,
+                         sizeof err) != 0) {
+            fprintf(stderr, "eshelby analyze: %s\n", err);
+            analyze_result_free(&res);
+            goto done;
+        }
+        pe = &ens;
     }
+    if (write_summary(c.json, &in, &res, pp, pe) == 0) {
+        rc = res.fit_ok ? 0 : 1;
+        report(&c, &in, &res, pp, pe);
+    }
+    if (pe)
+        ensemble_free(pe);
     analyze_result_free(&res);
 done:
     inputs_free(&in);

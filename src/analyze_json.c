@@ -26,9 +26,90 @@ void analyze_write_prediction(FILE *f, const analyze_prediction *p, const char *
     json_num(f, p->bands.mean_deg);
 }
 
+/* An interval as {"lo68": ., "hi68": ., "lo95": ., "hi95": ., "sd": .}. */
+static void write_ci(FILE *f, const ensemble_ci *c)
+{
+    const double v[5] = {c->lo68, c->hi68, c->lo95, c->hi95, c->sd};
+    const char *const name[5] = {"lo68", "hi68", "lo95", "hi95", "sd"};
+    for (int k = 0; k < 5; k++) {
+        fprintf(f, "%s\"%s\": ", k ? ", " : "{", name[k]);
+        json_num(f, v[k]);
+    }
+    fputc('}', f);
+}
+
+static void write_cis(FILE *f, const ensemble_ci *c, int n, const char *indent)
+{
+    fputc('[', f);
+    for (int k = 0; k < n; k++) {
+        fprintf(f, "%s%s", k ? ",\n" : "\n", indent);
+        write_ci(f, c + k);
+    }
+    fputc(']', f);
+}
+
+/* Rows of a [rows][cols] array, one per line. */
+static void write_rows(FILE *f, const double *v, const int *iv, int rows, int cols)
+{
+    fputc('[', f);
+    for (int k = 0; k < rows; k++) {
+        fputs(k ? ",\n      " : "\n      ", f);
+        if (v)
+            json_arr(f, v + (size_t)k * cols, cols);
+        else
+            json_iarr(f, iv + (size_t)k * cols, cols);
+    }
+    fputc(']', f);
+}
+
+static void write_ensemble(FILE *f, const ensemble *e)
+{
+    fprintf(f, ",\n  \"ensemble\": {\n    \"realisations\": %d", e->k);
+    fputs(",\n    \"band_fit\": {\"bin_centres_deg\": ", f);
+    json_arr(f, e->centres, e->nb);
+    json_key(f, "      ", "mean");
+    json_arr(f, e->mean, e->nb);
+    json_key(f, "      ", "sem");
+    json_arr(f, e->sem, e->nb);
+    json_key(f, "      ", "n");
+    json_iarr(f, e->n, e->nb);
+    fputs("}", f);
+    fputs(",\n    \"collapse\": {\"mean\": ", f);
+    write_rows(f, e->class_mean, NULL, e->nclass, e->cb);
+    json_key(f, "      ", "sem");
+    write_rows(f, e->class_sem, NULL, e->nclass, e->cb);
+    json_key(f, "      ", "n");
+    write_rows(f, NULL, e->class_n, e->nclass, e->cb);
+    fputs("}", f);
+    fprintf(f, ",\n    \"fits_ok\": %d", e->n_ok);
+    const struct {
+        const char *key;
+        double v;
+    } scal[] = {{"band_angle_mean_deg", e->band_mean},
+                {"band_angle_sem_deg", e->band_sem},
+                {"b4_mean", e->b4_mean},
+                {"b4_sem", e->b4_sem}};
+    for (size_t k = 0; k < sizeof scal / sizeof scal[0]; k++) {
+        json_key(f, "    ", scal[k].key);
+        json_num(f, scal[k].v);
+    }
+    fprintf(f, ",\n    \"bootstrap\": {\n      \"resamples\": %d, \"seed\": %llu, \"failed\": %d, "
+               "\"levels\": [0.68, 0.95]",
+            e->resamples, (unsigned long long)e->seed, e->failed);
+    json_key(f, "      ", "a");
+    write_cis(f, e->a, ANALYZE_KMAX, "        ");
+    json_key(f, "      ", "b");
+    write_cis(f, e->b, ANALYZE_KMAX, "        ");
+    json_key(f, "      ", "band_angles_deg");
+    write_cis(f, e->angle, 4, "        ");
+    json_key(f, "      ", "band_angle_mean_deg");
+    write_ci(f, &e->mean_angle);
+    fputs("\n    }\n  }", f);
+}
+
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
                         const char *input, const analyze_realisation *rs, int nr,
-                        const analyze_prediction *pred)
+                        const analyze_prediction *pred, const ensemble *ens)
 {
     const analyze_opts *o = &res->o;
     const int K = ANALYZE_KMAX, cb = o->class_bins;
@@ -140,6 +221,8 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
         }
         fputs("\n  ]", f);
     }
+    if (ens)
+        write_ensemble(f, ens);
     if (pred) {
         fputs(",\n  \"prediction\": {\n    \"moduli\": ", f);
         json_str(f, pred->source ? pred->source : "");

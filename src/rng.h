@@ -35,6 +35,7 @@ enum {
     RNG_VEL_X,
     RNG_VEL_Y,
     RNG_SHUFFLE,
+    RNG_BOOTSTRAP,
 };
 
 #endif

@@ -19,6 +19,7 @@ set(ESHELBY_TESTS
   test_crystal
   test_moduli
   test_health
+  test_ensemble
 )
 foreach(t ${ESHELBY_TESTS})
   add_executable(${t} ${t}.c)
@@ -27,6 +28,9 @@ foreach(t ${ESHELBY_TESTS})
   # Passive waiting: test_threads runs more threads than a CI machine has cores.
   set_tests_properties(${t} PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endforeach()
+# The bootstrap's coverage over 100 synthetic ensembles (test_ensemble.c, 4).
+add_test(NAME test_ensemble_coverage COMMAND test_ensemble coverage)
+set_tests_properties(test_ensemble_coverage PROPERTIES LABELS fast TIMEOUT 600)
 
 # Configuration parsing (config.c).
 include(config.cmake)

@@ -11,8 +11,10 @@
  * spread for a 1/r field, graceful degradation with noise; (f) the fit
  * residual: below 1e-9 for an exact series, and for noise N(0, 1) per grain
  * within 30% of sqrt((1 - p/nb) <1/count>); of four pooled files, the one
- * with ten times the noise alone is flagged, and none of three alike; and the
- * command (output, refusals, exit status 2).
+ * with ten times the noise alone is flagged, and none of three alike; (g) the
+ * pooled files' `ensemble` block (ensemble_block): its intervals ordered and
+ * about the truth, the same for the same seed, others for another seed, none
+ * with --bootstrap 0; and the command (output, refusals, exit status 2).
  *
  *   test_analyze [DIR]   leaves its synthetic files in DIR: synthetic_response.h5
  *   (uniform, exact), synthetic_noisy.h5, synthetic_paired.h5, and the summary
@@ -26,6 +28,7 @@
 #include "analyze_read.h"
 #include "check.h"
 #include "fourier.h"
+#include "json.h"
 #include "theory.h"
 
 #define DEG (ESH_PI / 180.0)
@@ -483,6 +486,51 @@ static int file_exists(const char *p)
     return stat(p, &st) == 0;
 }
 
+/* The `ensemble` block of a summary of k pooled files of g = -cos 4theta with
+ * noise: k realisations, 1000 resamples from seed 1, every interval ordered
+ * (lo95 <= lo68 <= hi68 <= hi95), the mean band angle's within 2 degrees of
+ * 45 and b_4's within 0.1 of -1. */
+static void ensemble_block(const char *json, int k, const char *what)
+{
+    const char *e = strstr(json, "\"ensemble\"");
+    CHECK(e != NULL, "%s: no ensemble block", what);
+    if (!e)
+        return;
+    const char *boot = strstr(e, "\"bootstrap\"");
+    double v[4], n = 0, resamples = 0;
+    CHECK(!json_numbers(e, "realisations", &n, 1) && n == k, "%s: %g realisations, not %d",
+          what, n, k);
+    CHECK(boot && !json_numbers(boot, "resamples", &resamples, 1) && resamples == 1000,
+          "%s: %g resamples, not 1000", what, resamples);
+    if (!boot)
+        return;
+    const char *angle = strstr(boot, "\"band_angle_mean_deg\"");
+    const char *b = strstr(boot, "\"b\": ");
+    const char *b4 = b;
+    for (int q = 0; q < 4 && b4; q++)
+        b4 = strstr(b4 + 1, "{");
+    const char *names[4] = {"lo95", "lo68", "hi68", "hi95"};
+    const struct {
+        const char *at, *name;
+        double centre, tol;
+    } ci[2] = {{angle, "mean band angle", 45.0, 2.0}, {b4, "b_4", -1.0, 0.1}};
+    for (int c = 0; c < 2; c++) {
+        int ok = ci[c].at != NULL;
+        for (int q = 0; q < 4 && ok; q++)
+            ok = !json_numbers(ci[c].at, names[q], &v[q], 1);
+        CHECK(ok, "%s: the interval of the %s is missing", what, ci[c].name);
+        if (!ok)
+            continue;
+        printf("  %s: %s 95%% [%.4f, %.4f], 68%% [%.4f, %.4f]\n", what, ci[c].name, v[0], v[3],
+               v[1], v[2]);
+        CHECK(v[0] <= v[1] && v[1] <= v[2] && v[2] <= v[3], "%s: %s interval not ordered", what,
+              ci[c].name);
+        CHECK(fabs(v[0] - ci[c].centre) <= ci[c].tol && fabs(v[3] - ci[c].centre) <= ci[c].tol,
+              "%s: %s interval [%g, %g] not within %g of %g", what, ci[c].name, v[0], v[3],
+              ci[c].tol, ci[c].centre);
+    }
+}
+
 static int run_cmd(int argc, const char **argv)
 {
     return analyze_main(argc, (char **)argv);
@@ -594,6 +642,28 @@ static void synthetic(const char *dir, int keep)
     read_text(pj, big, sizeof big);
     CHECK(strstr(big, "\"realisations\"") && !strstr(big, "\"outlier\": true"),
           "three alike files: one is flagged, or no realisations");
+    ensemble_block(big, 3, "three alike files");
+    /* The same seed gives the same intervals; another seed, others; no
+     * resamples, no ensemble; a negative count is bad usage. */
+    char again[1 << 17];
+    CHECK(run_cmd(8, p3) == 0, "pooling three files again failed");
+    read_text(pj, again, sizeof again);
+    CHECK(strstr(big, "\"bootstrap\"") && strstr(again, "\"bootstrap\"") &&
+              !strcmp(strstr(big, "\"bootstrap\""), strstr(again, "\"bootstrap\"")),
+          "the same seed gave other bootstrap intervals");
+    const char *s2[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "-q", "--bootstrap-seed", "2"};
+    CHECK(run_cmd(10, s2) == 0, "--bootstrap-seed 2 failed");
+    read_text(pj, again, sizeof again);
+    CHECK(strstr(again, "\"seed\": 2,") && strstr(again, "\"bootstrap\"") &&
+              strcmp(strstr(big, "\"bootstrap\""), strstr(again, "\"bootstrap\"")),
+          "seed 2 gave the intervals of seed 1, or no seed 2");
+    const char *s0[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "-q", "--bootstrap", "0"};
+    CHECK(run_cmd(10, s0) == 0, "--bootstrap 0 failed");
+    read_text(pj, again, sizeof again);
+    CHECK(!strstr(again, "\"ensemble\"") && strstr(again, "\"realisations\""),
+          "--bootstrap 0: an ensemble block, or no realisations");
+    const char *sb[] = {"analyze", noisy, n1, n2, "-o", pj, "--force", "-q", "--bootstrap", "-1"};
+    CHECK(run_cmd(10, sb) == 2, "--bootstrap -1: status not 2");
     analyze_realisation two[2] = {{.resid = 1.0}, {.resid = 100.0}};
     CHECK(isnan(analyze_flag_outliers(two, 2)) && !two[1].outlier, "two files: flagged");
     analyze_realisation four[4] = {{.resid = 1.0}, {.resid = 1.2}, {.resid = 0.9}, {.resid = 3.4}};
