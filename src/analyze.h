@@ -95,6 +95,7 @@ typedef struct {
     double b4, mean_deg; /* its own b_4 and mean band angle [deg] */
     double resid;       /* its own fit_resid */
     int outlier;        /* resid above ANALYZE_OUTLIER times the median of the pooled files' */
+    const double *fit_values; /* [bins] its own bin means of g (analyze_result.fit_values) */
 } analyze_realisation;
 
 /* A pooled file is flagged when its own fit leaves more than this many times

@@ -255,7 +255,7 @@ static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o,
     int rc = analyze_run(alone, o, one, err, errlen);
     if (rc == 0) {
         in->rs[k] = (analyze_realisation){name, one->n_fit, one->b4, one->bands.mean_deg,
-                                          one->fit_resid, 0};
+                                          one->fit_resid, 0, one->fit_values};
         if (k)
             rc = analyze_response_pool(&in->r, k, &b, err, errlen);
     }

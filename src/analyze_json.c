@@ -217,7 +217,10 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
             json_num(f, rs[k].mean_deg);
             fputs(", \"fit_residual_rms\": ", f);
             json_num(f, rs[k].resid);
-            fprintf(f, ", \"outlier\": %s}", rs[k].outlier ? "true" : "false");
+            fprintf(f, ", \"outlier\": %s", rs[k].outlier ? "true" : "false");
+            fputs(",\n     \"fit_values\": ", f);
+            json_arr(f, rs[k].fit_values, o->bins);
+            fputc('}', f);
         }
         fputs("\n  ]", f);
     }

@@ -87,6 +87,11 @@ add_test(NAME test_export_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_export.work)
 set_tests_properties(test_export_py PROPERTIES LABELS fast TIMEOUT 600)
+# scripts/ensemble_stats.py: its special functions against closed forms, and
+# its bin-by-bin tests' p-values calibrated on 400 synthetic pairs of ensembles.
+add_test(NAME test_ensemble_stats_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_ensemble_stats.py)
+set_tests_properties(test_ensemble_stats_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, flags, Slurm through a stand-in sbatch with a time limit.
 # In CI (label "validation") at N = 1024, everything but the band-angle bounds

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""scripts/ensemble_stats.py: the special functions and the bin-by-bin tests.
+
+  /usr/bin/python3 tests/test_ensemble_stats.py
+
+1. chi2_sf and t_sf against closed forms and tables (relative 1e-9): chi2
+   with 2, 10 and 72 degrees of freedom against the Poisson sum, with 1
+   against erfc, its 0.95 quantile for 1 giving 0.05; t's 0.975 quantiles for
+   3 and 10 degrees giving 0.025, t with 1 and 2 against their closed forms;
+   z_of_t with many degrees of freedom is t itself (1e-5 at 1e6 dof).
+2. Calibration under the hypothesis. 400 synthetic pairs of ensembles (seeds
+   1..400, all kept) of K = 8 realisations over 72 bins: a shared field per
+   realisation (its packing, sd 1, common to A and B) plus each run's own noise
+   (sd 0.3), the same means in A and B. The paired p-values are uniform: the
+   fraction below 0.05 lies in [0.02, 0.085] (20 expected, binomial sd 4.4:
+   8 to 34 of 400), and their Kolmogorov distance from the uniform law is below
+   0.082 (its 1% critical value at n = 400). The same for the unpaired test on
+   the same data with A's means shifted by nothing but with independent fields
+   (A and B from separate packings).
+3. Power. A's mean moved by 0.3 (one noise sd, a third of the packing sd) in
+   every bin: the paired p-value is below 1e-6 in every one of 20 pairs.
+4. Scaling: A = 10 B exactly, compared with scale_a = 1/10, gives chi2 = 0 and
+   p = 1; B against -B with scale_b = -1 the same; B against B + 1 everywhere
+   gives p = 0 (an exact offset, infinitely many standard errors).
+5. Bad input: different counts of realisations raise ValueError.
+"""
+import math
+import os
+import random
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+
+import ensemble_stats as es  # noqa: E402
+from checklist import FAILS, check  # noqa: E402
+
+NB, K = 72, 8
+
+
+def rel(a, b):
+    return abs(a - b) / abs(b)
+
+
+def summary(rows):
+    """A summary dict as `eshelby analyze` writes for pooled files: the
+    realisations' fit_values and the ensemble block's per-bin statistics."""
+    k = len(rows)
+    mean = [sum(r[i] for r in rows) / k for i in range(NB)]
+    sem = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in rows) / (k - 1)) / math.sqrt(k)
+           for i in range(NB)]
+    return {"realisations": [{"fit_values": list(r)} for r in rows],
+            "ensemble": {"band_fit": {"mean": mean, "sem": sem, "n": [k] * NB}}}
+
+
+def pair(seed, shift=0.0, shared=True):
+    rnd = random.Random(seed)
+    truth = [math.cos(4.0 * math.radians(5.0 * i + 2.5)) for i in range(NB)]
+    a, b = [], []
+    for _ in range(K):
+        field = [rnd.gauss(0.0, 1.0) for _ in range(NB)]
+        other = field if shared else [rnd.gauss(0.0, 1.0) for _ in range(NB)]
+        a.append([t + shift + f + rnd.gauss(0.0, 0.3) for t, f in zip(truth, field)])
+        b.append([t + f + rnd.gauss(0.0, 0.3) for t, f in zip(truth, other)])
+    return summary(a), summary(b)
+
+
+def ks_uniform(ps):
+    ps = sorted(ps)
+    n = len(ps)
+    return max(max((i + 1) / n - p, p - i / n) for i, p in enumerate(ps))
+
+
+def main():
+    # 1. special functions, against closed forms and tables
+    def poisson_tail(x, dof):  # chi2 with even dof: e^{-x/2} sum_{j < dof/2} (x/2)^j / j!
+        return math.exp(-x / 2) * sum((x / 2) ** j / math.factorial(j) for j in range(dof // 2))
+    worst = max(rel(es.chi2_sf(x, d), poisson_tail(x, d))
+                for d in (2, 10, 72) for x in (0.1, 1.0, 5.0, 18.307038053275146, 50.0, 92.8, 150.0))
+    check(worst < 1e-9, "chi2_sf, even dof 2, 10, 72 against the Poisson sum: worst relative %.2e"
+          % worst)
+    worst = max(rel(es.chi2_sf(x, 1), math.erfc(math.sqrt(x / 2))) for x in (0.01, 1.0, 3.841458820694124, 10.0, 30.0))
+    check(worst < 1e-9, "chi2_sf, 1 dof against erfc: worst relative %.2e" % worst)
+    check(rel(es.chi2_sf(3.841458820694124, 1), 0.05) < 1e-9, "chi2 0.95 quantile of 1 dof: %.12g"
+          % es.chi2_sf(3.841458820694124, 1))
+    for t, dof in ((3.182446305284263, 3), (2.228138851986274, 10)):
+        v = es.t_sf(t, dof)
+        check(rel(v, 0.025) < 1e-9, "t_sf(%g, %d) = %.12g (0.025)" % (t, dof, v))
+    worst = max(max(rel(es.t_sf(t, 1), 0.5 - math.atan(t) / math.pi),
+                    rel(es.t_sf(t, 2), 0.5 - t / (2.0 * math.sqrt(2.0 + t * t))))
+                for t in (-3.0, -0.5, 0.3, 1.0, 4.0, 20.0))
+    check(worst < 1e-9, "t_sf, 1 and 2 dof against their closed forms: worst relative %.2e" % worst)
+    check(abs(es.z_of_t(2.0, 1e6) - 2.0) < 1e-5 and abs(es.z_of_t(-1.0, 1e6) + 1.0) < 1e-5,
+          "z_of_t with 1e6 dof: %.8f %.8f" % (es.z_of_t(2.0, 1e6), es.z_of_t(-1.0, 1e6)))
+
+    # 2. calibration under the hypothesis
+    for kind, shared, test in (("paired", True, es.paired), ("unpaired", False, es.unpaired)):
+        ps = [test(*pair(seed, 0.0, shared))["p_value"] for seed in range(1, 401)]
+        low = sum(p < 0.05 for p in ps) / len(ps)
+        d = ks_uniform(ps)
+        check(0.02 <= low <= 0.085, "%s, same means: %.3f of 400 p-values below 0.05 "
+              "(0.02 .. 0.085)" % (kind, low))
+        check(d < 0.082, "%s, same means: Kolmogorov distance %.3f from uniform (< 0.082)"
+              % (kind, d))
+
+    # 3. power
+    worst = max(es.paired(*pair(1000 + s, 0.3))["p_value"] for s in range(20))
+    check(worst < 1e-6, "paired, means 0.3 apart: largest p of 20 pairs %.3g (< 1e-6)" % worst)
+
+    # 4. scaling and exact cases
+    _, b = pair(7)
+    a10 = summary([[10.0 * v for v in r["fit_values"]] for r in b["realisations"]])
+    r = es.paired(a10, b, scale_a=0.1)
+    check(r["chi2"] == 0.0 and r["p_value"] == 1.0 and r["dof"] == NB,
+          "10 B against B, scale_a 1/10: chi2 %g, p %g over %d bins" % (r["chi2"], r["p_value"],
+                                                                        r["dof"]))
+    neg = summary([[-v for v in r_["fit_values"]] for r_ in b["realisations"]])
+    r = es.paired(b, neg, scale_b=-1.0)
+    check(r["chi2"] == 0.0 and r["p_value"] == 1.0, "B against -B, scale_b -1: chi2 %g, p %g"
+          % (r["chi2"], r["p_value"]))
+    plus = summary([[v + 1.0 for v in r_["fit_values"]] for r_ in b["realisations"]])
+    r = es.paired(plus, b)
+    check(r["p_value"] == 0.0, "B + 1 against B: p %g" % r["p_value"])
+
+    # 5. bad input
+    try:
+        es.paired(pair(3)[0], summary(b["realisations"] and
+                                      [x["fit_values"] for x in b["realisations"][:3]]))
+        check(False, "different realisation counts accepted")
+    except ValueError as e:
+        check("same number" in str(e), "different counts refused: %s" % e)
+
+    print("%d check(s) failed" % len(FAILS) if FAILS else "all checks passed")
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
