@@ -49,6 +49,7 @@ add_library(eshelby_core STATIC
   src/checkpoint.c
   src/cli.c
   src/config.c
+  src/config_cmd.c
   src/diag.c
   src/export.c
   src/forces.c
@@ -63,9 +64,12 @@ add_library(eshelby_core STATIC
   src/json.c
   src/moduli.c
   src/neigh.c
+  src/opts.c
   src/packing.c
   src/params.c
   src/prepare.c
+  src/prepare_cmd.c
+  src/record.c
   src/response.c
   src/sim.c
   src/snapshot.c

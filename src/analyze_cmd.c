@@ -18,6 +18,7 @@
 #include "analyze_read.h"
 #include "cli.h"
 #include "moduli.h"
+#include "opts.h"
 #include "util.h"
 
 static const char ANALYZE_USAGE[] =
@@ -58,48 +59,11 @@ typedef struct {
     char *names;             /* the files, space-separated, for the summary */
 } inputs;
 
-/* An option and where its value goes. */
-enum { OPT_NUMBER, OPT_WHOLE, OPT_FILE, OPT_FLAG };
-
-typedef struct {
-    const char *name;
-    int kind;  /* OPT_* */
-    void *dst; /* a double (OPT_NUMBER), an int (OPT_WHOLE), a const char * (OPT_FILE),
-                  or an int set to 1 (OPT_FLAG) */
-} option;
-
 static void args_free(args *c)
 {
     util_free(c->more);
     util_free(c->json);
     memset(c, 0, sizeof *c);
-}
-
-/* Option op at argv[*i], its value taken from the next argument: 0, or 1
- * after saying what is wrong. */
-static int take_option(const option *op, int argc, char **argv, int *i)
-{
-    const char *a = argv[*i];
-    if (op->kind == OPT_FLAG) {
-        *(int *)op->dst = 1;
-        return 0;
-    }
-    if (*i + 1 >= argc) {
-        fprintf(stderr, "eshelby analyze: %s needs %s\n", a,
-                op->kind == OPT_FILE ? "a file name" : "a value");
-        return 1;
-    }
-    const char *v = argv[++*i];
-    if (op->kind == OPT_FILE) {
-        *(const char **)op->dst = v;
-        return 0;
-    }
-    if (op->kind == OPT_NUMBER ? util_parse_double(v, op->dst) : util_parse_int(v, op->dst)) {
-        fprintf(stderr, "eshelby analyze: %s: '%s' is not a %s\n", a, v,
-                op->kind == OPT_NUMBER ? "number" : "whole number");
-        return 1;
-    }
-    return 0;
 }
 
 /* What the options leave to check: an input, -o for several, and options
@@ -131,53 +95,40 @@ static int check_args(const args *c)
 static int parse_args(int argc, char **argv, args *c)
 {
     *c = (args){.o = analyze_opts_default(), .more = util_alloc((size_t)argc + 1, sizeof(char *))};
-    const option opts[] = {
-        {"--rmin", OPT_NUMBER, &c->o.rmin},
-        {"--rmax", OPT_NUMBER, &c->o.rmax},
-        {"--bins", OPT_WHOLE, &c->o.bins},
-        {"--classes-from", OPT_NUMBER, &c->o.class_from},
-        {"--classes-to", OPT_NUMBER, &c->o.class_to},
-        {"--class-width", OPT_NUMBER, &c->o.class_width},
-        {"--class-bins", OPT_WHOLE, &c->o.class_bins},
-        {"--collapse-rmax", OPT_NUMBER, &c->o.collapse_rmax},
-        {"-o", OPT_FILE, &c->out},
-        {"--output", OPT_FILE, &c->out},
-        {"--moduli", OPT_FILE, &c->moduli},
-        {"--force", OPT_FLAG, &c->force},
-        {"--quiet", OPT_FLAG, &c->quiet},
-        {"-q", OPT_FLAG, &c->quiet},
-        {"--fit-at-centres", OPT_FLAG, &c->o.at_centres},
+    const opt t[] = {
+        {"--rmin", NULL, OPT_REAL, &c->o.rmin, OPT_ANY, NULL, NULL},
+        {"--rmax", NULL, OPT_REAL, &c->o.rmax, OPT_ANY, NULL, NULL},
+        {"--bins", NULL, OPT_INT, &c->o.bins, -1e9, 1e9, NULL, NULL},
+        {"--classes-from", NULL, OPT_REAL, &c->o.class_from, OPT_ANY, NULL, NULL},
+        {"--classes-to", NULL, OPT_REAL, &c->o.class_to, OPT_ANY, NULL, NULL},
+        {"--class-width", NULL, OPT_REAL, &c->o.class_width, OPT_ANY, NULL, NULL},
+        {"--class-bins", NULL, OPT_INT, &c->o.class_bins, -1e9, 1e9, NULL, NULL},
+        {"--collapse-rmax", NULL, OPT_REAL, &c->o.collapse_rmax, OPT_ANY, NULL, NULL},
+        {"--output", "-o", OPT_STRING, &c->out, OPT_ANY, "a file name", NULL},
+        {"--moduli", NULL, OPT_STRING, &c->moduli, OPT_ANY, "a file name", NULL},
+        {"--force", NULL, OPT_FLAG, &c->force, OPT_ANY, NULL, NULL},
+        {"--quiet", "-q", OPT_FLAG, &c->quiet, OPT_ANY, NULL, NULL},
+        {"--fit-at-centres", NULL, OPT_FLAG, &c->o.at_centres, OPT_ANY, NULL, NULL},
     };
-    const size_t nopt = sizeof opts / sizeof opts[0];
-    int problems = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        size_t k = 0;
-        while (k < nopt && strcmp(a, opts[k].name))
-            k++;
-        if (k < nopt) {
-            problems += take_option(&opts[k], argc, argv, &i);
-        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(ANALYZE_USAGE, stdout);
-            args_free(c);
-            return -1;
-        } else if (a[0] == '-' && a[1]) {
-            fprintf(stderr, "eshelby analyze: unknown option '%s'\n", a);
-            problems++;
-        } else if (c->in) {
-            c->more[c->nmore++] = a;
-        } else {
-            c->in = a;
-        }
+    /* The options' ranges are analyze_run's to check (check_args): it says
+     * what each value must be. */
+    char **in = util_alloc((size_t)argc + 1, sizeof(char *));
+    int nin = 0;
+    int rc = opts_parse(t, sizeof t / sizeof t[0], argc, argv, in, argc, &nin, ANALYZE_USAGE);
+    for (int k = 0; k < nin; k++) {
+        if (k == 0)
+            c->in = in[0];
+        else
+            c->more[c->nmore++] = in[k];
     }
-    if (!problems)
-        problems = check_args(c);
-    if (problems) {
+    util_free(in);
+    if (!rc && check_args(c)) {
         fputs(ANALYZE_USAGE, stderr);
-        args_free(c);
-        return 2;
+        rc = 2;
     }
-    return 0;
+    if (rc)
+        args_free(c);
+    return rc;
 }
 
 /* Sets c->json, unless it is an input or exists without --force: then

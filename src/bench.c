@@ -2,12 +2,13 @@
  * Prints one JSON line on stdout; progress goes to stderr. */
 #include "bench.h"
 
-#include <errno.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
+#include "config.h"
 #include "diag.h"
 #include "forces.h"
 #include "h5in.h"
@@ -76,106 +77,72 @@ static void cache_save(const sim *s, const char *path)
     }
 }
 
-static void usage(FILE *f)
+/* The usage, its defaults read from the configuration table. */
+static void usage_text(char *buf, size_t len)
 {
-    fputs("usage: eshelby bench [--n N] [--steps S] [--relax R] [--seed K] [--mu MU] [--skin S]\n"
-          "                    [--no-reorder] [--cache FILE | --from PACKING.h5]\n"
-          "  --n N        grains (default 65536, range [64, 67108864])\n"
-          "  --steps S    timed steps (default 2000)\n"
-          "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
-          "  --seed K     seed of radii and positions (default 1)\n"
-          "  --mu MU      friction coefficient while timed (default 0.6)\n"
-          "  --skin S     Verlet skin in mean radii (default 0.3)\n"
-          "  --no-reorder keep the initial storage order (no Morton reordering)\n"
-          "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
-          "               else prepare it and save it there (remove the file when the\n"
-          "               preparation code changes: it is not part of the key)\n"
-          "  --from FILE  time the last snapshot of an HDF5 packing or run instead\n"
-          "               (eshelby prepare's output: the packing other codes are given\n"
-          "               by bench/lammps.sh); --n, --seed and --relax are then unused\n"
-          "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
-          f);
-}
-
-/* Parses a whole number in [lo, hi] or exits with status 2. */
-static long parse_long(const char *opt, const char *v, long lo, long hi)
-{
-    char *end;
-    errno = 0;
-    long x = v ? strtol(v, &end, 10) : 0;
-    if (!v || errno || *end || end == v || x < lo || x > hi) {
-        fprintf(stderr, "eshelby bench: %s needs a whole number in [%ld, %ld], got '%s'\n", opt, lo,
-                hi, v ? v : "");
-        exit(2);
-    }
-    return x;
-}
-
-static double parse_double(const char *opt, const char *v, double lo, double hi)
-{
-    char *end;
-    errno = 0;
-    double x = v ? strtod(v, &end) : 0.0;
-    if (!v || errno || *end || end == v || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "eshelby bench: %s needs a number in [%g, %g], got '%s'\n", opt, lo, hi,
-                v ? v : "");
-        exit(2);
-    }
-    return x;
+    const config d = config_default();
+    snprintf(buf, len,
+             "usage: eshelby bench [-c FILE.ini] [--set section.key=value ...] [--n N] [--steps S]\n"
+             "                    [--relax R] [--seed K] [--mu MU] [--skin S] [--no-reorder]\n"
+             "                    [--cache FILE | --from PACKING.h5]\n"
+             "The parameters are the configuration's (docs/CONFIG.md), as for the other\n"
+             "commands; the shortcuts below set their keys, over -c and --set. The top wall\n"
+             "moves down at biaxial.rate H0/T0 while timed, the right wall under p0.\n"
+             "  --n N        grains.n: grains (default %d, range [64, 67108864])\n"
+             "  --steps S    timed steps (default 2000)\n"
+             "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
+             "  --seed K     grains.seed: seed of radii and positions (default %llu)\n"
+             "  --mu MU      contact.mu: friction coefficient while timed (default %g)\n"
+             "  --skin S     numerics.skin: Verlet skin in mean radii (default %g)\n"
+             "  --no-reorder numerics.reorder = 0: keep the initial storage order (no Morton\n"
+             "               reordering)\n"
+             "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
+             "               else prepare it and save it there (remove the file when the\n"
+             "               preparation code or another key it depends on changes: they\n"
+             "               are not part of the key)\n"
+             "  --from FILE  time the last snapshot of an HDF5 packing or run instead\n"
+             "               (eshelby prepare's output: the packing other codes are given\n"
+             "               by bench/lammps.sh); --n, --seed and --relax are then unused\n"
+             "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
+             d.p.n, (unsigned long long)d.p.seed, d.p.mu, d.p.skin);
 }
 
 int bench_main(int argc, char **argv)
 {
-    params p = params_default();
-    long steps = 2000, relax = 2000;
-    double mu = 0.6;
+    long steps = 2000, relax = 2000, seed = 0;
+    int n = 0, no_reorder = 0, have_n = 0, have_seed = 0, have_mu = 0, have_skin = 0;
+    double mu = 0.0, skin = 0.0;
     const char *cache = NULL, *from = NULL;
-    for (int a = 1; a < argc; a++) {
-        const char *o = argv[a], *v = a + 1 < argc ? argv[a + 1] : NULL;
-        if (!strcmp(o, "--n")) {
-            p.n = (int)parse_long(o, v, 64, 1L << 26);
-            a++;
-        } else if (!strcmp(o, "--steps")) {
-            steps = parse_long(o, v, 1, 100000000L);
-            a++;
-        } else if (!strcmp(o, "--relax")) {
-            relax = parse_long(o, v, 0, 100000000L);
-            a++;
-        } else if (!strcmp(o, "--seed")) {
-            p.seed = (uint64_t)parse_long(o, v, 0, 0x7fffffffffffffffL);
-            a++;
-        } else if (!strcmp(o, "--skin")) {
-            p.skin = parse_double(o, v, 1e-3, 10.0);
-            a++;
-        } else if (!strcmp(o, "--mu")) {
-            mu = parse_double(o, v, 0.0, 100.0);
-            a++;
-        } else if (!strcmp(o, "--cache")) {
-            if (!v) {
-                fprintf(stderr, "eshelby bench: --cache needs a file name\n");
-                return 2;
-            }
-            cache = v;
-            a++;
-        } else if (!strcmp(o, "--from")) {
-            if (!v) {
-                fprintf(stderr, "eshelby bench: --from needs a file name\n");
-                return 2;
-            }
-            from = v;
-            a++;
-        } else if (!strcmp(o, "--no-reorder")) {
-            p.reorder = 0;
-        } else if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-            usage(stdout);
-            return 0;
-        } else {
-            fprintf(stderr, "eshelby bench: unknown option '%s'\n", o);
-            usage(stderr);
-            return 2;
-        }
-    }
-    p.mu = mu;
+    const opt own[] = {
+        {"--n", NULL, OPT_INT, &n, 64, 1 << 26, NULL, &have_n},
+        {"--steps", NULL, OPT_LONG, &steps, 1, 1e8, NULL, NULL},
+        {"--relax", NULL, OPT_LONG, &relax, 0, 1e8, NULL, NULL},
+        {"--seed", NULL, OPT_LONG, &seed, 0, INFINITY, NULL, &have_seed},
+        {"--mu", NULL, OPT_REAL, &mu, 0, 100, NULL, &have_mu},
+        {"--skin", NULL, OPT_REAL, &skin, 1e-3, 10, NULL, &have_skin},
+        {"--no-reorder", NULL, OPT_FLAG, &no_reorder, OPT_ANY, NULL, NULL},
+        {"--cache", NULL, OPT_STRING, &cache, OPT_ANY, "a file name", NULL},
+        {"--from", NULL, OPT_STRING, &from, OPT_ANY, "a file name", NULL},
+    };
+    char usage[2048];
+    usage_text(usage, sizeof usage);
+    cli c;
+    int rc = cli_parse(&c, argc, argv, usage, 0, own, sizeof own / sizeof own[0]);
+    params p = c.cfg.p;
+    const double rate = c.cfg.biaxial.rate; /* of the top wall while timed [H0/T0] */
+    cli_free(&c);
+    if (rc)
+        return opts_status(rc);
+    if (have_n)
+        p.n = n;
+    if (have_seed)
+        p.seed = (uint64_t)seed;
+    if (have_mu)
+        p.mu = mu;
+    if (have_skin)
+        p.skin = skin;
+    if (no_reorder)
+        p.reorder = 0;
     p.top_mode = WALL_VELOCITY;
     p.top_speed = 0.0;
 
@@ -209,8 +176,8 @@ int bench_main(int argc, char **argv)
         if (cache)
             cache_save(&s, cache);
     }
-    /* Biaxial loading while timed: top wall down at 2e-5 H0 / T0. */
-    s.p.top_speed = 2e-5 * sim_height(&s);
+    /* Biaxial loading while timed: top wall down at biaxial.rate (2e-5 H0 / T0). */
+    s.p.top_speed = rate * sim_height(&s);
     s.walls[WALL_TOP].vel = -s.p.top_speed;
     double t_setup = util_now() - t0;
     long rebuilds0 = s.nl.rebuilds;
@@ -235,7 +202,7 @@ int bench_main(int argc, char **argv)
            1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
            d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
            diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
-           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, mu, p.skin, p.reorder);
+           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, p.mu, p.skin, p.reorder);
     host_cpu_json(stdout);
     fputs("}\n", stdout);
     sim_destroy(&s);

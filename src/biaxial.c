@@ -1,5 +1,5 @@
-/* biaxial.c: preparation and biaxial loading as commands, with output,
- * checkpoints and progress.
+/* biaxial.c: `eshelby biaxial`, the biaxial loading as a command, with
+ * output, checkpoints and progress (`eshelby prepare` is prepare_cmd.c).
  *
  * The biaxial loop, per block of biaxial.record_every steps:
  *   1. timestep_run: the top wall moves down at rate H0 / T0, the right wall
@@ -32,232 +32,11 @@
 #include "forces.h"
 #include "h5in.h"
 #include "health.h"
-#include "prepare.h"
+#include "record.h"
 #include "strain.h"
 #include "stress.h"
 #include "timestep.h"
 #include "util.h"
-
-/* ---- snapshots ---------------------------------------------------------- */
-
-/* Buffers for writing one frame by grain id. */
-typedef struct {
-    double *pos, *vel, *omega, *stress;
-    stress_contacts ct;
-} frame_buf;
-
-static void frame_buf_init(frame_buf *b, int n)
-{
-    b->pos = util_alloc(2 * (size_t)n, sizeof(double));
-    b->vel = util_alloc(2 * (size_t)n, sizeof(double));
-    b->omega = util_alloc((size_t)n, sizeof(double));
-    b->stress = util_alloc(3 * (size_t)n, sizeof(double));
-    stress_contacts_init(&b->ct);
-}
-
-static void frame_buf_free(frame_buf *b)
-{
-    util_free(b->pos);
-    util_free(b->vel);
-    util_free(b->omega);
-    util_free(b->stress);
-    stress_contacts_destroy(&b->ct);
-}
-
-static void write_frame(h5out *o, const sim *s, frame_buf *b)
-{
-    const grains *g = &s->g;
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < g->n; i++) {
-        int k = g->id[i];
-        b->pos[2 * k] = g->x[i];
-        b->pos[2 * k + 1] = g->y[i];
-        b->vel[2 * k] = g->vx[i];
-        b->vel[2 * k + 1] = g->vy[i];
-        b->omega[k] = g->w[i];
-    }
-    stress_grains(s, b->stress);
-    stress_contacts_collect(s, &b->ct);
-    h5out_frame f = {
-        .step = s->step,
-        .time = s->t,
-        .walls = {s->walls[0].pos, s->walls[1].pos, s->walls[2].pos, s->walls[3].pos},
-        .pos = b->pos,
-        .vel = b->vel,
-        .omega = b->omega,
-        .stress = b->stress,
-        .ncontacts = b->ct.n,
-        .ci = b->ct.i,
-        .cj = b->ct.j,
-        .fn = b->ct.fn,
-        .ft = b->ct.ft,
-        .xi = b->ct.xi,
-    };
-    h5out_frame_write(o, &f);
-}
-
-/* Creates the run's output at `path` with its provenance and the radii by id. */
-static h5out *create_output(const cli *c, const char *path, const sim *s, int nobs,
-                            const char *const *names, const char *const *units, char *err,
-                            int errlen)
-{
-    h5out_meta meta = cli_meta(c);
-    double *radius = util_alloc((size_t)s->g.n, sizeof(double));
-    for (int i = 0; i < s->g.n; i++)
-        radius[s->g.id[i]] = s->g.r[i];
-    h5out *out = h5out_create(path, s->g.n, radius, nobs, names, units, &meta,
-                              c->cfg.output.compression, err, errlen);
-    util_free(radius);
-    return out;
-}
-
-/* Sets up a sim from the configuration; returns 0 or prints why and returns 2. */
-static int make_sim(sim *s, const cli *c, int n)
-{
-    params p = c->cfg.p;
-    p.n = n;
-    sim_init(s, &p);
-    char msg[256];
-    if (sim_derive(s, msg, sizeof msg)) {
-        fprintf(stderr, "eshelby %s: %s\n", c->cmd, msg);
-        sim_destroy(s);
-        return 2;
-    }
-    return 0;
-}
-
-/* ---- prepare ------------------------------------------------------------ */
-
-static const char *const PREP_OBS[] = {"phi", "p_love", "sigma_xx", "sigma_yy", "ke",
-                                       "v_right", "v_top", "coordination", "stage"};
-static const char *const PREP_UNITS[] = {"1", "p0", "p0", "p0", "p0 <a>", "L0/T0", "L0/T0", "1", "1"};
-enum { PREP_NOBS = sizeof PREP_OBS / sizeof PREP_OBS[0] };
-
-typedef struct {
-    h5out *out;
-    cli_progress prog;
-    cli_threads threads;
-    long steps0;
-    double t_wall;
-    int n;
-} prep_ctx;
-
-static int prep_observe(void *user, const sim *s, const prepare_status *st)
-{
-    prep_ctx *x = user;
-    double v[PREP_NOBS] = {st->phi,   st->p_love, st->sigma_xx,     st->sigma_yy,
-                           st->ke,    st->v_right, st->v_top, st->coordination,
-                           strcmp(st->stage, "compression") ? 1.0 : 0.0};
-    h5out_row(x->out, s->step, s->t, v);
-    double now = util_now();
-    double rate = (s->step - x->steps0) * (double)x->n / fmax(1e-9, now - x->t_wall) * 1e-6;
-    char what[200];
-    snprintf(what, sizeof what, "%s phi %.4f p/p0 %.4f ke %.2e | %.1f M p-steps/s", st->stage,
-             st->phi, st->p_love, st->ke, rate);
-    cli_progress_show(&x->prog, st->progress, what, 0);
-    cli_threads_poll(&x->threads);
-    return cli_stop_requested();
-}
-
-static const char PREP_USAGE[] =
-    "usage: eshelby prepare [-c FILE.ini] [--set section.key=value ...] -o PACKING.h5\n"
-    "                       [--force] [--quiet]\n"
-    "A random gas of grains.n grains (grains.seed), compressed without friction to\n"
-    "the pressure walls.pressure and relaxed (keys of [prepare], docs/CONFIG.md).\n"
-    "Writes the packing as an H5MD file with the preparation's time series, under\n"
-    "PACKING.partial.h5 until it is complete (an earlier PACKING.h5 stays till then).\n";
-
-int biaxial_prepare_main(int argc, char **argv)
-{
-    cli c;
-    int rc = cli_parse(&c, argc, argv, PREP_USAGE, 0, 0);
-    if (rc) {
-        cli_free(&c);
-        return rc < 0 ? 0 : rc;
-    }
-    if ((rc = cli_check_output(&c)) != 0) {
-        cli_free(&c);
-        return rc;
-    }
-    sim s;
-    if ((rc = make_sim(&s, &c, c.cfg.p.n)) != 0) {
-        cli_free(&c);
-        return rc;
-    }
-    char msg[512];
-    double t0 = util_now();
-    if (prepare_gas(&s, c.cfg.prepare.phi_gas, msg, sizeof msg)) {
-        fprintf(stderr, "eshelby prepare: %s\n", msg);
-        sim_destroy(&s);
-        cli_free(&c);
-        return 2;
-    }
-    /* Written under a temporary name, moved over c.output when complete. */
-    char *partial = cli_sibling(c.output, ".partial.h5");
-    char *partial_xdmf = cli_sibling(partial, ".xdmf");
-    remove(partial);
-    remove(partial_xdmf);
-    util_free(partial_xdmf);
-    h5out *out = create_output(&c, partial, &s, PREP_NOBS, PREP_OBS, PREP_UNITS, msg, sizeof msg);
-    if (!out) {
-        fprintf(stderr, "eshelby prepare: %s\n", msg);
-        util_free(partial);
-        sim_destroy(&s);
-        cli_free(&c);
-        return 1;
-    }
-    cli_catch_signals();
-    prep_ctx x = {.out = out, .steps0 = s.step, .t_wall = util_now(), .n = s.g.n};
-    cli_threads_init(&x.threads, &c);
-    cli_progress_init(&x.prog, &c);
-    prepare_status st;
-    int unsettled = prepare_run(&s, &c.cfg, prep_observe, &x, &st);
-    cli_progress_end(&x.prog);
-    if (unsettled < 0) {
-        h5out_close(out);
-        snprintf(msg, sizeof msg, "its time series up to the %s is in %s (no packing); %s is "
-                 "untouched", unsettled == -1 ? "failure" : "signal", partial, c.output);
-        if (unsettled == -1)
-            health_report(&s, "prepare", msg);
-        else
-            fprintf(stderr, "eshelby prepare: stopped by a signal at step %ld; %s\n", s.step, msg);
-        rc = unsettled == -1 ? 1 : 128 + cli_stop_requested();
-        util_free(partial);
-        sim_destroy(&s);
-        cli_free(&c);
-        return rc;
-    }
-    frame_buf fb;
-    frame_buf_init(&fb, s.g.n);
-    write_frame(out, &s, &fb);
-    frame_buf_free(&fb);
-    rc = h5out_close_as(out, c.output, msg, sizeof msg);
-    util_free(partial);
-    if (rc) {
-        fprintf(stderr, "eshelby prepare: %s\n", msg);
-        sim_destroy(&s);
-        cli_free(&c);
-        return 1;
-    }
-    double secs = util_now() - t0;
-    printf("prepared %d grains in %.1f s (%ld steps, %.3f T0)%s\n", s.g.n, secs, s.step, s.t,
-           unsettled ? ": NOT SETTLED within prepare.max_time" : "");
-    printf("  packing fraction %.5f, coordination %.4f\n", st.phi, st.coordination);
-    printf("  wall stresses sigma_xx %.5f p0, sigma_yy %.5f p0; grain Love pressure %.5f p0\n",
-           st.sigma_xx, st.sigma_yy, st.p_love);
-    printf("  kinetic energy per grain %.3g p0 <a>; wall speeds %.3g, %.3g L0/T0\n", st.ke,
-           st.v_right, st.v_top);
-    printf("  height H0 %.6f L0, width %.6f L0; written to %s\n", sim_height(&s), sim_width(&s),
-           c.output);
-    if (unsettled)
-        fprintf(stderr, "eshelby prepare: not settled within prepare.max_time = %g T0 (kinetic "
-                        "energy %.3g p0 <a> per grain, prepare.ke_tol %g); written all the same, "
-                        "exit status 1\n",
-                c.cfg.prepare.max_time, st.ke, c.cfg.prepare.ke_tol);
-    sim_destroy(&s);
-    cli_free(&c);
-    return unsettled ? 1 : 0;
-}
 
 /* ---- biaxial ------------------------------------------------------------ */
 
@@ -333,7 +112,7 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
         h5in_free(&pk);
         return 2;
     }
-    int rc = make_sim(s, c, pk.n);
+    int rc = record_sim(s, c, pk.n);
     if (rc) {
         h5in_free(&pk);
         return rc;
@@ -366,7 +145,7 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
 int biaxial_main(int argc, char **argv)
 {
     cli c;
-    int rc = cli_parse(&c, argc, argv, BX_USAGE, 1, 1);
+    int rc = cli_parse(&c, argc, argv, BX_USAGE, CLI_OUTPUT | CLI_FROM | CLI_RESUME, NULL, 0);
     if (rc) {
         cli_free(&c);
         return rc < 0 ? 0 : rc;
@@ -403,7 +182,7 @@ int biaxial_main(int argc, char **argv)
             rc = 2;
             goto done_cli;
         }
-        if ((rc = make_sim(&s, &c, n)) != 0)
+        if ((rc = record_sim(&s, &c, n)) != 0)
             goto done_cli;
         strain_init(&e, n);
         char *text = NULL;
@@ -469,7 +248,7 @@ int biaxial_main(int argc, char **argv)
             strain_destroy(&e);
             goto done_cli;
         }
-        out = create_output(&c, work, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
+        out = record_create(&c, work, &s, BX_NOBS, BX_OBS, BX_UNITS, err, sizeof err);
         if (!out) {
             fprintf(stderr, "eshelby biaxial: %s\n", err);
             rc = 1;
@@ -480,8 +259,8 @@ int biaxial_main(int argc, char **argv)
     cli_catch_signals();
     cli_threads th;
     cli_threads_init(&th, &c);
-    frame_buf fb;
-    frame_buf_init(&fb, s.g.n);
+    record_buf fb;
+    record_buf_init(&fb, s.g.n);
     cli_progress prog;
     cli_progress_init(&prog, &c);
     const double target = cf->biaxial.target_strain, dsnap = cf->biaxial.snapshot_strain;
@@ -489,7 +268,7 @@ int biaxial_main(int argc, char **argv)
     double eps_yy = strain_yy(&e), syy = s.walls[WALL_TOP].force / sim_width(&s);
     if (h5out_rows(out) == 0) { /* the initial state */
         record_row(out, &s, &e, &eps_yy, &syy);
-        write_frame(out, &s, &fb);
+        record_frame(out, &s, &fb);
         bs.last_frame_step = s.step;
     }
     double last_ckpt = util_now(), t_rate = util_now();
@@ -505,7 +284,7 @@ int biaxial_main(int argc, char **argv)
         int snap = dsnap == 0.0 || eps_yy >= bs.next_snapshot * dsnap ||
                    (eps_yy < fine_until && eps_yy >= bs.next_fine * dfine);
         if (snap) {
-            write_frame(out, &s, &fb);
+            record_frame(out, &s, &fb);
             bs.last_frame_step = s.step;
             if (dsnap > 0.0)
                 bs.next_snapshot = (long)floor(eps_yy / dsnap) + 1;
@@ -548,7 +327,7 @@ int biaxial_main(int argc, char **argv)
         rc = 1;
     } else if (!stopped) {
         if (bs.last_frame_step != s.step)
-            write_frame(out, &s, &fb);
+            record_frame(out, &s, &fb);
         bs.done = 1;
         h5out_flush(out);
         bs.rows = h5out_rows(out);
@@ -577,7 +356,7 @@ int biaxial_main(int argc, char **argv)
                                  "until it completes)" : "");
         rc = 128 + stopped;
     }
-    frame_buf_free(&fb);
+    record_buf_free(&fb);
     h5out_close(out);
 done_sim:
     strain_destroy(&e);

@@ -122,45 +122,43 @@ void cli_threads_poll(cli_threads *t)
     }
 }
 
-int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume)
+int cli_parse_args(cli *c, int argc, char **argv, const char *usage, unsigned takes,
+                   const opt *extra, int nextra)
 {
     memset(c, 0, sizeof *c);
     c->cmd = argv[0];
-    c->sets = util_alloc((size_t)argc + 1, sizeof(char *));
     cli_set_command(c, argc, argv);
-    for (int a = 1; a < argc; a++) {
-        const char *o = argv[a];
-        int has_arg = a + 1 < argc;
-        if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
-            fputs(usage, stdout);
-            return -1;
-        } else if (!strcmp(o, "-c") || !strcmp(o, "--config")) {
-            if (!has_arg)
-                return usage_error(c, usage, "%s needs a file", o);
-            c->config_path = argv[++a];
-        } else if (!strcmp(o, "--set")) {
-            if (!has_arg)
-                return usage_error(c, usage, "%s needs section.key=value", o);
-            c->sets[c->nsets++] = argv[++a];
-        } else if (!strcmp(o, "-o") || !strcmp(o, "--output")) {
-            if (!has_arg)
-                return usage_error(c, usage, "%s needs a file", o);
-            c->output = argv[++a];
-        } else if (allow_from && !strcmp(o, "--from")) {
-            if (!has_arg)
-                return usage_error(c, usage, "%s needs a file", o);
-            c->from = argv[++a];
-        } else if (!strcmp(o, "--force")) {
-            c->force = 1;
-        } else if (allow_resume && !strcmp(o, "--resume")) {
-            c->resume = 1;
-        } else if (!strcmp(o, "-q") || !strcmp(o, "--quiet")) {
-            c->quiet = 1;
-        } else {
-            return usage_error(c, usage, "unknown option '%s'", o);
-        }
-    }
-    if (!c->output)
+    opt_list sets = {0};
+    const struct {
+        unsigned needs; /* a bit of `takes`, or 0: always */
+        opt o;
+    } shared[] = {
+        {0, {"--config", "-c", OPT_STRING, &c->config_path, OPT_ANY, "a file", NULL}},
+        {0, {"--set", NULL, OPT_LIST, &sets, OPT_ANY, "section.key=value", NULL}},
+        {CLI_OUTPUT, {"--output", "-o", OPT_STRING, &c->output, OPT_ANY, "a file", NULL}},
+        {CLI_OUTPUT, {"--force", NULL, OPT_FLAG, &c->force, OPT_ANY, NULL, NULL}},
+        {CLI_OUTPUT, {"--quiet", "-q", OPT_FLAG, &c->quiet, OPT_ANY, NULL, NULL}},
+        {CLI_FROM, {"--from", NULL, OPT_STRING, &c->from, OPT_ANY, "a file", NULL}},
+        {CLI_RESUME, {"--resume", NULL, OPT_FLAG, &c->resume, OPT_ANY, NULL, NULL}},
+    };
+    const int nshared = (int)(sizeof shared / sizeof shared[0]);
+    opt *t = util_alloc((size_t)(nshared + nextra), sizeof *t);
+    int nt = 0;
+    for (int k = 0; k < nshared; k++)
+        if (!shared[k].needs || (takes & shared[k].needs))
+            t[nt++] = shared[k].o;
+    for (int k = 0; k < nextra; k++)
+        t[nt++] = extra[k];
+    int rc = opts_parse(t, nt, argc, argv, NULL, 0, NULL, usage);
+    util_free(t);
+    c->sets = sets.v;
+    c->nsets = sets.n;
+    return rc;
+}
+
+int cli_parse_finish(cli *c, const char *usage, unsigned takes)
+{
+    if ((takes & CLI_OUTPUT) && !c->output)
         return usage_error(c, usage, "%s", "an output file is needed (-o FILE)");
     if (c->resume && c->force)
         return usage_error(c, usage, "%s", "--resume and --force exclude each other");
@@ -180,6 +178,13 @@ int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, 
     fclose(m);
     c->config_text = buf;
     return 0;
+}
+
+int cli_parse(cli *c, int argc, char **argv, const char *usage, unsigned takes, const opt *extra,
+              int nextra)
+{
+    int rc = cli_parse_args(c, argc, argv, usage, takes, extra, nextra);
+    return rc ? rc : cli_parse_finish(c, usage, takes);
 }
 
 void cli_free(cli *c)

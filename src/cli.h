@@ -7,6 +7,7 @@
 
 #include "config.h"
 #include "h5out.h"
+#include "opts.h"
 
 typedef struct {
     const char *cmd;          /* "prepare", "biaxial" */
@@ -22,19 +23,34 @@ typedef struct {
     char *owned_output;       /* a default output name made for the command, or NULL */
 } cli;
 
-/* Parses argv (argv[0] is the command's name). `allowed` lists the options
- * this command takes beyond -c/--set/-o/--force/--quiet/--help, among
- * "--from" and "--resume". Loads the configuration and reports every problem
- * at once. Returns 0 to go on, or the exit status: 0 after --help, 2 on bad
- * usage or configuration (nothing has been written). */
-int cli_parse(cli *c, int argc, char **argv, const char *usage, int allow_from, int allow_resume);
+/* What a command takes beyond -c/--config, --set and -h/--help. */
+enum {
+    CLI_OUTPUT = 1, /* -o/--output FILE (needed), --force, -q/--quiet */
+    CLI_FROM = 2,   /* --from FILE */
+    CLI_RESUME = 4  /* --resume (excludes --force) */
+};
+
+/* Parses argv (argv[0] is the command's name) with opts_parse: the shared
+ * options that `takes` names, then the command's own table extra[0..nextra-1].
+ * Loads the configuration and reports every problem at once. Returns 0 to go
+ * on, OPTS_HELP after --help, 2 on bad usage or configuration (nothing has
+ * been written); c is the caller's to cli_free in every case. */
+int cli_parse(cli *c, int argc, char **argv, const char *usage, unsigned takes, const opt *extra,
+              int nextra);
+
+/* cli_parse in two halves, for a command that settles something between
+ * them (a default output name): the options alone, then the checks they
+ * leave (-o given, --resume without --force) and the configuration. */
+int cli_parse_args(cli *c, int argc, char **argv, const char *usage, unsigned takes,
+                   const opt *extra, int nextra);
+int cli_parse_finish(cli *c, const char *usage, unsigned takes);
 void cli_free(cli *c);
 
 /* Provenance for h5out_create. */
 h5out_meta cli_meta(const cli *c);
 
 /* c->command_line (the provenance's command) from argv, argv[0] the
- * subcommand; for a command that hands cli_parse only part of its options. */
+ * subcommand; for a command that does not go through cli_parse. */
 void cli_set_command(cli *c, int argc, char **argv);
 
 /* PATH with its ".h5" suffix replaced by `ext` (or ext appended); caller frees. */

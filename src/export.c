@@ -61,55 +61,34 @@ typedef struct {
 static int export_parse(int argc, char **argv, export_opts *o)
 {
     *o = (export_opts){.format = -1};
-    char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
-    int nrest = 0;
-    if (snapshot_take_args(argc, argv, rest, &nrest, &o->pk, "export", EXPORT_USAGE)) {
-        util_free(rest);
-        return 2;
+    const char *format = NULL;
+    opt t[SNAPSHOT_NOPTS + 4] = {
+        {"--format", NULL, OPT_STRING, &format, OPT_ANY, "extxyz, lammps or xdmf", NULL},
+        {"--output", "-o", OPT_STRING, &o->output, OPT_ANY, "a file", NULL},
+        {"--force", NULL, OPT_FLAG, &o->force, OPT_ANY, NULL, NULL},
+        {"--quiet", "-q", OPT_FLAG, &o->quiet, OPT_ANY, NULL, NULL},
+    };
+    snapshot_opts(t + 4, &o->pk);
+    char *in[2];
+    int nin = 0;
+    int rc = opts_parse(t, sizeof t / sizeof t[0], argc, argv, in, 2, &nin, EXPORT_USAGE);
+    if (rc)
+        return rc;
+    int problems = 0;
+    for (int k = 0; format && k < FMT_COUNT; k++)
+        if (!strcmp(format, fmt_name[k]))
+            o->format = k;
+    if (format && o->format < 0) {
+        fprintf(stderr, "eshelby export: --format '%s': one of extxyz, lammps, xdmf\n", format);
+        problems++;
     }
-    int problems = 0, format_given = 0;
-    for (int a = 1; a < nrest; a++) {
-        const char *s = rest[a];
-        const int has_arg = a + 1 < nrest;
-        if (!strcmp(s, "-h") || !strcmp(s, "--help")) {
-            fputs(EXPORT_USAGE, stdout);
-            util_free(rest);
-            return -1;
-        } else if (!strcmp(s, "--format") || !strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (!has_arg) {
-                fprintf(stderr, "eshelby export: %s needs a value\n", s);
-                problems++;
-            } else if (strcmp(s, "--format")) {
-                o->output = rest[++a];
-            } else {
-                const char *v = rest[++a];
-                format_given = 1;
-                for (int k = 0; k < FMT_COUNT; k++)
-                    if (!strcmp(v, fmt_name[k]))
-                        o->format = k;
-                if (o->format < 0) {
-                    fprintf(stderr, "eshelby export: --format '%s': one of extxyz, lammps, xdmf\n",
-                            v);
-                    problems++;
-                }
-            }
-        } else if (!strcmp(s, "--force")) {
-            o->force = 1;
-        } else if (!strcmp(s, "-q") || !strcmp(s, "--quiet")) {
-            o->quiet = 1;
-        } else if (s[0] == '-' && s[1]) {
-            fprintf(stderr, "eshelby export: unknown option '%s' (or its value is missing)\n", s);
-            problems++;
-        } else if (o->input) {
-            fprintf(stderr, "eshelby export: one input only ('%s', then '%s')\n", o->input, s);
-            problems++;
-        } else {
-            o->input = s;
-        }
+    if (nin > 1) {
+        fprintf(stderr, "eshelby export: one input only ('%s', then '%s')\n", in[0], in[1]);
+        problems++;
     }
-    util_free(rest);
+    o->input = nin ? in[0] : NULL;
     const char *missing[] = {
-        format_given ? NULL : "--format extxyz|lammps|xdmf is needed",
+        format ? NULL : "--format extxyz|lammps|xdmf is needed",
         o->input ? NULL : "no input file given",
         o->output ? NULL : "an output file is needed (-o OUT)",
         o->pk.frame >= 0 && o->pk.have_eps ? "--frame and --strain exclude each other" : NULL,

@@ -360,22 +360,13 @@ static double *twin_run(sim *s, long steps, cli_progress *pr, cli_threads *th, i
 int inclusion_main(int argc, char **argv)
 {
     /* --unperturbed is ours; the rest is snapshot_command's. */
-    char **rest = util_alloc((size_t)argc + 1, sizeof(char *));
-    int nrest = 0;
     const char *reuse = NULL;
-    for (int a = 0; a < argc; a++) {
-        if (a > 0 && !strcmp(argv[a], "--unperturbed") && a + 1 < argc)
-            reuse = argv[++a];
-        else
-            rest[nrest++] = argv[a];
-    }
+    const opt own[] = {{"--unperturbed", NULL, OPT_STRING, &reuse, OPT_ANY, "a file", NULL}};
     cli c;
     snapshot_pick pk;
-    int rc = snapshot_command(nrest, rest, "inclusion", INC_USAGE, NULL, &c, &pk);
-    util_free(rest);
+    int rc = snapshot_command(argc, argv, INC_USAGE, own, 1, NULL, &c, &pk);
     if (rc)
-        return rc < 0 ? 0 : rc;
-    cli_set_command(&c, argc, argv); /* the provenance keeps --unperturbed too */
+        return opts_status(rc);
     /* Checked now, written at the end through a temporary file: a failure
      * after hours of twins loses no earlier output. */
     if ((rc = cli_check_output(&c)) != 0) {

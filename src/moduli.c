@@ -380,9 +380,9 @@ int moduli_main(int argc, char **argv)
 {
     cli c;
     snapshot_pick pk;
-    int rc = snapshot_command(argc, argv, "moduli", MODULI_USAGE, "-moduli.json", &c, &pk);
+    int rc = snapshot_command(argc, argv, MODULI_USAGE, NULL, 0, "-moduli.json", &c, &pk);
     if (rc)
-        return rc < 0 ? 0 : rc;
+        return opts_status(rc);
     const config *cf = &c.cfg;
     if ((rc = cli_check_output(&c)) != 0) {
         cli_free(&c);

@@ -204,69 +204,33 @@ int snapshot_load_plain(snapshot *sv, const char *path, long frame, char *err, i
     return 0;
 }
 
-int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,
-                       const char *cmd, const char *usage)
+void snapshot_opts(opt t[SNAPSHOT_NOPTS], snapshot_pick *pk)
 {
     *pk = (snapshot_pick){.frame = -1};
-    *nrest = 0;
-    for (int a = 0; a < argc; a++) {
-        char *end = NULL;
-        if (a > 0 && !strcmp(argv[a], "--strain") && a + 1 < argc) {
-            pk->eps = strtod(argv[++a], &end);
-            if (!end || *end || !isfinite(pk->eps)) {
-                fprintf(stderr, "eshelby %s: --strain needs a number, not '%s'\n%s", cmd, argv[a], usage);
-                return 2;
-            }
-            pk->have_eps = 1;
-        } else if (a > 0 && !strcmp(argv[a], "--frame") && a + 1 < argc) {
-            pk->frame = strtol(argv[++a], &end, 10);
-            if (!end || *end || pk->frame < 0) {
-                fprintf(stderr, "eshelby %s: --frame needs a snapshot index >= 0, not '%s'\n%s", cmd,
-                        argv[a], usage);
-                return 2;
-            }
-        } else if (a > 0 && !strcmp(argv[a], "--quiet-time")) {
-            pk->quiet = 1;
-        } else {
-            rest[(*nrest)++] = argv[a];
-        }
-    }
-    return 0;
+    t[0] = (opt){"--strain", NULL, OPT_REAL, &pk->eps, OPT_ANY, "a number", &pk->have_eps};
+    t[1] = (opt){"--frame", NULL, OPT_LONG, &pk->frame, 0, INFINITY, "a snapshot index", NULL};
+    t[2] = (opt){"--quiet-time", NULL, OPT_FLAG, &pk->quiet, OPT_ANY, NULL, NULL};
 }
 
-int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
+int snapshot_command(int argc, char **argv, const char *usage, const opt *extra, int nextra,
                      const char *default_ext, cli *c, snapshot_pick *pk)
 {
-    memset(c, 0, sizeof *c);
-    char **rest = util_alloc((size_t)argc + 3, sizeof(char *));
-    int nrest = 0;
-    if (snapshot_take_args(argc, argv, rest, &nrest, pk, cmd, usage)) {
-        util_free(rest);
-        return 2;
-    }
-    const char *from = NULL;
-    int has_out = 0;
-    for (int a = 1; a < nrest; a++) {
-        if (!strcmp(rest[a], "--from") && a + 1 < nrest)
-            from = rest[a + 1];
-        has_out |= !strcmp(rest[a], "-o") || !strcmp(rest[a], "--output");
-    }
-    char *def = NULL;
-    if (default_ext && !has_out && from) {
-        def = cli_sibling(from, default_ext);
-        rest[nrest++] = "-o";
-        rest[nrest++] = def;
-    }
-    int rc = cli_parse(c, nrest, rest, usage, 1, 0);
-    util_free(rest);
+    opt *t = util_alloc(SNAPSHOT_NOPTS + (size_t)nextra, sizeof *t);
+    snapshot_opts(t, pk);
+    for (int k = 0; k < nextra; k++)
+        t[SNAPSHOT_NOPTS + k] = extra[k];
+    const unsigned takes = CLI_OUTPUT | CLI_FROM;
+    int rc = cli_parse_args(c, argc, argv, usage, takes, t, SNAPSHOT_NOPTS + nextra);
+    util_free(t);
+    if (rc == 0 && default_ext && !c->output && c->from)
+        c->output = c->owned_output = cli_sibling(c->from, default_ext);
     if (rc == 0)
-        cli_set_command(c, argc, argv);
+        rc = cli_parse_finish(c, usage, takes);
     if (rc == 0 && (!c->from || (pk->have_eps == (pk->frame >= 0)))) {
         fprintf(stderr, "eshelby %s: --from RUN.h5 and one of --strain or --frame are needed\n%s",
-                cmd, usage);
+                c->cmd, usage);
         rc = 2;
     }
-    c->owned_output = def; /* c->output may point at it */
     if (rc)
         cli_free(c);
     return rc;

@@ -45,19 +45,18 @@ typedef struct {
     int have_eps, quiet;
 } snapshot_pick;
 
-/* Takes --strain, --frame and --quiet-time out of argv (argv[0], the
- * command's name, stays) and leaves the rest, in order, in rest[*nrest].
- * Returns 0, or 2 after printing "eshelby CMD: what is wrong" and the usage. */
-int snapshot_take_args(int argc, char **argv, char **rest, int *nrest, snapshot_pick *pk,
-                       const char *cmd, const char *usage);
+/* The options that pick a snapshot, as opts.h entries that fill *pk:
+ * --strain EPS, --frame K (>= 0) and --quiet-time. Sets pk to none picked. */
+enum { SNAPSHOT_NOPTS = 3 };
+void snapshot_opts(opt t[SNAPSHOT_NOPTS], snapshot_pick *pk);
 
-/* The front of a command that reads one snapshot (static, moduli): the
- * snapshot options (above), the rest through cli_parse, which must give
- * --from and one of --strain or --frame. When -o is absent and
- * default_ext is not NULL, the output is FROM with ".h5" replaced by it.
- * Returns 0 with c parsed (cli_free it); otherwise c is freed and the value
- * is -1 after --help (exit status 0) or the exit status. */
-int snapshot_command(int argc, char **argv, const char *cmd, const char *usage,
+/* The front of a command that reads one snapshot (inclusion, static,
+ * moduli): the snapshot options, the command's own extra[0..nextra-1] and
+ * cli_parse's, which must give --from and one of --strain or --frame. When
+ * -o is absent and default_ext is not NULL, the output is FROM with ".h5"
+ * replaced by it. Returns 0 with c parsed (cli_free it); otherwise c is freed
+ * and the value is OPTS_HELP after --help (exit status 0) or the exit status. */
+int snapshot_command(int argc, char **argv, const char *usage, const opt *extra, int nextra,
                      const char *default_ext, cli *c, snapshot_pick *pk);
 
 /* snapshot_load of the snapshot c and pk name, checked against grains.n of

@@ -142,9 +142,9 @@ int static_main(int argc, char **argv)
 {
     cli c;
     snapshot_pick pk;
-    int rc = snapshot_command(argc, argv, "static", STATIC_USAGE, NULL, &c, &pk);
+    int rc = snapshot_command(argc, argv, STATIC_USAGE, NULL, 0, NULL, &c, &pk);
     if (rc)
-        return rc < 0 ? 0 : rc;
+        return opts_status(rc);
     if ((rc = cli_check_output(&c)) != 0) {
         cli_free(&c);
         return rc;

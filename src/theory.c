@@ -9,6 +9,7 @@
 #include "analyze.h"
 #include "fourier.h"
 #include "moduli.h"
+#include "opts.h"
 #include "params.h"
 #include "util.h"
 
@@ -81,55 +82,23 @@ static const char THEORY_USAGE[] =
 int theory_main(int argc, char **argv)
 {
     double exx = 0.5, eyy = -0.5, lambda = NAN, mu = NAN, eps = 0.0, dn = 1.0, phi = 1.0;
-    int have_exx = 0, have_eyy = 0, problems = 0;
-    const char *table = NULL;
-    struct {
-        const char *name;
-        double *v;
-        int *seen;
-    } num[] = {{"--exx", &exx, &have_exx}, {"--eyy", &eyy, &have_eyy}, {"--lambda", &lambda, NULL},
-               {"--mu", &mu, NULL},        {"--eps", &eps, NULL},      {"--dn", &dn, NULL},
-               {"--phi", &phi, NULL}};
-    int moduli = 0;
-    const char *moduli_file = NULL;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        size_t k, nk = sizeof num / sizeof num[0];
-        for (k = 0; k < nk; k++)
-            if (!strcmp(a, num[k].name))
-                break;
-        if (!strcmp(a, "--moduli")) {
-            if (i + 1 >= argc) {
-                fputs("eshelby theory: --moduli needs a file name\n", stderr);
-                problems++;
-            } else {
-                moduli_file = argv[++i];
-            }
-        } else if (k < nk) {
-            if (i + 1 >= argc || util_parse_double(argv[i + 1], num[k].v)) {
-                fprintf(stderr, "eshelby theory: %s needs a number\n", a);
-                problems++;
-            }
-            if (num[k].seen)
-                *num[k].seen = 1;
-            else
-                moduli = 1;
-            i++;
-        } else if (!strcmp(a, "--table")) {
-            if (i + 1 >= argc) {
-                fprintf(stderr, "eshelby theory: --table needs a file name\n");
-                problems++;
-            } else {
-                table = argv[++i];
-            }
-        } else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(THEORY_USAGE, stdout);
-            return 0;
-        } else {
-            fprintf(stderr, "eshelby theory: unknown argument '%s'\n", a);
-            problems++;
-        }
-    }
+    int have_exx = 0, have_eyy = 0, moduli = 0;
+    const char *table = NULL, *moduli_file = NULL;
+    const opt tab[] = {
+        {"--exx", NULL, OPT_REAL, &exx, OPT_ANY, NULL, &have_exx},
+        {"--eyy", NULL, OPT_REAL, &eyy, OPT_ANY, NULL, &have_eyy},
+        {"--lambda", NULL, OPT_REAL, &lambda, OPT_ANY, NULL, &moduli},
+        {"--mu", NULL, OPT_REAL, &mu, OPT_ANY, NULL, &moduli},
+        {"--eps", NULL, OPT_REAL, &eps, OPT_ANY, NULL, &moduli},
+        {"--dn", NULL, OPT_REAL, &dn, OPT_ANY, NULL, &moduli},
+        {"--phi", NULL, OPT_REAL, &phi, OPT_ANY, NULL, &moduli},
+        {"--moduli", NULL, OPT_STRING, &moduli_file, OPT_ANY, "a file name", NULL},
+        {"--table", NULL, OPT_STRING, &table, OPT_ANY, "a file name", NULL},
+    };
+    int rc = opts_parse(tab, sizeof tab / sizeof tab[0], argc, argv, NULL, 0, NULL, THEORY_USAGE);
+    if (rc)
+        return opts_status(rc);
+    int problems = 0;
     if (have_exx != have_eyy) {
         fputs("eshelby theory: give both --exx and --eyy\n", stderr);
         problems++;

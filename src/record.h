@@ -1,0 +1,35 @@
+/* record.h: what the run commands (prepare, biaxial) share beyond their
+ * options: the sim made from the configuration, the H5MD output created with
+ * its provenance, and frames written by grain id. Writing never changes the
+ * simulation. */
+#ifndef ESH_RECORD_H
+#define ESH_RECORD_H
+
+#include "cli.h"
+#include "h5out.h"
+#include "sim.h"
+#include "stress.h"
+
+/* Sets up a sim of n grains from the configuration; returns 0, or prints why
+ * and returns 2. */
+int record_sim(sim *s, const cli *c, int n);
+
+/* Creates the run's output at `path` with its provenance and the radii by id;
+ * NULL with a message in err on failure. */
+h5out *record_create(const cli *c, const char *path, const sim *s, int nobs,
+                     const char *const *names, const char *const *units, char *err, int errlen);
+
+/* Buffers for writing one frame by grain id. */
+typedef struct {
+    double *pos, *vel, *omega, *stress;
+    stress_contacts ct;
+} record_buf;
+
+void record_buf_init(record_buf *b, int n);
+void record_buf_free(record_buf *b);
+
+/* Appends the state of s as a frame of o: positions, velocities, spins,
+ * per-grain stresses and the contacts, all by grain id. */
+void record_frame(h5out *o, const sim *s, record_buf *b);
+
+#endif
