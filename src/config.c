@@ -43,8 +43,8 @@ typedef struct {
 #define C(f) offsetof(config, f)
 
 /* The one table: config_default, config_load, config_write and config_doc all
- * read it, so a key exists everywhere or nowhere. Defaults of the params
- * fields repeat params_default(); tests/test_config checks that they agree. */
+ * read it, so a key exists everywhere or nowhere. It is also the one source
+ * of the params defaults: params_default() returns config_default().p. */
 static const cfg_key cfg_keys[] = {
     /* section, key, type, offset, unit, default, lo, hi, lo_open, hi_open, meaning */
     {"grains", "n", CFG_INT, P(n), "", 65536, 2, 67108864, 0, 0, "number of grains"},
@@ -270,7 +270,9 @@ config config_default(void)
 {
     config c;
     memset(&c, 0, sizeof c);
-    c.p = params_default(); /* the protocol fields, which are not keys */
+    c.p.top_mode = WALL_VELOCITY; /* the protocol fields, which are not keys: */
+    c.p.top_speed = 0.0;          /* set by the commands */
+    c.p.damp_global = 0.0;
     for (size_t i = 0; i < CFG_NKEYS; i++)
         key_set(&c, &cfg_keys[i], key_default(&cfg_keys[i]));
     return c;

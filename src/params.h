@@ -3,8 +3,10 @@
  * Units (SPEC 1): total grain mass M0 = 2-D density rho0 = confining pressure
  * p0 = 1, so lengths are in L0 = sqrt(M0/rho0), times in T0 = sqrt(M0/p0).
  * Stiffnesses and p0 are forces per length. Compression is positive for the
- * stresses reported. Every field is a configuration key; the default is in
- * params_default(). */
+ * stresses reported. Every field but the protocol's (top_speed, top_mode,
+ * damp_global: set by the commands) is a configuration key; the defaults
+ * written below are the key table's (config.c), which params_default()
+ * returns. */
 #ifndef ESH_PARAMS_H
 #define ESH_PARAMS_H
 
@@ -61,6 +63,7 @@ typedef struct {
     double skin;      /* skin length [L0] */
 } model;
 
+/* Every field at its default: config_default().p. */
 params params_default(void);
 
 /* Damping rate gamma_n giving restitution e for a pair of effective mass m_eff

@@ -1,7 +1,8 @@
 /* test_config: the configuration reader (config.c).
- *   defaults equal params_default(); a file sets every section; config_write
- *   reads back to the same bits; a file with six mistakes gives exactly six
- *   problems, each with file, line and key, and its valid lines still apply;
+ *   config_default and params_default give the documented defaults; a file
+ *   sets every section; config_write reads back to the same bits; a file
+ *   with six mistakes gives exactly six problems, each with file, line and
+ *   key, and its valid lines still apply;
  *   strict numbers; --set overrides; a missing file; docs/CONFIG.md is current.
  * Run with --write-doc PATH to regenerate docs/CONFIG.md. */
 #define _POSIX_C_SOURCE 200809L /* mkdtemp, open_memstream */
@@ -120,10 +121,34 @@ static int config_diff(const config *a, const config *b, int verbose)
 static void test_defaults(void)
 {
     config c = config_default();
-    params p = params_default();
+    /* The values config.h and params.h document; params_default() returns
+     * the table's own (config_default().p), so it is checked here too. */
     config ref;
     memset(&ref, 0, sizeof ref);
-    ref.p = p;
+    ref.p = (params){
+        .n = 65536,
+        .seed = 1,
+        .r_ratio = 1.5,
+        .kn = 2000.0,
+        .kt_ratio = 0.5,
+        .e_n = 0.9,
+        .gt_ratio = 0.5,
+        .mu = 0.6,
+        .c_roll = 0.1,
+        .gravity = 1e-3,
+        .wall_zeta = 1.0,
+        .wall_mass = 0.01,
+        .pressure = 1.0,
+        .top_speed = 0.0,
+        .top_mode = WALL_VELOCITY,
+        .c_dt = 1.0 / 50.0,
+        .skin = 0.3,
+        .reorder = 1,
+        .check_every = 100,
+        .max_overlap = 0.5,
+        .max_ke = 1.0,
+        .damp_global = 0.0,
+    };
     ref.prepare.phi_gas = 0.4;
     ref.prepare.rate = 5;
     ref.prepare.damping = 5;
@@ -139,8 +164,12 @@ static void test_defaults(void)
     ref.output.compression = 4;
     ref.output.progress_interval = 10;
     int d = config_diff(&c, &ref, 1);
-    CHECK(d == 0, "config_default: %d field(s) differ from params_default() and config.h", d);
+    CHECK(d == 0, "config_default: %d field(s) differ from config.h and params.h", d);
     printf("  defaults: %d field(s) differ\n", d);
+    config viap = ref;
+    viap.p = params_default();
+    int dp = config_diff(&viap, &ref, 1);
+    CHECK(dp == 0, "params_default: %d field(s) differ from params.h", dp);
 }
 
 static void test_valid_file_and_round_trip(void)
