@@ -116,15 +116,18 @@ int opts_parse(const opt *t, int nt, int argc, char **argv, char **pos, int maxp
             *(int *)o->dst = 1;
             continue;
         }
+        char range[128] = "";
+        const int number = o->kind == OPT_INT || o->kind == OPT_LONG || o->kind == OPT_REAL;
+        if (number)
+            describe(range, sizeof range, o);
         if (a + 1 >= argc) {
-            fprintf(stderr, "eshelby %s: %s needs %s\n", cmd, s, o->value ? o->value : "a value");
+            fprintf(stderr, "eshelby %s: %s needs %s\n", cmd, s,
+                    o->value ? o->value : number ? range : "a value");
             problems++;
             continue;
         }
         char *v = argv[++a];
         if (store(o, v)) {
-            char range[128];
-            describe(range, sizeof range, o);
             fprintf(stderr, "eshelby %s: %s needs %s, got '%s'\n", cmd, s, range, v);
             problems++;
         }

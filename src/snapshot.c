@@ -207,8 +207,8 @@ int snapshot_load_plain(snapshot *sv, const char *path, long frame, char *err, i
 void snapshot_opts(opt t[SNAPSHOT_NOPTS], snapshot_pick *pk)
 {
     *pk = (snapshot_pick){.frame = -1};
-    t[0] = (opt){"--strain", NULL, OPT_REAL, &pk->eps, OPT_ANY, "a number", &pk->have_eps};
-    t[1] = (opt){"--frame", NULL, OPT_LONG, &pk->frame, 0, INFINITY, "a snapshot index", NULL};
+    t[0] = (opt){"--strain", NULL, OPT_REAL, &pk->eps, OPT_ANY, NULL, &pk->have_eps};
+    t[1] = (opt){"--frame", NULL, OPT_LONG, &pk->frame, 0, INFINITY, NULL, NULL};
     t[2] = (opt){"--quiet-time", NULL, OPT_FLAG, &pk->quiet, OPT_ANY, NULL, NULL};
 }
 

@@ -101,7 +101,7 @@ static void test_problems(void)
     } cases[] = {
         {"unknown option", ARGV("--bogus"), {"unknown option", "--bogus"}},
         {"missing value", ARGV("--str"), {"--str", "needs a file"}},
-        {"missing number", ARGV("--int"), {"--int", "needs a value"}},
+        {"missing number", ARGV("--int"), {"--int", "needs a whole number in [64, 67108864]"}},
         {"malformed int", ARGV("--int", "1e3"), {"--int", "[64, 67108864]", "1e3"}},
         {"int below range", ARGV("--int", "10"), {"--int", "[64, 67108864]", "'10'"}},
         {"int above range", ARGV("--int", "67108865"), {"--int", "67108865"}},
