@@ -1,11 +1,15 @@
-/* bench.c: builds a dense frictional packing and times the step loop alone.
+/* bench.c: times the step loop alone on a dense frictional packing, made as
+ * `eshelby prepare` makes one (or read with --from), under biaxial loading.
  * Prints one JSON line on stdout; progress goes to stderr. */
+#define _POSIX_C_SOURCE 200809L
 #include "bench.h"
 
+#include <errno.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "cli.h"
 #include "config.h"
@@ -15,26 +19,102 @@
 #include "health.h"
 #include "host.h"
 #include "packing.h"
+#include "prepare.h"
 #include "timestep.h"
 #include "util.h"
 
-/* Prepared packings are cached in a small raw file, so that repeated timings
- * (thread sweeps, profiles) skip the preparation: magic, n, seed, then the
- * wall positions and the grain arrays in storage order. Springs are not
- * kept: the preparation is frictionless. */
-static const char CACHE_MAGIC[8] = "ESHPK02";
+/* How the packing is made without --from. */
+enum { PACK_PREPARE, PACK_FIRE };
+static const char *const PACK_NAMES[] = {"prepare", "fire"};
 
-static int cache_load(sim *s, const char *path)
+/* Prepared packings are cached in a small raw file, so that repeated timings
+ * (thread sweeps, profiles) skip the preparation: magic, n, seed, the recipe
+ * (PACK_*), the key of the configuration it was made from (config_key), then
+ * the wall positions and the grain arrays in storage order. Springs are not
+ * kept: both recipes are frictionless. */
+static const char CACHE_MAGIC[8] = "ESHPK03";
+
+typedef struct {
+    int n, kind;
+    uint64_t seed, key;
+} cache_id;
+
+/* FNV-1a hash of the configuration's sections that make the packing
+ * ([grains], [contact], [walls], [numerics], [prepare], as config_write
+ * writes them): a cache made from other values is not reused. */
+static uint64_t config_key(const config *c)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&text, &len);
+    if (!f)
+        util_die("out of memory writing the configuration");
+    config_write(f, c);
+    fclose(f);
+    static const char *const kept[] = {"[grains]", "[contact]", "[walls]", "[numerics]",
+                                       "[prepare]"};
+    uint64_t h = 0xcbf29ce484222325ull;
+    int keep = 0;
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+        if (line[0] == '[') {
+            keep = 0;
+            for (size_t k = 0; k < sizeof kept / sizeof kept[0]; k++)
+                keep |= !strcmp(line, kept[k]);
+        }
+        for (const char *q = line; keep && *q; q++)
+            h = (h ^ (unsigned char)*q) * 0x100000001b3ull;
+    }
+    free(text);
+    return h;
+}
+
+/* The cache's default path: $XDG_CACHE_HOME/eshelby (or ~/.cache/eshelby),
+ * made if missing, and a name from the id; NULL (after saying why) when
+ * neither variable is set or the folder cannot be made. Caller frees. */
+static char *cache_default(const cache_id *id)
+{
+    const char *xdg = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
+    char dir[4096];
+    if (xdg && *xdg)
+        snprintf(dir, sizeof dir, "%s/eshelby", xdg);
+    else if (home && *home)
+        snprintf(dir, sizeof dir, "%s/.cache/eshelby", home);
+    else {
+        fputs("eshelby bench: neither XDG_CACHE_HOME nor HOME is set: the packing is not "
+              "cached (give --cache FILE)\n", stderr);
+        return NULL;
+    }
+    char parent[4096];
+    snprintf(parent, sizeof parent, "%s", dir);
+    char *slash = strrchr(parent, '/');
+    if (slash && slash != parent) {
+        *slash = 0;
+        mkdir(parent, 0777); /* ~/.cache; failing here shows below */
+    }
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "eshelby bench: cannot make '%s' (%s): the packing is not cached\n", dir,
+                strerror(errno));
+        return NULL;
+    }
+    char *path = util_alloc(strlen(dir) + 96, 1);
+    sprintf(path, "%s/bench-%s-n%d-%016llx.bin", dir, PACK_NAMES[id->kind], id->n,
+            (unsigned long long)id->key);
+    return path;
+}
+
+static int cache_load(sim *s, const char *path, const cache_id *id)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
         return 0;
     char magic[8];
-    int n;
-    uint64_t seed;
+    cache_id got;
     int ok = fread(magic, 1, 8, f) == 8 && !memcmp(magic, CACHE_MAGIC, 8) &&
-             fread(&n, sizeof n, 1, f) == 1 && fread(&seed, sizeof seed, 1, f) == 1 &&
-             n == s->g.n && seed == s->p.seed;
+             fread(&got.n, sizeof got.n, 1, f) == 1 && fread(&got.seed, sizeof got.seed, 1, f) == 1 &&
+             fread(&got.kind, sizeof got.kind, 1, f) == 1 &&
+             fread(&got.key, sizeof got.key, 1, f) == 1 && got.n == id->n &&
+             got.seed == id->seed && got.kind == id->kind && got.key == id->key;
+    const int n = id->n;
     for (int k = 0; ok && k < WALL_COUNT; k++)
         ok = fread(&s->walls[k].pos, sizeof(double), 1, f) == 1;
     double *arr[] = {s->g.x, s->g.y, s->g.r, s->g.vx, s->g.vy, s->g.w};
@@ -43,27 +123,28 @@ static int cache_load(sim *s, const char *path)
     ok = ok && fread(s->g.id, sizeof(int), (size_t)n, f) == (size_t)n;
     fclose(f);
     if (!ok) {
-        fprintf(stderr, "eshelby bench: cache '%s' does not match (n, seed); preparing anew\n", path);
+        fprintf(stderr, "eshelby bench: cache '%s' was made from another configuration, recipe "
+                        "or version; preparing anew\n", path);
         return 0;
     }
     grains_set_mass(&s->g);
-    sim_setup_walls(s);
-    sim_start(s);
     return 1;
 }
 
-static void cache_save(const sim *s, const char *path)
+static void cache_save(const sim *s, const char *path, const cache_id *id)
 {
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    char *tmp = util_tmp_path(path);
     FILE *f = fopen(tmp, "wb");
     if (!f) {
-        fprintf(stderr, "eshelby bench: cannot write cache '%s'\n", tmp);
+        fprintf(stderr, "eshelby bench: cannot write cache '%s': %s\n", tmp, strerror(errno));
+        util_free(tmp);
         return;
     }
-    int n = s->g.n;
-    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&n, sizeof n, 1, f) == 1 &&
-             fwrite(&s->p.seed, sizeof s->p.seed, 1, f) == 1;
+    const int n = id->n;
+    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&id->n, sizeof id->n, 1, f) == 1 &&
+             fwrite(&id->seed, sizeof id->seed, 1, f) == 1 &&
+             fwrite(&id->kind, sizeof id->kind, 1, f) == 1 &&
+             fwrite(&id->key, sizeof id->key, 1, f) == 1;
     for (int k = 0; ok && k < WALL_COUNT; k++)
         ok = fwrite(&s->walls[k].pos, sizeof(double), 1, f) == 1;
     const double *arr[] = {s->g.x, s->g.y, s->g.r, s->g.vx, s->g.vy, s->g.w};
@@ -75,6 +156,46 @@ static void cache_save(const sim *s, const char *path)
         fprintf(stderr, "eshelby bench: writing cache '%s' failed\n", path);
         remove(tmp);
     }
+    util_free(tmp);
+}
+
+/* A progress line for prepare's recipe. */
+static int prep_progress(void *user, const sim *s, const prepare_status *st)
+{
+    (void)s;
+    char what[160];
+    snprintf(what, sizeof what, "bench: preparing: %s, phi %.4f, p/p0 %.3f", st->stage, st->phi,
+             st->p_love);
+    cli_progress_show(user, st->progress, what, 0);
+    return 0;
+}
+
+/* Makes the packing in s (initialised, derived) by the recipe kind: 0, or
+ * the exit status after saying why. */
+static int make_packing(sim *s, const cli *c, int kind, long relax)
+{
+    if (kind == PACK_FIRE) {
+        packing_make(s, 3e-2, 1500, relax);
+        return 0;
+    }
+    char msg[512];
+    if (prepare_gas(s, c->cfg.prepare.phi_gas, msg, sizeof msg)) {
+        fprintf(stderr, "eshelby bench: %s\n", msg);
+        return 2;
+    }
+    cli_progress prog;
+    cli_progress_init(&prog, c);
+    prepare_status st;
+    int rc = prepare_run(s, &c->cfg, prep_progress, &prog, &st);
+    cli_progress_end(&prog);
+    if (rc < 0) {
+        health_report(s, "bench", "nothing was written");
+        return 1;
+    }
+    if (rc > 0)
+        fprintf(stderr, "eshelby bench: the preparation reached prepare.max_time before it "
+                        "settled (kinetic energy %.3g); timing it as it is\n", st.ke);
+    return 0;
 }
 
 /* The usage, its defaults read from the configuration table. */
@@ -83,26 +204,33 @@ static void usage_text(char *buf, size_t len)
     const config d = config_default();
     snprintf(buf, len,
              "usage: eshelby bench [-c FILE.ini] [--set section.key=value ...] [--n N] [--steps S]\n"
-             "                    [--relax R] [--seed K] [--mu MU] [--skin S] [--no-reorder]\n"
-             "                    [--cache FILE | --from PACKING.h5]\n"
+             "                    [--seed K] [--mu MU] [--skin S] [--no-reorder]\n"
+             "                    [--packing prepare|fire] [--relax R]\n"
+             "                    [--cache FILE | --no-cache | --from PACKING.h5]\n"
              "The parameters are the configuration's (docs/CONFIG.md), as for the other\n"
              "commands; the shortcuts below set their keys, over -c and --set. The top wall\n"
              "moves down at biaxial.rate H0/T0 while timed, the right wall under p0.\n"
              "  --n N        grains.n: grains (default %d, range [64, 67108864])\n"
              "  --steps S    timed steps (default 2000)\n"
-             "  --relax R    damped frictionless steps under p0 before timing (default 2000)\n"
              "  --seed K     grains.seed: seed of radii and positions (default %llu)\n"
              "  --mu MU      contact.mu: friction coefficient while timed (default %g)\n"
              "  --skin S     numerics.skin: Verlet skin in mean radii (default %g)\n"
              "  --no-reorder numerics.reorder = 0: keep the initial storage order (no Morton\n"
              "               reordering)\n"
-             "  --cache FILE load the prepared packing from FILE if it matches (n, seed),\n"
-             "               else prepare it and save it there (remove the file when the\n"
-             "               preparation code or another key it depends on changes: they\n"
-             "               are not part of the key)\n"
+             "  --packing prepare|fire\n"
+             "               how the packing is made: prepare (default) as `eshelby prepare`\n"
+             "               makes it, from the keys of [prepare], the state real runs start\n"
+             "               from; fire: a FIRE minimisation and --relax damped steps, faster\n"
+             "               to make but looser (about 3 contacts per grain against 3.9)\n"
+             "  --relax R    fire: damped frictionless steps under p0 (default 2000)\n"
+             "  --cache FILE where the packing is kept for the next runs (default: a file\n"
+             "               in $XDG_CACHE_HOME/eshelby or ~/.cache/eshelby named by the\n"
+             "               recipe, N and a hash of [grains], [contact], [walls],\n"
+             "               [numerics] and [prepare]); one made otherwise is made anew\n"
+             "  --no-cache   make the packing and keep nothing\n"
              "  --from FILE  time the last snapshot of an HDF5 packing or run instead\n"
              "               (eshelby prepare's output: the packing other codes are given\n"
-             "               by bench/lammps.sh); --n, --seed and --relax are then unused\n"
+             "               by bench/lammps.sh); --n, --seed and --packing are then unused\n"
              "Threads: OMP_NUM_THREADS. Output: one JSON line on stdout.\n",
              d.p.n, (unsigned long long)d.p.seed, d.p.mu, d.p.skin);
 }
@@ -111,8 +239,9 @@ int bench_main(int argc, char **argv)
 {
     long steps = 2000, relax = 2000, seed = 0;
     int n = 0, no_reorder = 0, have_n = 0, have_seed = 0, have_mu = 0, have_skin = 0;
+    int no_cache = 0;
     double mu = 0.0, skin = 0.0;
-    const char *cache = NULL, *from = NULL;
+    const char *cache = NULL, *from = NULL, *recipe = PACK_NAMES[PACK_PREPARE];
     const opt own[] = {
         {"--n", NULL, OPT_INT, &n, 64, 1 << 26, NULL, &have_n},
         {"--steps", NULL, OPT_LONG, &steps, 1, 1e8, NULL, NULL},
@@ -121,18 +250,32 @@ int bench_main(int argc, char **argv)
         {"--mu", NULL, OPT_REAL, &mu, 0, 100, NULL, &have_mu},
         {"--skin", NULL, OPT_REAL, &skin, 1e-3, 10, NULL, &have_skin},
         {"--no-reorder", NULL, OPT_FLAG, &no_reorder, OPT_ANY, NULL, NULL},
+        {"--packing", NULL, OPT_STRING, &recipe, OPT_ANY, "prepare or fire", NULL},
         {"--cache", NULL, OPT_STRING, &cache, OPT_ANY, "a file name", NULL},
+        {"--no-cache", NULL, OPT_FLAG, &no_cache, OPT_ANY, NULL, NULL},
         {"--from", NULL, OPT_STRING, &from, OPT_ANY, "a file name", NULL},
     };
-    char usage[2048];
+    char usage[4096];
     usage_text(usage, sizeof usage);
     cli c;
     int rc = cli_parse(&c, argc, argv, usage, 0, own, sizeof own / sizeof own[0]);
+    if (!rc && strcmp(recipe, "prepare") && strcmp(recipe, "fire")) {
+        fprintf(stderr, "eshelby bench: --packing is prepare or fire, not '%s'\n%s", recipe,
+                usage);
+        rc = 2;
+    }
+    if (!rc && ((cache != NULL) + no_cache + (from != NULL)) > 1) {
+        fprintf(stderr, "eshelby bench: --cache, --no-cache and --from exclude each other\n%s",
+                usage);
+        rc = 2;
+    }
+    if (rc) {
+        cli_free(&c);
+        return opts_status(rc);
+    }
+    const int kind = strcmp(recipe, "fire") ? PACK_PREPARE : PACK_FIRE;
     params p = c.cfg.p;
     const double rate = c.cfg.biaxial.rate; /* of the top wall while timed [H0/T0] */
-    cli_free(&c);
-    if (rc)
-        return opts_status(rc);
     if (have_n)
         p.n = n;
     if (have_seed)
@@ -143,6 +286,7 @@ int bench_main(int argc, char **argv)
         p.skin = skin;
     if (no_reorder)
         p.reorder = 0;
+    c.cfg.p = p; /* the packing's recipe and its cache key see the shortcuts */
     p.top_mode = WALL_VELOCITY;
     p.top_speed = 0.0;
 
@@ -153,6 +297,7 @@ int bench_main(int argc, char **argv)
     if (from) {
         if (h5in_read(from, -1, &pk, msg, sizeof msg)) {
             fprintf(stderr, "eshelby bench: %s\n", msg);
+            cli_free(&c);
             return 2;
         }
         p.n = pk.n;
@@ -162,6 +307,8 @@ int bench_main(int argc, char **argv)
         h5in_to_grains(&pk, &s.g);
     if (sim_derive(&s, msg, sizeof msg) != 0) {
         fprintf(stderr, "eshelby bench: %s\n", msg);
+        sim_destroy(&s);
+        cli_free(&c);
         return 2;
     }
     if (from) {
@@ -170,12 +317,38 @@ int bench_main(int argc, char **argv)
             s.walls[k].pos = pk.walls[k];
         h5in_free(&pk);
         sim_start(&s);
-    } else if (!cache || !cache_load(&s, cache)) {
-        fprintf(stderr, "bench: preparing a packing of %d grains...\n", p.n);
-        packing_make(&s, 3e-2, 1500, relax);
-        if (cache)
-            cache_save(&s, cache);
+    } else {
+        const cache_id id = {p.n, kind, p.seed, config_key(&c.cfg)};
+        char *path = NULL;
+        if (cache) {
+            path = util_alloc(strlen(cache) + 1, 1);
+            strcpy(path, cache);
+        } else if (!no_cache) {
+            path = cache_default(&id);
+        }
+        if (path && cache_load(&s, path, &id)) {
+            sim_setup_walls(&s);
+            sim_start(&s);
+        } else {
+            fprintf(stderr, "bench: preparing a packing of %d grains (%s)%s%s...\n", p.n,
+                    kind == PACK_FIRE ? "FIRE" : "prepare's recipe", path ? ", kept in " : "",
+                    path ? path : "");
+            if ((rc = make_packing(&s, &c, kind, relax)) != 0) {
+                util_free(path);
+                sim_destroy(&s);
+                cli_free(&c);
+                return rc;
+            }
+            if (kind == PACK_PREPARE) { /* from prepare's walls to the timed loading's */
+                sim_setup_walls(&s);
+                sim_start(&s);
+            }
+            if (path)
+                cache_save(&s, path, &id);
+        }
+        util_free(path);
     }
+    cli_free(&c);
     /* Biaxial loading while timed: top wall down at biaxial.rate (2e-5 H0 / T0). */
     s.p.top_speed = rate * sim_height(&s);
     s.walls[WALL_TOP].vel = -s.p.top_speed;
@@ -197,12 +370,14 @@ int bench_main(int argc, char **argv)
            "\"neighbors_per_particle\": %.4f, \"contacts_per_particle\": %.4f, "
            "\"sliding_fraction\": %.4f, \"rebuilds\": %ld, \"setup_seconds\": %.3f, "
            "\"packing_fraction\": %.5f, \"sigma_xx\": %.5f, \"sigma_yy\": %.5f, "
-           "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d, \"cpu\": ",
+           "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d, \"packing\": \"%s\", "
+           "\"cpu\": ",
            p.n, steps, omp_get_max_threads(), secs, (double)p.n * steps / secs,
            1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
            d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
            diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
-           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, p.mu, p.skin, p.reorder);
+           s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, p.mu, p.skin, p.reorder,
+           from ? "from" : PACK_NAMES[kind]);
     host_cpu_json(stdout);
     fputs("}\n", stdout);
     sim_destroy(&s);

@@ -67,7 +67,7 @@ set_tests_properties(test_static_twins_all_py PROPERTIES LABELS long TIMEOUT 360
 add_test(NAME test_run_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
           ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
-set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 300)
+set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 600)
 # eshelby static end to end (SPEC 10): one small biaxial run, its responses,
 # bad input and overwrites; about a minute on two cores.
 add_test(NAME test_static_py

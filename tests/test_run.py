@@ -23,6 +23,11 @@
    no output folder. `--list | head -1` ends quietly; every subcommand's
    --help exits 0; --version names the git commit and the build flags; the
    bench JSON names the processor (model, family, caches).
+   bench without --from prepares its packing as `eshelby prepare` does (256
+   grains): at p0 on both walls (sigma_xx and sigma_yy within 2%), at least
+   3.5 contacts per grain, "packing": "prepare"; a second run reads it from
+   the cache (set-up under 1 s, the same packing fraction, contacts and
+   stresses to the printed digit); another [prepare] key makes it anew.
 6. `cmake --install` to a prefix: the installed eshelby, run from /, reads the
    installed experiments and scripts.
 """
@@ -39,7 +44,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, run  # noqa: E402
+from checklist import FAILS, check, run, tail  # noqa: E402
 
 
 def synthetic_run(path):
@@ -56,6 +61,27 @@ def synthetic_run(path):
             g["value"] = v
             g["step"] = steps
         f["particles/grains/position/step"] = steps[::20]  # a snapshot every 2e-4
+
+
+def bench_packing(esh, work):
+    """Point 5's bench packing: prepare's recipe, its cache and the cache's key."""
+    cache = os.path.join(work, "bench-256.bin")
+    argv = [esh, "bench", "--n", "256", "--steps", "10", "--cache", cache]
+    same = ("packing_fraction", "contacts_per_particle", "sigma_xx", "sigma_yy", "packing")
+    rc, text, _ = run(argv)
+    first = json.loads(text.strip().splitlines()[-1]) if rc == 0 else {}
+    check(first.get("packing") == "prepare" and abs(first.get("sigma_xx", 0) - 1) < 0.02 and
+          abs(first.get("sigma_yy", 0) - 1) < 0.02 and first.get("contacts_per_particle", 0) >= 3.5,
+          "bench prepares its packing as prepare does: at p0 on both walls, >= 3.5 contacts: %s"
+          % {k: first.get(k) for k in same})
+    rc, text, _ = run(argv)
+    again = json.loads(text.strip().splitlines()[-1]) if rc == 0 else {}
+    check(again.get("setup_seconds", 9) < 1.0 and all(again.get(k) == first.get(k) for k in same),
+          "bench reads its packing back from the cache: set-up %s s, %s"
+          % (again.get("setup_seconds"), {k: again.get(k) for k in same}))
+    rc, text, _ = run(argv + ["--set", "prepare.max_time=2e5"])
+    check(rc == 0 and "another configuration" in text,
+          "a cache made from other [prepare] keys is made anew: %s" % tail(text))
 
 
 def main():
@@ -184,13 +210,15 @@ def main():
         helps[cmd] = rc if "usage" in text.lower() else "no usage"
     check(all(v == 0 for v in helps.values()), "every subcommand's --help prints its usage and "
           "exits 0: %s" % helps)
-    rc, text, _ = run([esh, "bench", "--n", "256", "--steps", "10", "--relax", "10"])
+    rc, text, _ = run([esh, "bench", "--n", "256", "--steps", "10", "--packing", "fire", "--relax",
+                       "10", "--no-cache"])
     model = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
                   if l.startswith("model name")), "unknown")
     cpu = json.loads(text.strip().splitlines()[-1]).get("cpu", {}) if rc == 0 else {}
     check(cpu.get("model_name") == model and cpu.get("family", -1) >= 0 and
           cpu.get("l2_kib", 0) > 0 and cpu.get("cpus", 0) == os.cpu_count(),
           "the bench JSON names the processor, its family, model and caches: %s" % cpu)
+    bench_packing(esh, work)
     rc, text, _ = run([esh, "--version"])
     check(rc == 0 and re.match(r"eshelby \d+\.\d+\.\d+ \(git [0-9a-f]{7,}(-dirty)?\)\nbuild: \S+: .*-O", text),
           "--version: the version, the git commit and the build flags: %r" % text)
