@@ -210,8 +210,8 @@ int bench_main(int argc, char **argv)
             cache_save(&s, cache);
     }
     /* Biaxial loading while timed: top wall down at 2e-5 H0 / T0. */
-    s.p.top_speed = 2e-5 * sim_height(&s);
-    s.walls[WALL_TOP].vel = -s.p.top_speed;
+    s.proto.top_speed = 2e-5 * sim_height(&s);
+    s.walls[WALL_TOP].vel = -s.proto.top_speed;
     double t_setup = util_now() - t0;
     long rebuilds0 = s.nl.rebuilds;
 

@@ -346,9 +346,9 @@ static int bx_start(sim *s, strain *e, bx_state *bs, const cli *c)
         return 2;
     }
     double h0 = pk.walls[WALL_TOP] - pk.walls[WALL_BOTTOM];
-    s->p.top_mode = WALL_VELOCITY;
-    s->p.top_speed = c->cfg.biaxial.rate * h0;
-    s->p.damp_global = 0.0;
+    s->proto.top_mode = WALL_VELOCITY;
+    s->proto.top_speed = c->cfg.biaxial.rate * h0;
+    s->proto.damp_global = 0.0;
     sim_setup_walls(s);
     for (int k = 0; k < WALL_COUNT; k++)
         s->walls[k].pos = pk.walls[k];

@@ -17,7 +17,7 @@ diag diag_measure(const sim *s)
     rsum_zero(&pw);
     int contacts = 0, sliding = 0, wc = 0;
     double max_ov = 0.0;
-    const double mu = s->p.mu, kn = s->m.kn, kt_s = s->m.kt;
+    const double mu = s->proto.mu, kn = s->m.kn, kt_s = s->m.kt;
 #pragma omp parallel
     {
         rsum a, b, c, e, l;

@@ -219,7 +219,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
     grains *g = (grains *)&s->g; /* the grains move; the rest of s does not */
     const neigh *nl = &s->nl;
     const wall *walls = s->walls;
-    const double grav = s->p.gravity, damp = s->p.damp_global, rmax = s->nl.r_max;
+    const double grav = s->proto.gravity, damp = s->proto.damp_global, rmax = s->nl.r_max;
     const double *x = g->x, *y = g->y, *vx = g->vx, *vy = g->vy, *r = g->r, *m = g->m;
     const double *ex = g->ex, *ey = g->ey;
     const int *start = nl->start, *in_start = nl->in_start;
@@ -296,7 +296,8 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
 
 static contact_law law_of(const sim *s)
 {
-    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, s->p.mu, s->m.dt, s->p.c_roll * s->m.gn};
+    const double mu = s->proto.mu; /* the friction in force, not p.mu */
+    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, mu, s->m.dt, s->p.c_roll * s->m.gn};
 }
 
 void forces_pairs(sim *s, int s0, int s1)
@@ -394,9 +395,9 @@ int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *x
     int n = g->n, missing = 0;
     for (int i = 0; i < n; i++) {
         double m = 1.0 / g->im[i];
-        fx[i] = -s->p.damp_global * m * g->vx[i];
-        fy[i] = -s->p.gravity * m - s->p.damp_global * m * g->vy[i];
-        tq[i] = -s->p.damp_global * g->w[i] / g->ii[i];
+        fx[i] = -s->proto.damp_global * m * g->vx[i];
+        fy[i] = -s->proto.gravity * m - s->proto.damp_global * m * g->vy[i];
+        tq[i] = -s->proto.damp_global * g->w[i] / g->ii[i];
     }
     for (int k = 0; k < 4; k++)
         wall_force[k] = 0.0;
@@ -435,8 +436,8 @@ int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *x
             xi = v2_add(xi, v2_scale(vtv, s->m.dt));
             v2 ftv = v2_sub(v2_scale(xi, -s->m.kt), v2_scale(vtv, s->m.gt * meff));
             double ftn = sqrt(v2_dot(ftv, ftv));
-            if (ftn > s->p.mu * fn) {
-                ftv = v2_scale(ftv, s->p.mu * fn / ftn);
+            if (ftn > s->proto.mu * fn) {
+                ftv = v2_scale(ftv, s->proto.mu * fn / ftn);
                 xi = v2_scale(ftv, -1.0 / s->m.kt);
             }
             xix[sl] = xi.x;

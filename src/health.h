@@ -1,6 +1,6 @@
 /* health.h: checks of a running simulation, cheap enough to leave on.
  *
- * timestep_run checks the state every p.check_every steps, and sim_rebuild
+ * timestep_run checks the state every proto.check_every steps, and sim_rebuild
  * reports grains it cannot bin; a failed check stops the run with a
  * health_fault naming the step, the time, the grains or walls involved and
  * the setting that is the likely cause. Each decision rests on exact

@@ -32,10 +32,10 @@ void packing_random(sim *s, double phi)
 
 void packing_relax(sim *s, long nsteps, double damp, int pressure_walls)
 {
-    params keep = s->p;
-    s->p.mu = 0.0;
-    s->p.damp_global = damp;
-    s->p.check_every = 0; /* the random placement's overlaps are what this removes */
+    protocol keep = s->proto;
+    s->proto.mu = 0.0;
+    s->proto.damp_global = damp;
+    s->proto.check_every = 0; /* the random placement's overlaps are what this removes */
     /* Walls as stiff as grains: soft walls would let grains squeeze through
      * while the overlaps of the random placement are large. */
     for (int k = 0; k < WALL_COUNT; k++) {
@@ -50,7 +50,7 @@ void packing_relax(sim *s, long nsteps, double damp, int pressure_walls)
     forces_compute(s);
     timestep_run(s, nsteps);
 
-    s->p = keep;
+    s->proto = keep;
     sim_setup_walls(s);
     forces_compute(s);
 }
@@ -58,12 +58,12 @@ void packing_relax(sim *s, long nsteps, double damp, int pressure_walls)
 long packing_fire(sim *s, double ftol, long maxit)
 {
     grains *g = &s->g;
-    params keep = s->p;
+    protocol keep = s->proto;
     double dt0 = s->m.dt;
-    s->p.mu = 0.0;
-    s->p.damp_global = 0.0;
-    s->p.gravity = 0.0;
-    s->p.check_every = 0; /* FIRE's steps change dt: a minimiser, not a run */
+    s->proto.mu = 0.0;
+    s->proto.damp_global = 0.0;
+    s->proto.gravity = 0.0;
+    s->proto.check_every = 0; /* FIRE's steps change dt: a minimiser, not a run */
     for (int k = 0; k < WALL_COUNT; k++) {
         s->walls[k].mode = WALL_FIXED;
         s->walls[k].vel = 0.0;
@@ -132,7 +132,7 @@ long packing_fire(sim *s, double ftol, long maxit)
         timestep_run(s, 1);
     }
     s->m.dt = dt0;
-    s->p = keep;
+    s->proto = keep;
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < g->n; i++)
         g->vx[i] = g->vy[i] = g->w[i] = 0.0;

@@ -3,8 +3,10 @@
  * Units (SPEC 1): total grain mass M0 = 2-D density rho0 = confining pressure
  * p0 = 1, so lengths are in L0 = sqrt(M0/rho0), times in T0 = sqrt(M0/p0).
  * Stiffnesses and p0 are forces per length. Compression is positive for the
- * stresses reported. Every field is a configuration key; the default is in
- * params_default(). */
+ * stresses reported. Every field but top_speed, top_mode and damp_global
+ * (set by the programs that need them) is a configuration key; the default is
+ * in params_default(). A simulation keeps them as configured (sim.p); what a
+ * protocol switches while it runs lives in sim.proto (protocol.h). */
 #ifndef ESH_PARAMS_H
 #define ESH_PARAMS_H
 

@@ -93,8 +93,8 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
 {
     const double p0 = s->p.pressure, dt = s->m.dt;
     const long chunk = 10;
-    s->p.mu = 0.0;
-    s->p.damp_global = c->prepare.damping;
+    s->proto.mu = 0.0;
+    s->proto.damp_global = c->prepare.damping;
     for (int k = 0; k < WALL_COUNT; k++) {
         s->walls[k].mode = WALL_FIXED;
         s->walls[k].vel = 0.0;
@@ -141,7 +141,7 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
         if (done)
             break;
     }
-    s->p.damp_global = 0.0;
-    s->p.mu = c->p.mu;
+    s->proto.damp_global = 0.0;
+    s->proto.mu = s->p.mu;
     return done ? 0 : 1;
 }

@@ -12,6 +12,7 @@ void sim_init(sim *s, const params *p)
 {
     memset(s, 0, sizeof *s);
     s->p = *p;
+    s->proto = protocol_from(p);
     grains_init(&s->g, p->n);
     grains_make_radii(&s->g, p->seed, p->r_ratio);
     cells_init(&s->c);
@@ -120,9 +121,9 @@ void sim_setup_walls(sim *s)
     rw->grainlike = 1;
     rw->gamma = m->gn;
     wall *tw = &s->walls[WALL_TOP];
-    tw->mode = p->top_mode;
+    tw->mode = s->proto.top_mode;
     if (tw->mode == WALL_VELOCITY)
-        tw->vel = -p->top_speed;
+        tw->vel = -s->proto.top_speed;
 }
 
 double sim_ext_scale(const sim *s, double t)

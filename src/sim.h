@@ -7,10 +7,12 @@
 #include "health.h"
 #include "neigh.h"
 #include "params.h"
+#include "protocol.h"
 #include "walls.h"
 
 struct sim {
-    params p;                 /* parameters as configured */
+    params p;                 /* parameters as configured: never written after sim_init */
+    protocol proto;           /* what the protocol in progress has switched (protocol.h) */
     model m;                  /* constants derived from p and the radii */
     grains g;                 /* the grains */
     cells c;                  /* cell grid of the last neighbour build */
@@ -23,8 +25,9 @@ struct sim {
     health_fault fault;       /* why the last step, rebuild or check failed */
 };
 
-/* Allocates a simulation of p->n grains with radii drawn from p->seed; positions
- * and walls are left to the caller (see packing.h), then sim_start(). */
+/* Allocates a simulation of p->n grains with radii drawn from p->seed, the
+ * protocol's switches at p's values; positions and walls
+ * are left to the caller (see packing.h), then sim_start(). */
 void sim_init(sim *s, const params *p);
 void sim_destroy(sim *s);
 
@@ -34,7 +37,8 @@ void sim_destroy(sim *s);
  * a radius into each other. */
 int sim_derive(sim *s, char *msg, int len);
 
-/* Sets wall stiffness and damping from the parameters and modes. */
+/* Sets wall stiffness and damping from the parameters and modes, the top
+ * wall's mode and speed from s->proto. */
 void sim_setup_walls(sim *s);
 
 /* Builds the neighbour list (reordering grains if p.reorder) and computes forces:

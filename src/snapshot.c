@@ -330,10 +330,10 @@ int snapshot_restore(sim *s, const params *pc, const snapshot *sv, double top_sp
 {
     params p = *pc;
     p.n = sv->st.n;
-    p.top_mode = WALL_VELOCITY;
-    p.top_speed = top_speed;
-    p.damp_global = 0.0;
     sim_init(s, &p);
+    s->proto.top_mode = WALL_VELOCITY;
+    s->proto.top_speed = top_speed;
+    s->proto.damp_global = 0.0;
     h5in_to_grains(&sv->st, &s->g);
     if (sim_derive(s, err, errlen)) {
         sim_destroy(s);

@@ -206,7 +206,7 @@ int stiff_force_bearing(const sim *s, unsigned char *keep)
     S.n = s->g.n;
     S.kn = s->m.kn;
     S.kt = s->m.kt;
-    S.mu = s->p.mu;
+    S.mu = s->proto.mu;
     network(&S, s, NULL);
     int rattlers, floating;
     prune(S.n, S.nc, S.ci, S.cj, S.walls, NULL, keep, &rattlers, &floating);
@@ -456,7 +456,7 @@ int stiff_build_excluding(stiff_system *S, const sim *s, int rule, const stiff_r
     S->rule = rule;
     S->kn = s->m.kn;
     S->kt = s->m.kt;
-    S->mu = s->p.mu;
+    S->mu = s->proto.mu;
     S->rs = s->m.r_mean;
     network(S, s, rec);
     S->keep = util_alloc((size_t)S->n, 1);

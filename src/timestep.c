@@ -7,7 +7,7 @@
  *   3. if it exceeds skin/2: rebuild the neighbour list (and reorder);
  *   4. forces at the new positions (and half-step velocities);
  *   5. second half kick with the new forces;
- *   6. every p.check_every steps, the health checks (health.h).
+ *   6. every proto.check_every steps, the health checks (health.h).
  * Within timestep_run, 4 and 5 and the next step's 1 and 2 for the grains
  * share one pass over memory (forces_step); the arithmetic is the same.
  * Forces that depend on velocity (dashpots, friction, rolling) see the
@@ -26,7 +26,7 @@ static double wall_accel(const sim *s, int k)
     double length = walls_axis(k) ? sim_width(s) : sim_height(s);
     /* Extra damping during preparation acts on the walls as on the grains. */
     double vout = -walls_sign(k) * w->vel;
-    return (w->force - w->pressure * length) / w->mass - s->p.damp_global * vout;
+    return (w->force - w->pressure * length) / w->mass - s->proto.damp_global * vout;
 }
 
 static void walls_kick(sim *s, double h)
@@ -56,7 +56,7 @@ int timestep_run(sim *s, long nsteps)
 {
     const double dt = s->m.dt, h = 0.5 * dt;
     const double half_skin2 = 0.25 * s->m.skin * s->m.skin;
-    const long every = s->p.check_every;
+    const long every = s->proto.check_every;
     if (nsteps <= 0)
         return 0;
     walls_kick(s, h);

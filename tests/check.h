@@ -110,7 +110,7 @@ static inline void check_packing(sim *s, int n, uint64_t seed, double mu, int at
         packing_at_pressure(s, 0.02, check_ftol(s), 50000);
     else
         packing_fire(s, check_ftol(s), 50000);
-    s->p.mu = mu;
+    s->proto.mu = mu;
 }
 
 /* Random velocities in [-v/2, v/2) and spins in [-w/2, w/2), keyed by id. */

@@ -25,7 +25,7 @@ static double max_drift(double c_dt, double *e0, long *steps)
     check_packing(&s, 1000, 7, 0.0, 0);
     s.p.e_n = 1.0;
     s.p.c_roll = 0.0;
-    s.p.gravity = 0.0;
+    s.proto.gravity = 0.0;
     s.p.wall_zeta = 0.0;
     s.p.c_dt = c_dt;
     char msg[256];

@@ -19,7 +19,7 @@ static void sound(sim *s)
     sim_setup_walls(s);
     s->walls[WALL_RIGHT].pressure = 10.0;
     s->walls[WALL_TOP].mode = WALL_FIXED;
-    s->p.check_every = 100;
+    s->proto.check_every = 100;
     sim_start(s);
 }
 
@@ -137,9 +137,9 @@ int main(void)
     /* A sound run passes every check, bit for bit as without checks. */
     sim ref;
     sound(&ref);
-    ref.p.check_every = 0;
+    ref.proto.check_every = 0;
     sound(&s);
-    s.p.check_every = 1;
+    s.proto.check_every = 1;
     CHECK(timestep_run(&ref, 300) == 0 && timestep_run(&s, 300) == 0, "a sound run failed: %d",
           s.fault.kind);
     int diff = check_state_diff(&ref, &s);

@@ -36,8 +36,8 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
     double *st[4], *fr[4];
     double *arr[4] = {nl->pfx, nl->pfy, nl->pto, nl->ptp};
     /* Stuck: mu so large that no contact slides; frictionless: mu = 0. */
-    const double mu = s->p.mu;
-    s->p.mu = 1e30;
+    const double mu = s->proto.mu;
+    s->proto.mu = 1e30;
     forces_pairs(s, 0, np);
     for (int a = 0; a < 4; a++) {
         st[a] = util_alloc((size_t)np, sizeof(double));
@@ -45,7 +45,7 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
     }
     memcpy(nl->xix, sx, (size_t)np * sizeof(double));
     memcpy(nl->xiy, sy, (size_t)np * sizeof(double));
-    s->p.mu = 0.0;
+    s->proto.mu = 0.0;
     forces_pairs(s, 0, np);
     for (int a = 0; a < 4; a++) {
         fr[a] = util_alloc((size_t)np, sizeof(double));
@@ -53,7 +53,7 @@ static void engine_forces(sim *s, const stiff_system *S, double *G)
     }
     memcpy(nl->xix, sx, (size_t)np * sizeof(double));
     memcpy(nl->xiy, sy, (size_t)np * sizeof(double));
-    s->p.mu = mu;
+    s->proto.mu = mu;
     memset(G, 0, (size_t)S->K.n * sizeof(double));
     for (int sl = 0; sl < np; sl++) {
         const int i = nl->own[sl], j = nl->nb[sl], a = g->id[i], b = g->id[j];
@@ -472,7 +472,7 @@ static void load_springs(sim *s, uint64_t seed)
         double delta = g->r[i] + g->r[j] - d;
         if (delta <= 0.0)
             continue;
-        double lim = s->p.mu * s->m.kn * delta / s->m.kt;
+        double lim = s->proto.mu * s->m.kn * delta / s->m.kt;
         double xi = 2.4 * lim * (rng_uniform(seed, RNG_SHUFFLE, (uint64_t)sl) - 0.5);
         if (fabs(xi) >= lim) {
             xi = copysign(lim, xi);

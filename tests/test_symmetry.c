@@ -121,7 +121,7 @@ static void packing_balance(void)
     for (int i = 0; i < s.g.n; i++) {
         sx += s.g.fx[i];
         sy += s.g.fy[i];
-        mg += s.p.gravity / s.g.im[i];
+        mg += s.proto.gravity / s.g.im[i];
         scale += hypot(s.g.fx[i], s.g.fy[i]);
     }
     double wx = s.walls[WALL_LEFT].force - s.walls[WALL_RIGHT].force;

@@ -30,7 +30,7 @@ static void run(sim *s, int threads)
     omp_set_num_threads(threads);
     check_jammed(s, N, 21);
     packing_fire(s, check_ftol(s), FIRE_ITERATIONS);
-    s->p.mu = 0.6;
+    s->proto.mu = 0.6;
     check_shake(s, 2, 0.4, 0.0);
     sim_setup_walls(s);
     s->walls[WALL_TOP].mode = WALL_VELOCITY;

@@ -46,7 +46,7 @@ static void mobile_wall_balance(void)
     check_packing(&s, 400, 5, 0.6, 1);
     sim_setup_walls(&s); /* soft fixed walls, mobile right wall under p0 */
     s.walls[WALL_TOP].mode = WALL_FIXED;
-    s.p.damp_global = 20.0; /* relaxation only: damps grains and the wall */
+    s.proto.damp_global = 20.0; /* relaxation only: damps grains and the wall */
     sim_start(&s);
     diag d;
     long steps = 0;
