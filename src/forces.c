@@ -324,7 +324,8 @@ static double compute(sim *s, int mode, double h)
     share_init(runs, nth, (np + PAIR_CHUNK - 1) / PAIR_CHUNK);
     share_init(runs + nth, nth, (s->g.n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK);
     /* The forces of this pass act at the end of the step being taken. */
-    const double ext = s->g.ex ? sim_ext_scale(s, s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt)) : 0.0;
+    const double t_end = s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt);
+    const double ext = s->g.ex ? extload_scale(&s->ext, t_end) : 0.0;
 
 #pragma omp parallel
     {

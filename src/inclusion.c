@@ -211,8 +211,7 @@ void inclusion_apply(const inclusion *inc, sim *s, double t0, double ramp)
         g->ey[i] -= inc->f[2 * k + 1];
     }
     util_free(at);
-    s->ext_t0 = t0;
-    s->ext_ramp = ramp;
+    s->ext = (extload){.t0 = t0, .ramp = ramp};
 }
 
 /* ---- reusing the unperturbed twin --------------------------------------- */

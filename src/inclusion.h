@@ -41,7 +41,7 @@ int inclusion_configure(inclusion *inc, const sim *s, const config *cf, const un
 void inclusion_destroy(inclusion *inc);
 
 /* Puts +-F* into the grains' external forces (g.ex, g.ey), ramped from time t0
- * over `ramp` (sim_ext_scale). */
+ * over `ramp` (extload_scale). */
 void inclusion_apply(const inclusion *inc, sim *s, double t0, double ramp);
 
 /* `eshelby inclusion`: twin runs from a snapshot of a biaxial run and the

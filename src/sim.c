@@ -126,16 +126,6 @@ void sim_setup_walls(sim *s)
         tw->vel = -s->proto.top_speed;
 }
 
-double sim_ext_scale(const sim *s, double t)
-{
-    double u = t - s->ext_t0;
-    if (u <= 0.0)
-        return 0.0;
-    if (u >= s->ext_ramp)
-        return 1.0;
-    return 0.5 * (1.0 - cos(ESH_PI * u / s->ext_ramp));
-}
-
 int sim_rebuild(sim *s)
 {
     neigh_save_history(&s->nl, &s->g);

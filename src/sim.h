@@ -3,6 +3,7 @@
 #define ESH_SIM_H
 
 #include "cells.h"
+#include "extload.h"
 #include "grains.h"
 #include "health.h"
 #include "neigh.h"
@@ -18,15 +19,14 @@ struct sim {
     cells c;                  /* cell grid of the last neighbour build */
     neigh nl;                 /* half Verlet list with spring history */
     wall walls[WALL_COUNT];   /* left, bottom, right, top */
-    double ext_t0;            /* time the external forces (g.ex, g.ey) start to ramp up [T0] */
-    double ext_ramp;          /* ramp duration [T0]: scale (1 - cos(pi (t - t0) / ramp)) / 2 */
+    extload ext;              /* ramp of the external forces g.ex, g.ey (extload.h) */
     long step;                /* steps taken */
     double t;                 /* time [T0] */
     health_fault fault;       /* why the last step, rebuild or check failed */
 };
 
 /* Allocates a simulation of p->n grains with radii drawn from p->seed, the
- * protocol's switches at p's values; positions and walls
+ * protocol's switches at p's values and no external load; positions and walls
  * are left to the caller (see packing.h), then sim_start(). */
 void sim_init(sim *s, const params *p);
 void sim_destroy(sim *s);
@@ -55,10 +55,6 @@ int sim_rebuild(sim *s);
  * history already in s->nl (h_start, h_partner, h_xix, h_xiy: a checkpoint's)
  * instead of saving the current list's. */
 int sim_rebuild_from_history(sim *s);
-
-/* Scale of the external forces at time t: 0 before ext_t0, then the ramp
- * (1 - cos(pi (t - ext_t0) / ext_ramp)) / 2, then 1 (SPEC 6). */
-double sim_ext_scale(const sim *s, double t);
 
 /* Height between the bottom and top walls, width between left and right [L0]. */
 static inline double sim_height(const sim *s) { return s->walls[WALL_TOP].pos - s->walls[WALL_BOTTOM].pos; }
