@@ -5,8 +5,9 @@
  * Stiffnesses and p0 are forces per length. Compression is positive for the
  * stresses reported. Every field but top_speed, top_mode and damp_global
  * (set by the programs that need them) is a configuration key; the default is
- * in params_default(). A simulation keeps them as configured (sim.p); what a
- * protocol switches while it runs lives in sim.proto (protocol.h). */
+ * in params_default(). A simulation keeps its parameters as configured in
+ * sim.p; what a protocol switches while it runs lives in sim.proto
+ * (protocol.h). */
 #ifndef ESH_PARAMS_H
 #define ESH_PARAMS_H
 

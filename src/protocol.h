@@ -1,6 +1,6 @@
 /* protocol.h: the switches a protocol turns while it runs, kept apart from
- * the parameters as configured (sim.p, params.h), which nothing writes after
- * sim_init.
+ * the parameters as configured (sim.p, params.h), which the programs never
+ * write after sim_init.
  *
  * sim_init starts them at the parameters' values. packing.c's minimisers and
  * prepare.c's compression turn friction (and, in FIRE, gravity and the health
