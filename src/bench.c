@@ -350,8 +350,8 @@ int bench_main(int argc, char **argv)
     }
     cli_free(&c);
     /* Biaxial loading while timed: top wall down at biaxial.rate (2e-5 H0 / T0). */
-    s.p.top_speed = rate * sim_height(&s);
-    s.walls[WALL_TOP].vel = -s.p.top_speed;
+    s.proto.top_speed = rate * sim_height(&s);
+    s.walls[WALL_TOP].vel = -s.proto.top_speed;
     double t_setup = util_now() - t0;
     long rebuilds0 = s.nl.rebuilds;
 
