@@ -56,7 +56,7 @@ add_library(eshelby_core STATIC
   src/grains.c
   src/h5in.c
   src/h5out.c
-  src/h5put.c
+  src/h5io.c
   src/health.c
   src/host.c
   src/inclusion.c

@@ -10,7 +10,7 @@
 #include <hdf5.h>
 
 #include "h5in.h"
-#include "h5put.h"
+#include "h5io.h"
 #include "util.h"
 
 /* `count` doubles of an attribute of obj (integers are converted): 0, 1 when
@@ -78,8 +78,8 @@ int analyze_read(const char *path, analyze_response *r, char *err, int errlen)
         return -1;
     }
     fclose(probe);
-    h5_quiet q = h5_quiet_begin(); /* our messages, not the library's stack */
-    hid_t file = h5in_open(path);
+    h5io_quiet q = h5io_quiet_begin(); /* our messages, not the library's stack */
+    hid_t file = h5io_open_read(path);
     hid_t g = -1;
     int rc = -1;
     char why[256] = "";
@@ -165,7 +165,7 @@ out:
         H5Gclose(g);
     if (file >= 0)
         H5Fclose(file);
-    h5_quiet_end(q);
+    h5io_quiet_end(q);
     if (rc)
         analyze_response_free(r);
     return rc;

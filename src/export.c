@@ -17,7 +17,7 @@
 #include "cli.h"
 #include "config.h"
 #include "h5out.h"
-#include "h5put.h"
+#include "h5io.h"
 #include "host.h"
 #include "snapshot.h"
 #include "util.h"
@@ -252,35 +252,35 @@ static int write_data(const char *path, const snapshot *sv, const export_opts *o
         return -1;
     int bad = 0;
     const long n = st->n, nc = sv->nc;
-    h5put_data(file, "/grains/position", H5T_NATIVE_DOUBLE, n, 2, st->pos, "L0", &bad);
-    h5put_data(file, "/grains/radius", H5T_NATIVE_DOUBLE, n, 1, st->radius, "L0", &bad);
-    h5put_data(file, "/grains/velocity", H5T_NATIVE_DOUBLE, n, 2, st->vel, "L0/T0", &bad);
-    h5put_data(file, "/grains/omega", H5T_NATIVE_DOUBLE, n, 1, st->omega, "1/T0", &bad);
+    h5io_dset_write(file, "/grains/position", H5IO_DOUBLE, n, 2, st->pos, "L0", &bad);
+    h5io_dset_write(file, "/grains/radius", H5IO_DOUBLE, n, 1, st->radius, "L0", &bad);
+    h5io_dset_write(file, "/grains/velocity", H5IO_DOUBLE, n, 2, st->vel, "L0/T0", &bad);
+    h5io_dset_write(file, "/grains/omega", H5IO_DOUBLE, n, 1, st->omega, "1/T0", &bad);
     if (st->stress)
-        h5put_data(file, "/grains/stress", H5T_NATIVE_DOUBLE, n, 3, st->stress, "p0", &bad);
+        h5io_dset_write(file, "/grains/stress", H5IO_DOUBLE, n, 3, st->stress, "p0", &bad);
     int *nodes = util_alloc(2 * (size_t)nc + 1, sizeof(int));
     for (long k = 0; k < nc; k++) {
         nodes[2 * k] = sv->ci[k];
         nodes[2 * k + 1] = sv->cj[k];
     }
-    h5put_data(file, "/contacts/nodes", H5T_NATIVE_INT, nc, 2, nodes, NULL, &bad);
+    h5io_dset_write(file, "/contacts/nodes", H5IO_INT, nc, 2, nodes, NULL, &bad);
     util_free(nodes);
-    h5put_data(file, "/contacts/fn", H5T_NATIVE_DOUBLE, nc, 1, sv->fn, "p0*L0", &bad);
-    h5put_data(file, "/contacts/ft", H5T_NATIVE_DOUBLE, nc, 1, sv->ft, "p0*L0", &bad);
+    h5io_dset_write(file, "/contacts/fn", H5IO_DOUBLE, nc, 1, sv->fn, "p0*L0", &bad);
+    h5io_dset_write(file, "/contacts/ft", H5IO_DOUBLE, nc, 1, sv->ft, "p0*L0", &bad);
     hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (pg < 0) {
         bad = 1;
     } else {
-        h5put_text(pg, "source", o->input, &bad);
-        h5put_attr(pg, "frame", H5T_NATIVE_LONG, 0, NULL, &sv->frame, &bad);
-        h5put_attr(pg, "step", H5T_NATIVE_LONG, 0, NULL, &st->step, &bad);
-        h5put_attr(pg, "time", H5T_NATIVE_DOUBLE, 0, NULL, &st->time, &bad);
-        h5put_text(pg, "config", st->config, &bad); /* the source's configuration */
-        h5put_text(pg, "command", o->command, &bad);
-        h5put_text(pg, "version", esh_version, &bad);
-        h5put_text(pg, "git", esh_git, &bad);
-        h5put_text(pg, "flags", esh_flags, &bad);
-        h5put_text(pg, "cpu", host_cpu_text(), &bad);
+        h5io_attr_text(pg, "source", o->input, &bad);
+        h5io_attr(pg, "frame", H5IO_LONG, 0, NULL, &sv->frame, &bad);
+        h5io_attr(pg, "step", H5IO_LONG, 0, NULL, &st->step, &bad);
+        h5io_attr(pg, "time", H5IO_DOUBLE, 0, NULL, &st->time, &bad);
+        h5io_attr_text(pg, "config", st->config, &bad); /* the source's configuration */
+        h5io_attr_text(pg, "command", o->command, &bad);
+        h5io_attr_text(pg, "version", esh_version, &bad);
+        h5io_attr_text(pg, "git", esh_git, &bad);
+        h5io_attr_text(pg, "flags", esh_flags, &bad);
+        h5io_attr_text(pg, "cpu", host_cpu_text(), &bad);
         H5Gclose(pg);
     }
     if (H5Fclose(file) < 0)

@@ -2,7 +2,7 @@
 #ifndef ESH_H5IN_H
 #define ESH_H5IN_H
 
-#include <hdf5.h>
+#include "h5io.h"
 
 /* One frame of an output, by grain id. */
 typedef struct {
@@ -18,10 +18,6 @@ typedef struct {
     char *config;       /* the /parameters config text */
 } h5in_state;
 
-/* Opens an HDF5 file for reading, also one left by a killed SWMR writer
- * (with its mark still set); a negative id when it cannot. */
-hid_t h5in_open(const char *path);
-
 /* Reads frame `frame` (-1: the last) of the file at path. Returns 0, or -1
  * with a message in err. Opens files left by a killed writer too. */
 int h5in_read(const char *path, long frame, h5in_state *st, char *err, int errlen);
@@ -34,17 +30,10 @@ void h5in_free(h5in_state *st);
  * masses. */
 void h5in_to_grains(const h5in_state *st, grains *g);
 
-/* The text of a string attribute of an open object (variable or fixed
- * length), or NULL when it has none; caller frees. */
-char *h5in_attr_text(hid_t obj, const char *name);
-
-/* Element types of h5in_read_range. */
-enum { H5IN_INT, H5IN_LONG, H5IN_DOUBLE };
-
 /* Reads elements [start, start + count) of the 1-D dataset dset (count < 0:
- * to the end) as int, long or double; *got receives how many. Returns a
+ * to the end) as type (not H5IO_TEXT); *got receives how many. Returns a
  * buffer the caller frees, or NULL with a message in err. */
-void *h5in_read_range(const char *path, const char *dset, int type, long start, long count,
+void *h5in_read_range(const char *path, const char *dset, h5io_type type, long start, long count,
                       long *got, char *err, int errlen);
 
 #endif

@@ -23,7 +23,7 @@
 
 #include <hdf5.h>
 
-#include "h5put.h"
+#include "h5io.h"
 #include "util.h"
 
 enum {
@@ -35,14 +35,36 @@ enum {
     H5OUT_FRAMES_PER_CHUNK = 256, /* ... but at most this many */
 };
 
-/* Datasets with one row per frame; the first two are the frame step and time,
- * hard-linked into every frame group. */
-enum { FR_STEP, FR_TIME, FR_POS, FR_VEL, FR_OMEGA, FR_STRESS, FR_WALLS, FR_EDGES, FR_COUNT };
-static const char *const fr_path[FR_COUNT] = {
-    "/particles/grains/position/step",  "/particles/grains/position/time",
-    "/particles/grains/position/value", "/particles/grains/velocity/value",
-    "/grains/omega/value",              "/grains/stress/value",
-    "/particles/grains/box/walls/value", "/particles/grains/box/edges/value",
+/* The per-frame and per-contact datasets (h5out.h); the first two frame
+ * fields, the frame step and time, are hard-linked into every other frame
+ * group. */
+const h5out_field h5out_frame_fields[H5OUT_FRAME_FIELDS] = {
+    [H5OUT_STEP] = {"/particles/grains/position/step", H5IO_LONG, 0, 0, NULL, {NULL},
+                    "step of the frame"},
+    [H5OUT_TIME] = {"/particles/grains/position/time", H5IO_DOUBLE, 0, 0, "T0", {NULL},
+                    "time of the frame"},
+    [H5OUT_POSITION] = {"/particles/grains/position/value", H5IO_DOUBLE, 1, 2, "L0", {NULL},
+                        "centre x, y"},
+    [H5OUT_VELOCITY] = {"/particles/grains/velocity/value", H5IO_DOUBLE, 1, 2, "L0/T0",
+                        {"vx", "vy"}, "velocity"},
+    [H5OUT_OMEGA] = {"/grains/omega/value", H5IO_DOUBLE, 1, 0, "1/T0", {"omega"},
+                     "angular velocity, counterclockwise positive"},
+    [H5OUT_STRESS] = {"/grains/stress/value", H5IO_DOUBLE, 1, 3, "p0", {"sxx", "syy", "sxy"},
+                      "Love stress sxx, syy, sxy, compression positive (SPEC 7)"},
+    [H5OUT_WALLS] = {"/particles/grains/box/walls/value", H5IO_DOUBLE, 0, 4, "L0", {NULL},
+                     "left, bottom, right, top wall positions"},
+    [H5OUT_EDGES] = {"/particles/grains/box/edges/value", H5IO_DOUBLE, 0, 2, "L0", {NULL},
+                     "width, height between the walls (H5MD box edges)"},
+};
+const h5out_field h5out_contact_fields[H5OUT_CONTACT_FIELDS] = {
+    [H5OUT_CI] = {"/contacts/i", H5IO_INT, 0, 0, NULL, {NULL}, "id of the first grain"},
+    [H5OUT_CJ] = {"/contacts/j", H5IO_INT, 0, 0, NULL, {NULL}, "id of the second grain, i < j"},
+    [H5OUT_FN] = {"/contacts/fn", H5IO_DOUBLE, 0, 0, "p0*L0", {NULL},
+                  "normal force on j by i, along n (from i to j)"},
+    [H5OUT_FT] = {"/contacts/ft", H5IO_DOUBLE, 0, 0, "p0*L0", {NULL},
+                  "tangential force on j by i, along t = (-n_y, n_x)"},
+    [H5OUT_XI] = {"/contacts/xi", H5IO_DOUBLE, 0, 0, "L0", {NULL},
+                  "tangential spring stretch along t"},
 };
 /* Frame groups other than position that share its step and time. */
 static const char *const fr_linked[] = {
@@ -50,19 +72,13 @@ static const char *const fr_linked[] = {
     "/particles/grains/box/walls", "/particles/grains/box/edges",
 };
 
-/* Datasets with one row per contact. */
-enum { CT_I, CT_J, CT_FN, CT_FT, CT_XI, CT_COUNT };
-static const char *const ct_path[CT_COUNT] = {
-    "/contacts/i", "/contacts/j", "/contacts/fn", "/contacts/ft", "/contacts/xi",
-};
-
 struct h5out {
     char *path, *xdmf_path;
     const char *h5name;       /* file name without directory, for the XDMF */
     hid_t file;
     int n, nobs;
-    hid_t fr[FR_COUNT];
-    hid_t ct[CT_COUNT], offset;
+    hid_t fr[H5OUT_FRAME_FIELDS];
+    hid_t ct[H5OUT_CONTACT_FIELDS], offset;
     hid_t ostep, otime, *oval; /* /observables/step, time, <name>/value */
     long frames;              /* frames in the file */
     long rows_file;           /* time-series rows in the file */
@@ -95,120 +111,6 @@ static char *dupstr(const char *s)
     return d;
 }
 
-/* The innermost message on HDF5's error stack (where the error was detected),
- * for err strings. */
-static herr_t walk_innermost(unsigned k, const H5E_error2_t *e, void *data)
-{
-    if (k == 0 && e->desc)
-        snprintf(data, 256, "%s", e->desc);
-    return 0;
-}
-
-static void h5_reason(char buf[256])
-{
-    buf[0] = '\0';
-    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, walk_innermost, buf);
-    if (!buf[0])
-        snprintf(buf, 256, "HDF5 gave no reason");
-}
-
-/* A variable-length UTF-8 string type: h5py reads it as str. */
-static hid_t str_type(void)
-{
-    hid_t t = H5Tcopy(H5T_C_S1);
-    if (t < 0)
-        return t;
-    if (H5Tset_size(t, H5T_VARIABLE) < 0 || H5Tset_cset(t, H5T_CSET_UTF8) < 0) {
-        H5Tclose(t);
-        return -1;
-    }
-    return t;
-}
-
-/* Attribute name on obj: nstr strings (rank 0 if scalar, else [nstr]). */
-static herr_t attr_strings(hid_t obj, const char *name, int nstr, const char *const *s, int scalar)
-{
-    hsize_t dim = (hsize_t)nstr;
-    hid_t t = str_type();
-    hid_t sp = scalar ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dim, NULL);
-    hid_t a = (t < 0 || sp < 0) ? -1 : H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t r = a < 0 ? -1 : H5Awrite(a, t, s);
-    if (a >= 0)
-        H5Aclose(a);
-    if (sp >= 0)
-        H5Sclose(sp);
-    if (t >= 0)
-        H5Tclose(t);
-    return r;
-}
-
-static herr_t attr_str(hid_t obj, const char *name, const char *s)
-{
-    const char *v = s ? s : "";
-    return attr_strings(obj, name, 1, &v, 1);
-}
-
-/* Attribute name on obj: n values of memory type mt stored as file type ft
- * (rank 0 if scalar). */
-static herr_t attr_num(hid_t obj, const char *name, hid_t ft, hid_t mt, int nval, const void *v,
-                       int scalar)
-{
-    hsize_t dim = (hsize_t)nval;
-    hid_t sp = scalar ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dim, NULL);
-    hid_t a = sp < 0 ? -1 : H5Acreate2(obj, name, ft, sp, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t r = a < 0 ? -1 : H5Awrite(a, mt, v);
-    if (a >= 0)
-        H5Aclose(a);
-    if (sp >= 0)
-        H5Sclose(sp);
-    return r;
-}
-
-/* A group at path (parents created as needed), closed again unless keep. */
-static hid_t make_group(hid_t file, hid_t lcpl, const char *path)
-{
-    return H5Gcreate2(file, path, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-}
-
-/* Creates dataset path of file type ft and shape dims[rank]. ext: axis 0 is
- * extensible (starting at dims[0]) and the layout is chunk[rank], compressed
- * at level (0: none); otherwise contiguous. unit: the "unit" attribute, or
- * NULL. */
-static hid_t make_dset(hid_t file, hid_t lcpl, const char *path, hid_t ft, int rank,
-                       const hsize_t *dims, int ext, const hsize_t *chunk, int level,
-                       const char *unit)
-{
-    hsize_t maxdims[3];
-    for (int k = 0; k < rank; k++)
-        maxdims[k] = dims[k];
-    if (ext)
-        maxdims[0] = H5S_UNLIMITED;
-    hid_t sp = H5Screate_simple(rank, dims, maxdims);
-    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
-    hid_t d = -1;
-    if (sp < 0 || dcpl < 0)
-        goto done;
-    if (ext) {
-        if (H5Pset_chunk(dcpl, rank, chunk) < 0)
-            goto done;
-        /* Shuffle groups the bytes of equal significance: doubles of nearby
-         * grains then compress much better. */
-        if (level > 0 && (H5Pset_shuffle(dcpl) < 0 || H5Pset_deflate(dcpl, (unsigned)level) < 0))
-            goto done;
-    }
-    d = H5Dcreate2(file, path, ft, sp, lcpl, dcpl, H5P_DEFAULT);
-    if (d >= 0 && unit && attr_str(d, "unit", unit) < 0) {
-        H5Dclose(d);
-        d = -1;
-    }
-done:
-    if (dcpl >= 0)
-        H5Pclose(dcpl);
-    if (sp >= 0)
-        H5Sclose(sp);
-    return d;
-}
-
 /* Chunk of a per-grain frame dataset [F, N, ncomp] (ncomp 0: [F, N]) of
  * doubles: one frame per chunk, split along N above H5OUT_CHUNK_MAX (a frame
  * of 2^22 grains is 64 MiB), several frames per chunk when a frame is tiny
@@ -226,81 +128,6 @@ static void grain_chunk(int n, int ncomp, hsize_t chunk[3])
     chunk[0] = cf;
     chunk[1] = cn;
     chunk[2] = (hsize_t)ncomp;
-}
-
-/* Grows d along axis 0 to at + count rows and writes buf (count rows of the
- * dataset's trailing shape, memory type mt) into them. */
-static herr_t append(hid_t d, hsize_t at, hsize_t count, hid_t mt, const void *buf)
-{
-    if (count == 0)
-        return 0;
-    hid_t fs = H5Dget_space(d);
-    if (fs < 0)
-        return -1;
-    hsize_t dims[3], start[3] = {0, 0, 0};
-    int rank = H5Sget_simple_extent_ndims(fs);
-    herr_t r = -1;
-    if (rank < 1 || rank > 3 || H5Sget_simple_extent_dims(fs, dims, NULL) < 0) {
-        H5Sclose(fs);
-        return -1;
-    }
-    H5Sclose(fs);
-    dims[0] = at + count;
-    if (H5Dset_extent(d, dims) < 0)
-        return -1;
-    hsize_t cnt[3] = {count, dims[1], dims[2]};
-    start[0] = at;
-    fs = H5Dget_space(d);
-    hid_t ms = H5Screate_simple(rank, cnt, NULL);
-    if (fs >= 0 && ms >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, cnt, NULL) >= 0)
-        r = H5Dwrite(d, mt, ms, fs, H5P_DEFAULT, buf);
-    if (ms >= 0)
-        H5Sclose(ms);
-    if (fs >= 0)
-        H5Sclose(fs);
-    return r;
-}
-
-/* Length of axis 0 of d (-1 on failure); dims of all axes into dims[3]. */
-static long dset_len(hid_t d, hsize_t dims[3], int *rank)
-{
-    hid_t fs = H5Dget_space(d);
-    if (fs < 0)
-        return -1;
-    int rk = H5Sget_simple_extent_ndims(fs);
-    long len = -1;
-    if (rk >= 1 && rk <= 3 && H5Sget_simple_extent_dims(fs, dims, NULL) >= 0)
-        len = (long)dims[0];
-    H5Sclose(fs);
-    if (rank)
-        *rank = rk;
-    return len;
-}
-
-/* Sets axis 0 of d to len. */
-static herr_t shrink(hid_t d, long len)
-{
-    hsize_t dims[3];
-    if (dset_len(d, dims, NULL) < 0)
-        return -1;
-    dims[0] = (hsize_t)len;
-    return H5Dset_extent(d, dims);
-}
-
-/* Reads elements [at, at + count) of the 1-D dataset d. */
-static herr_t read_1d(hid_t d, hsize_t at, hsize_t count, hid_t mt, void *buf)
-{
-    if (count == 0)
-        return 0;
-    hid_t fs = H5Dget_space(d), ms = H5Screate_simple(1, &count, NULL);
-    herr_t r = -1;
-    if (fs >= 0 && ms >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, &at, NULL, &count, NULL) >= 0)
-        r = H5Dread(d, mt, ms, fs, H5P_DEFAULT, buf);
-    if (ms >= 0)
-        H5Sclose(ms);
-    if (fs >= 0)
-        H5Sclose(fs);
-    return r;
 }
 
 /* PATH's XDMF sidecar: ".h5" replaced by ".xdmf" (or that appended). */
@@ -324,9 +151,9 @@ static h5out *h5out_new(const char *path, int n, int nobs)
     const char *slash = strrchr(o->path, '/');
     o->h5name = slash ? slash + 1 : o->path;
     o->file = o->offset = o->ostep = o->otime = H5I_INVALID_HID;
-    for (int k = 0; k < FR_COUNT; k++)
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
         o->fr[k] = H5I_INVALID_HID;
-    for (int k = 0; k < CT_COUNT; k++)
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
         o->ct[k] = H5I_INVALID_HID;
     o->n = n;
     o->nobs = nobs;
@@ -344,10 +171,10 @@ static h5out *h5out_new(const char *path, int n, int nobs)
 /* Closes every id and frees o, without flushing. */
 static void h5out_release(h5out *o)
 {
-    for (int k = 0; k < FR_COUNT; k++)
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
         if (o->fr[k] >= 0)
             H5Dclose(o->fr[k]);
-    for (int k = 0; k < CT_COUNT; k++)
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
         if (o->ct[k] >= 0)
             H5Dclose(o->ct[k]);
     for (int k = 0; k < o->nobs; k++)
@@ -504,20 +331,19 @@ static int xdmf_write(const h5out *o, char *why, int whylen)
         fprintf(f, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%d\" NodesPerElement=\"1\"/>\n",
                 o->n);
         fputs("      <Geometry GeometryType=\"XY\">\n", f);
-        xdmf_slab(f, o, fr, fr_path[FR_POS], 2, -1);
+        xdmf_slab(f, o, fr, h5out_frame_fields[H5OUT_POSITION].path, 2, -1);
         fputs("      </Geometry>\n", f);
         fputs("      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n", f);
         fprintf(f, "        <DataItem Dimensions=\"%d\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">",
                 o->n);
         h5out_xml_text(f, o->h5name);
         fputs(":/grains/radius</DataItem>\n      </Attribute>\n", f);
-        /* XDMF vectors have three components: the 2-D velocity goes as two scalars. */
-        xdmf_scalar(f, o, fr, "vx", fr_path[FR_VEL], 2, 0);
-        xdmf_scalar(f, o, fr, "vy", fr_path[FR_VEL], 2, 1);
-        xdmf_scalar(f, o, fr, "omega", fr_path[FR_OMEGA], 0, 0);
-        xdmf_scalar(f, o, fr, "sxx", fr_path[FR_STRESS], 3, 0);
-        xdmf_scalar(f, o, fr, "syy", fr_path[FR_STRESS], 3, 1);
-        xdmf_scalar(f, o, fr, "sxy", fr_path[FR_STRESS], 3, 2);
+        /* XDMF vectors have three components: a 2-D vector goes as two scalars. */
+        for (int k = 0; k < H5OUT_FRAME_FIELDS; k++) {
+            const h5out_field *fd = &h5out_frame_fields[k];
+            for (int c = 0; c < (fd->ncomp > 0 ? fd->ncomp : 1) && fd->xdmf[0]; c++)
+                xdmf_scalar(f, o, fr, fd->xdmf[c], fd->path, fd->ncomp, c);
+        }
         fputs("    </Grid>\n", f);
     }
     fputs("    </Grid>\n  </Domain>\n</Xdmf>\n", f);
@@ -547,102 +373,97 @@ static hid_t fapl_latest(void)
 }
 
 /* Writes /h5md and /parameters. */
-static herr_t write_meta(hid_t file, hid_t lcpl, const h5out_meta *meta)
+static void write_meta(hid_t file, const h5out_meta *meta, int *bad)
 {
-    herr_t r = 0;
     int version[2] = {1, 1};
-    hid_t g = make_group(file, lcpl, "/h5md");
-    r |= g < 0 ? -1 : attr_num(g, "version", H5T_STD_I32LE, H5T_NATIVE_INT, 2, version, 0);
-    if (g >= 0)
-        H5Gclose(g);
+    hsize_t two = 2;
+    hid_t g = h5io_group_create(file, "/h5md", bad);
+    h5io_attr(g, "version", H5IO_INT, 1, &two, version, bad);
+    h5io_group_close(g);
     const char *user = getenv("USER");
-    g = make_group(file, lcpl, "/h5md/author");
-    r |= g < 0 ? -1 : attr_str(g, "name", user && *user ? user : "unknown");
-    if (g >= 0)
-        H5Gclose(g);
-    g = make_group(file, lcpl, "/h5md/creator");
-    r |= g < 0 ? -1 : attr_str(g, "name", "eshelby");
-    r |= g < 0 ? -1 : attr_str(g, "version", meta ? meta->version : NULL);
-    if (g >= 0)
-        H5Gclose(g);
+    g = h5io_group_create(file, "/h5md/author", bad);
+    h5io_attr_text(g, "name", user && *user ? user : "unknown", bad);
+    h5io_group_close(g);
+    g = h5io_group_create(file, "/h5md/creator", bad);
+    h5io_attr_text(g, "name", "eshelby", bad);
+    h5io_attr_text(g, "version", meta ? meta->version : NULL, bad);
+    h5io_group_close(g);
 
-    g = make_group(file, lcpl, "/parameters");
-    if (g < 0)
-        return -1;
+    g = h5io_group_create(file, "/parameters", bad);
     if (meta) {
-        r |= attr_str(g, "config", meta->config);
-        r |= attr_str(g, "command", meta->command);
-        r |= attr_str(g, "version", meta->version);
-        r |= attr_str(g, "git", meta->git);
-        r |= attr_str(g, "compiler", meta->compiler);
-        r |= attr_str(g, "flags", meta->flags);
+        h5io_attr_text(g, "config", meta->config, bad);
+        h5io_attr_text(g, "command", meta->command, bad);
+        h5io_attr_text(g, "version", meta->version, bad);
+        h5io_attr_text(g, "git", meta->git, bad);
+        h5io_attr_text(g, "compiler", meta->compiler, bad);
+        h5io_attr_text(g, "flags", meta->flags, bad);
         if (meta->cpu)
-            r |= attr_str(g, "cpu", meta->cpu);
-        r |= attr_num(g, "threads", H5T_STD_I32LE, H5T_NATIVE_INT, 1, &meta->threads, 1);
-        r |= attr_num(g, "seed", H5T_STD_U64LE, H5T_NATIVE_ULLONG, 1, &meta->seed, 1);
+            h5io_attr_text(g, "cpu", meta->cpu, bad);
+        h5io_attr(g, "threads", H5IO_INT, 0, NULL, &meta->threads, bad);
+        h5io_attr(g, "seed", H5IO_ULLONG, 0, NULL, &meta->seed, bad);
     }
-    H5Gclose(g);
-    return r < 0 ? -1 : 0;
+    h5io_group_close(g);
 }
 
-/* Creates every group, dataset and attribute of the layout. */
-static herr_t build_layout(h5out *o, hid_t lcpl, const double *radius, const char *const *names,
+/* Creates the extensible dataset of field fd, of n grains per row. */
+static hid_t field_create(hid_t file, const h5out_field *fd, int n, const hsize_t *chunk,
+                          int level, int *bad)
+{
+    hsize_t dims[3] = {0, 0, 0}, ck[3];
+    int rank = 1;
+    if (fd->per_grain)
+        dims[rank++] = (hsize_t)n;
+    if (fd->ncomp > 0)
+        dims[rank++] = (hsize_t)fd->ncomp;
+    if (fd->per_grain) {
+        grain_chunk(n, fd->ncomp, ck);
+    } else {
+        ck[0] = chunk[0];
+        ck[1] = (hsize_t)fd->ncomp;
+    }
+    return h5io_dset_create(file, fd->path, fd->type, rank, dims, ck, level, fd->unit, bad);
+}
+
+/* Creates every group, dataset and attribute of the layout; stops at the
+ * first failure, HDF5's reason for it on the error stack. */
+static herr_t build_layout(h5out *o, const double *radius, const char *const *names,
                            const char *const *units, const h5out_meta *meta, int level)
 {
     hid_t f = o->file;
-    if (write_meta(f, lcpl, meta) < 0)
+    int bad = 0;
+    write_meta(f, meta, &bad);
+    if (bad)
         return -1;
 
     /* Box: H5MD attributes, then the time-dependent edges and walls. */
-    hid_t g = make_group(f, lcpl, "/particles/grains/box");
-    if (g < 0)
-        return -1;
+    hid_t g = h5io_group_create(f, "/particles/grains/box", &bad);
     int dim = 2;
     const char *boundary[2] = {"none", "none"};
-    herr_t r = attr_num(g, "dimension", H5T_STD_I32LE, H5T_NATIVE_INT, 1, &dim, 1);
-    r |= attr_strings(g, "boundary", 2, boundary, 0);
-    H5Gclose(g);
-    if (r < 0)
+    h5io_attr(g, "dimension", H5IO_INT, 0, NULL, &dim, &bad);
+    h5io_attr_texts(g, "boundary", 2, boundary, &bad);
+    h5io_group_close(g);
+    if (bad)
         return -1;
 
-    hsize_t n = (hsize_t)o->n;
-    hsize_t d1[1] = {0}, c1[1] = {H5OUT_ROWCHUNK};
-    o->fr[FR_STEP] = make_dset(f, lcpl, fr_path[FR_STEP], H5T_STD_I64LE, 1, d1, 1, c1, level, NULL);
-    o->fr[FR_TIME] = make_dset(f, lcpl, fr_path[FR_TIME], H5T_IEEE_F64LE, 1, d1, 1, c1, level, "T0");
-    hsize_t d3[3] = {0, n, 2}, c3[3];
-    grain_chunk(o->n, 2, c3);
-    o->fr[FR_POS] = make_dset(f, lcpl, fr_path[FR_POS], H5T_IEEE_F64LE, 3, d3, 1, c3, level, "L0");
-    o->fr[FR_VEL] = make_dset(f, lcpl, fr_path[FR_VEL], H5T_IEEE_F64LE, 3, d3, 1, c3, level, "L0/T0");
-    hsize_t d2[2] = {0, n};
-    grain_chunk(o->n, 0, c3);
-    o->fr[FR_OMEGA] = make_dset(f, lcpl, fr_path[FR_OMEGA], H5T_IEEE_F64LE, 2, d2, 1, c3, level, "1/T0");
-    d3[2] = 3;
-    grain_chunk(o->n, 3, c3);
-    o->fr[FR_STRESS] = make_dset(f, lcpl, fr_path[FR_STRESS], H5T_IEEE_F64LE, 3, d3, 1, c3, level, "p0");
-    hsize_t dw[2] = {0, 4}, cw[2] = {H5OUT_ROWCHUNK, 4};
-    o->fr[FR_WALLS] = make_dset(f, lcpl, fr_path[FR_WALLS], H5T_IEEE_F64LE, 2, dw, 1, cw, level, "L0");
-    dw[1] = cw[1] = 2;
-    o->fr[FR_EDGES] = make_dset(f, lcpl, fr_path[FR_EDGES], H5T_IEEE_F64LE, 2, dw, 1, cw, level, "L0");
-    for (int k = 0; k < FR_COUNT; k++)
-        if (o->fr[k] < 0)
+    const hsize_t c1[1] = {H5OUT_ROWCHUNK};
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
+        if ((o->fr[k] = field_create(f, &h5out_frame_fields[k], o->n, c1, level, &bad)) < 0)
             return -1;
+    const char *step = h5out_frame_fields[H5OUT_STEP].path;
+    const char *time = h5out_frame_fields[H5OUT_TIME].path;
     for (size_t k = 0; k < sizeof fr_linked / sizeof fr_linked[0]; k++) {
         char p[128];
         snprintf(p, sizeof p, "%s/step", fr_linked[k]);
-        if (H5Lcreate_hard(f, fr_path[FR_STEP], f, p, lcpl, H5P_DEFAULT) < 0)
+        if (H5Lcreate_hard(f, step, f, p, H5P_DEFAULT, H5P_DEFAULT) < 0)
             return -1;
         snprintf(p, sizeof p, "%s/time", fr_linked[k]);
-        if (H5Lcreate_hard(f, fr_path[FR_TIME], f, p, lcpl, H5P_DEFAULT) < 0)
+        if (H5Lcreate_hard(f, time, f, p, H5P_DEFAULT, H5P_DEFAULT) < 0)
             return -1;
     }
 
     /* Radii: fixed, written once. */
-    hid_t rd = make_dset(f, lcpl, "/grains/radius", H5T_IEEE_F64LE, 1, &n, 0, NULL, 0, "L0");
-    if (rd < 0)
-        return -1;
-    r = H5Dwrite(rd, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, radius);
-    H5Dclose(rd);
-    if (r < 0)
+    h5io_dset_write(f, "/grains/radius", H5IO_DOUBLE, o->n, 1, radius, "L0", &bad);
+    if (bad)
         return -1;
 
     /* Contacts; offset[0] = 0. A chunk holds about a frame's contacts (some
@@ -650,38 +471,34 @@ static herr_t build_layout(h5out *o, hid_t lcpl, const double *radius, const cha
      * rows: each flush compresses the partly filled last chunk whole, and for
      * small N a 64k-row chunk would make that the cost of the flush. */
     hsize_t cc[1] = {1024};
-    while (cc[0] < 2 * n && cc[0] < H5OUT_CONTACTCHUNK)
+    while (cc[0] < 2 * (hsize_t)o->n && cc[0] < H5OUT_CONTACTCHUNK)
         cc[0] *= 2;
-    o->ct[CT_I] = make_dset(f, lcpl, ct_path[CT_I], H5T_STD_I32LE, 1, d1, 1, cc, level, NULL);
-    o->ct[CT_J] = make_dset(f, lcpl, ct_path[CT_J], H5T_STD_I32LE, 1, d1, 1, cc, level, NULL);
-    o->ct[CT_FN] = make_dset(f, lcpl, ct_path[CT_FN], H5T_IEEE_F64LE, 1, d1, 1, cc, level, "p0*L0");
-    o->ct[CT_FT] = make_dset(f, lcpl, ct_path[CT_FT], H5T_IEEE_F64LE, 1, d1, 1, cc, level, "p0*L0");
-    o->ct[CT_XI] = make_dset(f, lcpl, ct_path[CT_XI], H5T_IEEE_F64LE, 1, d1, 1, cc, level, "L0");
-    o->offset = make_dset(f, lcpl, "/contacts/offset", H5T_STD_I64LE, 1, d1, 1, c1, level, NULL);
-    for (int k = 0; k < CT_COUNT; k++)
-        if (o->ct[k] < 0)
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
+        if ((o->ct[k] = field_create(f, &h5out_contact_fields[k], o->n, cc, level, &bad)) < 0)
             return -1;
+    hsize_t d1[1] = {0};
+    o->offset = h5io_dset_create(f, "/contacts/offset", H5IO_LONG, 1, d1, c1, level, NULL, &bad);
     long zero = 0;
-    if (o->offset < 0 || append(o->offset, 0, 1, H5T_NATIVE_LONG, &zero) < 0)
+    if (o->offset < 0 || h5io_append(o->offset, 0, 1, H5IO_LONG, &zero) < 0)
         return -1;
 
     /* Observables: shared step and time, hard-linked into each. */
-    o->ostep = make_dset(f, lcpl, "/observables/step", H5T_STD_I64LE, 1, d1, 1, c1, level, NULL);
-    o->otime = make_dset(f, lcpl, "/observables/time", H5T_IEEE_F64LE, 1, d1, 1, c1, level, "T0");
-    if (o->ostep < 0 || o->otime < 0)
+    o->ostep = h5io_dset_create(f, "/observables/step", H5IO_LONG, 1, d1, c1, level, NULL, &bad);
+    o->otime = h5io_dset_create(f, "/observables/time", H5IO_DOUBLE, 1, d1, c1, level, "T0", &bad);
+    if (bad)
         return -1;
     for (int k = 0; k < o->nobs; k++) {
         char p[512];
         snprintf(p, sizeof p, "/observables/%s/value", names[k]);
-        o->oval[k] = make_dset(f, lcpl, p, H5T_IEEE_F64LE, 1, d1, 1, c1, level,
-                               units && units[k] ? units[k] : "1");
-        if (o->oval[k] < 0)
+        o->oval[k] = h5io_dset_create(f, p, H5IO_DOUBLE, 1, d1, c1, level,
+                                      units && units[k] ? units[k] : "1", &bad);
+        if (bad)
             return -1;
         snprintf(p, sizeof p, "/observables/%s/step", names[k]);
-        if (H5Lcreate_hard(f, "/observables/step", f, p, lcpl, H5P_DEFAULT) < 0)
+        if (H5Lcreate_hard(f, "/observables/step", f, p, H5P_DEFAULT, H5P_DEFAULT) < 0)
             return -1;
         snprintf(p, sizeof p, "/observables/%s/time", names[k]);
-        if (H5Lcreate_hard(f, "/observables/time", f, p, lcpl, H5P_DEFAULT) < 0)
+        if (H5Lcreate_hard(f, "/observables/time", f, p, H5P_DEFAULT, H5P_DEFAULT) < 0)
             return -1;
     }
     return 0;
@@ -717,14 +534,14 @@ h5out *h5out_create(const char *path, int n, const double *radius, int nobs,
         seterr(err, errlen, "%s: cannot set up HDF5 file access", path);
         return NULL;
     }
-    h5_quiet q = h5_quiet_begin();
+    h5io_quiet q = h5io_quiet_begin();
     errno = 0;
     hid_t file = H5Fcreate(path, H5F_ACC_EXCL, H5P_DEFAULT, fapl);
     int sys = errno;
     char why[256];
     if (file < 0)
-        h5_reason(why);
-    h5_quiet_end(q);
+        h5io_reason(why);
+    h5io_quiet_end(q);
     H5Pclose(fapl);
     if (file < 0) {
         seterr(err, errlen, "%s: cannot create HDF5 file: %s", path, sys ? strerror(sys) : why);
@@ -732,16 +549,11 @@ h5out *h5out_create(const char *path, int n, const double *radius, int nobs,
     }
     h5out *o = h5out_new(path, n, nobs);
     o->file = file;
-    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    herr_t r = lcpl < 0 ? -1 : H5Pset_create_intermediate_group(lcpl, 1);
-    if (r >= 0)
-        r = build_layout(o, lcpl, radius, obs_names, obs_units, meta, level);
+    herr_t r = build_layout(o, radius, obs_names, obs_units, meta, level);
     if (r >= 0)
         r = H5Fstart_swmr_write(o->file);
     if (r < 0)
-        h5_reason(why);
-    if (lcpl >= 0)
-        H5Pclose(lcpl);
+        h5io_reason(why);
     if (r < 0) {
         seterr(err, errlen, "%s: creating the HDF5 layout failed: %s", path, why);
         h5out_release(o);
@@ -769,7 +581,7 @@ static int reopen_dset(h5out *o, const char *path, hid_t *d, long need, const ch
         return -1;
     }
     hsize_t dims[3];
-    long len = dset_len(*d, dims, NULL);
+    long len = h5io_extent(*d, dims, NULL);
     if (len < need) {
         seterr(err, errlen, "%s: %s holds %ld %s, fewer than the %ld asked for", o->path, path, len,
                what, need);
@@ -786,7 +598,7 @@ static int reopen_file(h5out *o, const char *const *names, long nrows, long nfra
     /* Grains: /grains/radius[N] and position [F, N, 2] agree with n. */
     hid_t rd = H5Dopen2(o->file, "/grains/radius", H5P_DEFAULT);
     hsize_t dims[3];
-    long nf = rd < 0 ? -1 : dset_len(rd, dims, NULL);
+    long nf = rd < 0 ? -1 : h5io_extent(rd, dims, NULL);
     if (rd >= 0)
         H5Dclose(rd);
     if (nf < 0) {
@@ -797,13 +609,13 @@ static int reopen_file(h5out *o, const char *const *names, long nrows, long nfra
         seterr(err, errlen, "%s: holds %ld grains, not %d", p, nf, o->n);
         return -1;
     }
-    for (int k = 0; k < FR_COUNT; k++)
-        if (reopen_dset(o, fr_path[k], &o->fr[k], nframes, "frames", err, errlen) < 0)
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
+        if (reopen_dset(o, h5out_frame_fields[k].path, &o->fr[k], nframes, "frames", err, errlen) < 0)
             return -1;
     int rank = 0;
-    dset_len(o->fr[FR_POS], dims, &rank);
+    h5io_extent(o->fr[H5OUT_POSITION], dims, &rank);
     if (rank != 3 || dims[1] != (hsize_t)o->n) {
-        seterr(err, errlen, "%s: %s is not [F, %d, 2]", p, fr_path[FR_POS], o->n);
+        seterr(err, errlen, "%s: %s is not [F, %d, 2]", p, h5out_frame_fields[H5OUT_POSITION].path, o->n);
         return -1;
     }
 
@@ -842,19 +654,19 @@ static int reopen_file(h5out *o, const char *const *names, long nrows, long nfra
     if (reopen_dset(o, "/contacts/offset", &o->offset, nframes + 1, "offsets", err, errlen) < 0)
         return -1;
     long crows = 0;
-    if (read_1d(o->offset, (hsize_t)nframes, 1, H5T_NATIVE_LONG, &crows) < 0 || crows < 0) {
+    if (h5io_read_rows(o->offset, nframes, 1, H5IO_LONG, &crows) < 0 || crows < 0) {
         seterr(err, errlen, "%s: cannot read /contacts/offset[%ld]", p, nframes);
         return -1;
     }
-    for (int k = 0; k < CT_COUNT; k++)
-        if (reopen_dset(o, ct_path[k], &o->ct[k], crows, "contact rows", err, errlen) < 0)
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
+        if (reopen_dset(o, h5out_contact_fields[k].path, &o->ct[k], crows, "contact rows", err, errlen) < 0)
             return -1;
 
     if (nframes > o->ftime_cap) {
         o->ftime = util_realloc(o->ftime, 0, (size_t)nframes, sizeof(double));
         o->ftime_cap = nframes;
     }
-    if (read_1d(o->fr[FR_TIME], 0, (hsize_t)nframes, H5T_NATIVE_DOUBLE, o->ftime) < 0) {
+    if (h5io_read_rows(o->fr[H5OUT_TIME], 0, nframes, H5IO_DOUBLE, o->ftime) < 0) {
         seterr(err, errlen, "%s: cannot read the frame times", p);
         return -1;
     }
@@ -862,18 +674,18 @@ static int reopen_file(h5out *o, const char *const *names, long nrows, long nfra
     /* Whatever lies past the checkpoint is dropped, also partial frames a
      * kill interrupted; shrinking frees the chunks beyond. */
     r = 0;
-    for (int k = 0; k < FR_COUNT; k++)
-        r |= shrink(o->fr[k], nframes);
-    for (int k = 0; k < CT_COUNT; k++)
-        r |= shrink(o->ct[k], crows);
-    r |= shrink(o->offset, nframes + 1);
-    r |= shrink(o->ostep, nrows);
-    r |= shrink(o->otime, nrows);
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
+        r |= h5io_set_rows(o->fr[k], nframes);
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
+        r |= h5io_set_rows(o->ct[k], crows);
+    r |= h5io_set_rows(o->offset, nframes + 1);
+    r |= h5io_set_rows(o->ostep, nrows);
+    r |= h5io_set_rows(o->otime, nrows);
     for (int k = 0; k < o->nobs; k++)
-        r |= shrink(o->oval[k], nrows);
+        r |= h5io_set_rows(o->oval[k], nrows);
     if (r < 0) {
         char why[256];
-        h5_reason(why);
+        h5io_reason(why);
         seterr(err, errlen, "%s: cannot truncate the datasets: %s", p, why);
         return -1;
     }
@@ -882,7 +694,7 @@ static int reopen_file(h5out *o, const char *const *names, long nrows, long nfra
     o->crows = crows;
     if (H5Fstart_swmr_write(o->file) < 0) {
         char why[256];
-        h5_reason(why);
+        h5io_reason(why);
         seterr(err, errlen, "%s: cannot start SWMR writing: %s", p, why);
         return -1;
     }
@@ -917,10 +729,10 @@ h5out *h5out_reopen(const char *path, int n, int nobs, const char *const *obs_na
         return NULL;
     }
     h5out *o = h5out_new(path, n, nobs);
-    h5_quiet q = h5_quiet_begin();
+    h5io_quiet q = h5io_quiet_begin();
     o->file = H5Fopen(path, H5F_ACC_RDWR, fapl);
     char why[256];
-    h5_reason(why); /* before the next call clears the error stack */
+    h5io_reason(why); /* before the next call clears the error stack */
     H5Pclose(fapl);
     int r = 0;
     if (o->file < 0) {
@@ -935,7 +747,7 @@ h5out *h5out_reopen(const char *path, int n, int nobs, const char *const *obs_na
     } else {
         r = reopen_file(o, obs_names, nrows, nframes, err, errlen);
     }
-    h5_quiet_end(q);
+    h5io_quiet_end(q);
     if (r < 0) {
         h5out_release(o);
         return NULL;
@@ -954,11 +766,11 @@ static void rows_write(h5out *o)
 {
     if (o->nbuf == 0)
         return;
-    hsize_t at = (hsize_t)o->rows_file, cnt = (hsize_t)o->nbuf;
-    herr_t r = append(o->ostep, at, cnt, H5T_NATIVE_LONG, o->bstep);
-    r |= append(o->otime, at, cnt, H5T_NATIVE_DOUBLE, o->btime);
+    herr_t r = h5io_append(o->ostep, o->rows_file, o->nbuf, H5IO_LONG, o->bstep);
+    r |= h5io_append(o->otime, o->rows_file, o->nbuf, H5IO_DOUBLE, o->btime);
     for (int k = 0; k < o->nobs; k++)
-        r |= append(o->oval[k], at, cnt, H5T_NATIVE_DOUBLE, o->bval + (size_t)k * H5OUT_ROWBUF);
+        r |= h5io_append(o->oval[k], o->rows_file, o->nbuf, H5IO_DOUBLE,
+                         o->bval + (size_t)k * H5OUT_ROWBUF);
     if (r < 0)
         util_die("%s: writing time-series rows %ld..%ld failed (disk full?)", o->path, o->rows_file,
                  o->rows_file + o->nbuf - 1);
@@ -983,25 +795,25 @@ void h5out_frame_write(h5out *o, const h5out_frame *f)
     if (!f->pos || !f->vel || !f->omega || !f->stress || nc < 0 ||
         (nc > 0 && (!f->ci || !f->cj || !f->fn || !f->ft || !f->xi)))
         util_die("%s: frame %ld: missing arrays", o->path, o->frames);
-    hsize_t at = (hsize_t)o->frames;
+    const long at = o->frames;
     const double *w = f->walls;
     double edges[2] = {w[2] - w[0], w[3] - w[1]}; /* width, height */
-    herr_t r = append(o->fr[FR_STEP], at, 1, H5T_NATIVE_LONG, &f->step);
-    r |= append(o->fr[FR_TIME], at, 1, H5T_NATIVE_DOUBLE, &f->time);
-    r |= append(o->fr[FR_POS], at, 1, H5T_NATIVE_DOUBLE, f->pos);
-    r |= append(o->fr[FR_VEL], at, 1, H5T_NATIVE_DOUBLE, f->vel);
-    r |= append(o->fr[FR_OMEGA], at, 1, H5T_NATIVE_DOUBLE, f->omega);
-    r |= append(o->fr[FR_STRESS], at, 1, H5T_NATIVE_DOUBLE, f->stress);
-    r |= append(o->fr[FR_WALLS], at, 1, H5T_NATIVE_DOUBLE, w);
-    r |= append(o->fr[FR_EDGES], at, 1, H5T_NATIVE_DOUBLE, edges);
-    hsize_t c0 = (hsize_t)o->crows, cn = (hsize_t)nc;
-    r |= append(o->ct[CT_I], c0, cn, H5T_NATIVE_INT, f->ci);
-    r |= append(o->ct[CT_J], c0, cn, H5T_NATIVE_INT, f->cj);
-    r |= append(o->ct[CT_FN], c0, cn, H5T_NATIVE_DOUBLE, f->fn);
-    r |= append(o->ct[CT_FT], c0, cn, H5T_NATIVE_DOUBLE, f->ft);
-    r |= append(o->ct[CT_XI], c0, cn, H5T_NATIVE_DOUBLE, f->xi);
+    const void *row[H5OUT_FRAME_FIELDS] = {
+        [H5OUT_STEP] = &f->step,       [H5OUT_TIME] = &f->time,     [H5OUT_POSITION] = f->pos,
+        [H5OUT_VELOCITY] = f->vel,     [H5OUT_OMEGA] = f->omega,    [H5OUT_STRESS] = f->stress,
+        [H5OUT_WALLS] = w,             [H5OUT_EDGES] = edges,
+    };
+    const void *contact[H5OUT_CONTACT_FIELDS] = {
+        [H5OUT_CI] = f->ci, [H5OUT_CJ] = f->cj, [H5OUT_FN] = f->fn, [H5OUT_FT] = f->ft,
+        [H5OUT_XI] = f->xi,
+    };
+    herr_t r = 0;
+    for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)
+        r |= h5io_append(o->fr[k], at, 1, h5out_frame_fields[k].type, row[k]);
+    for (int k = 0; k < H5OUT_CONTACT_FIELDS; k++)
+        r |= h5io_append(o->ct[k], o->crows, nc, h5out_contact_fields[k].type, contact[k]);
     long end = o->crows + nc;
-    r |= append(o->offset, at + 1, 1, H5T_NATIVE_LONG, &end);
+    r |= h5io_append(o->offset, at + 1, 1, H5IO_LONG, &end);
     if (r < 0)
         util_die("%s: writing frame %ld (step %ld) failed (disk full?)", o->path, o->frames, f->step);
     if (o->frames == o->ftime_cap) {

@@ -1,30 +1,32 @@
 /* h5out.h: the HDF5 output of a run, laid out after H5MD 1.1.
  *
- * Layout (N grains, every per-grain array in id order, row k = grain id k):
- *   /h5md                      attrs version = [1, 1]; groups author (name),
- *                              creator (name = "eshelby", version)
- *   /parameters                attrs: config (the complete INI text), version,
- *                              git, compiler, flags, cpu, threads, seed, command
- *   /particles/grains/box      attrs dimension = 2, boundary = ["none", "none"];
- *                              edges/{step,time,value[F,2]} (width, height) and
- *                              the custom walls/{step,time,value[F,4]} (left,
- *                              bottom, right, top wall positions)
- *   /particles/grains/position/{step[F], time[F], value[F,N,2]}
- *   /particles/grains/velocity/{step, time, value[F,N,2]}
- *   /observables/<name>/{step[R], time[R], value[R]}, one per observable;
- *                              step and time are hard links to /observables/step
- *                              and /observables/time
- *   /grains/radius[N]          (custom: what H5MD lacks)
- *   /grains/omega/{step, time, value[F,N]}
- *   /grains/stress/{step, time, value[F,N,3]}   sxx, syy, sxy (SPEC 7)
- *   /contacts/offset[F+1]      contacts of frame f are rows offset[f] .. offset[f+1]-1
- *   /contacts/{i, j, fn, ft, xi}[total rows]     ids i < j; force on j by i
- *                              = fn n + ft t, n from i to j, t = (-n_y, n_x);
- *                              xi: tangential spring along t [L0]
- * F = frames (snapshots), R = time-series rows. Time-dependent datasets are
- * chunked, gzip-compressed (level from the configuration; 0: none) and
- * extensible along their first axis. Units are attributes ("unit") of every
- * value dataset.
+ * Layout (N grains, every per-grain array in id order, row k = grain id k;
+ * F = frames (snapshots), R = time-series rows, C = contact rows of all
+ * frames):
+ *   /h5md                      attrs version = [1, 1]; groups author (attr
+ *                              name: $USER), creator (attrs name = "eshelby",
+ *                              version)
+ *   /parameters                attrs config (the complete INI text), command,
+ *                              version, git, compiler, flags, cpu (when known),
+ *                              threads (int32), seed (uint64)
+ *   /particles/grains/box      attrs dimension = 2, boundary = ["none", "none"]
+ *   frame datasets             h5out_frame_fields below: position, velocity,
+ *                              omega, stress, the box's walls and edges, each
+ *                              in a group {step[F], time[F], value}; step and
+ *                              time live in /particles/grains/position and are
+ *                              hard links in the other groups
+ *   /grains/radius[N]          [L0], fixed (custom: what H5MD lacks)
+ *   /contacts/offset[F+1]      int64: the contacts of frame f are rows
+ *                              offset[f] .. offset[f+1]-1 of
+ *   contact datasets [C]       h5out_contact_fields below: i, j, fn, ft, xi
+ *   /observables/step[R]       int64, and time[R] [T0]
+ *   /observables/<name>/{step, time, value[R]}, one per observable (diag.h
+ *                              names them and gives their units); step and
+ *                              time are hard links to /observables/step, time
+ * Time-dependent datasets are chunked, shuffled and gzip-compressed (level
+ * from the configuration; 0: none) and extensible along their first axis.
+ * Every dataset with a unit has it as its text attribute "unit" (h5io.h);
+ * counts and ids have none.
  *
  * Crash safety: the file is written in SWMR mode (HDF5 >= 1.10, libver
  * latest), so a process killed at any moment leaves a valid file holding
@@ -33,14 +35,50 @@
  * counts a checkpoint recorded and appends from there.
  *
  * An XDMF sidecar PATH.xdmf (PATH with its .h5 suffix replaced) describes the
- * snapshot series for ParaView: one polyvertex grid per frame with position,
- * velocity, omega, radius and stress; rewritten atomically at each flush. A
- * snapshot's contacts as line segments (force chains): `eshelby export
- * --format xdmf` (export.h). */
+ * snapshot series for ParaView: one polyvertex grid per frame with its
+ * geometry the positions and, as node scalars, radius and the frame fields'
+ * xdmf names (vx, vy, omega, sxx, syy, sxy); rewritten atomically at each
+ * flush. A snapshot's contacts as line segments (force chains): `eshelby
+ * export --format xdmf` (export.h). */
 #ifndef ESH_H5OUT_H
 #define ESH_H5OUT_H
 
 #include <stdio.h>
+
+#include "h5io.h"
+
+/* One dataset of the layout, as a row of the field tables below. */
+typedef struct {
+    const char *path;
+    h5io_type type;
+    int per_grain;        /* 1: a row of N grains per frame ([F, N] or [F, N, ncomp]) */
+    int ncomp;            /* components per row; 0: a scalar ([F], [F, N] or [C]) */
+    const char *unit;     /* the "unit" attribute; NULL: none */
+    const char *xdmf[3];  /* the sidecar's scalar per component; NULL: not in it */
+    const char *meaning;
+} h5out_field;
+
+/* Per frame f: value[f] (per_grain 0) or value[f, N] (per_grain 1), of ncomp
+ * components, in the order of h5out_frame (the frame's step and time, then
+ * the fields). */
+enum {
+    H5OUT_STEP,     /* step[F] int64 */
+    H5OUT_TIME,     /* time[F] [T0] */
+    H5OUT_POSITION, /* position/value[F, N, 2] [L0] */
+    H5OUT_VELOCITY, /* velocity/value[F, N, 2] [L0/T0] */
+    H5OUT_OMEGA,    /* /grains/omega/value[F, N] [1/T0] */
+    H5OUT_STRESS,   /* /grains/stress/value[F, N, 3] sxx, syy, sxy [p0] (SPEC 7) */
+    H5OUT_WALLS,    /* box/walls/value[F, 4] left, bottom, right, top [L0] (custom) */
+    H5OUT_EDGES,    /* box/edges/value[F, 2] width, height [L0] */
+    H5OUT_FRAME_FIELDS
+};
+extern const h5out_field h5out_frame_fields[H5OUT_FRAME_FIELDS];
+
+/* Per contact row: ids i < j (int32), and the force on j by i = fn n + ft t,
+ * n the unit vector from i to j, t = (-n_y, n_x) [p0 L0]; xi the tangential
+ * spring along t [L0]. */
+enum { H5OUT_CI, H5OUT_CJ, H5OUT_FN, H5OUT_FT, H5OUT_XI, H5OUT_CONTACT_FIELDS };
+extern const h5out_field h5out_contact_fields[H5OUT_CONTACT_FIELDS];
 
 typedef struct h5out h5out;
 

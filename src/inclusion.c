@@ -25,7 +25,7 @@
 #include "stiffness.h"
 #include "stress.h"
 #include "timestep.h"
-#include "h5put.h"
+#include "h5io.h"
 #include "util.h"
 
 /* ---- V, C and F* ---------------------------------------------------------- */
@@ -261,8 +261,8 @@ static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
 static int reuse_unperturbed(const char *path, const cli *c, const snapshot *sv, long steps,
                              double *st0, double *pos0, char *err, int errlen)
 {
-    h5_quiet q = h5_quiet_begin();
-    hid_t file = h5in_open(path);
+    h5io_quiet q = h5io_quiet_begin();
+    hid_t file = h5io_open_read(path);
     int rc = -1, n = sv->st.n;
     char *src = NULL, *cfg = NULL, *mine = NULL, *theirs = NULL;
     if (file < 0) {
@@ -278,11 +278,11 @@ static int reuse_unperturbed(const char *path, const cli *c, const snapshot *sv,
         if ((a = H5Aopen(gr, "step", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &st); H5Aclose(a); }
         if ((a = H5Aopen(gr, "steps", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &nst); H5Aclose(a); }
         if ((a = H5Aopen(gr, "n", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_INT, &nn); H5Aclose(a); }
-        src = h5in_attr_text(gr, "source");
+        src = h5io_attr_text_read(gr, "source");
         H5Gclose(gr);
     }
     if (pg >= 0) {
-        cfg = h5in_attr_text(pg, "config");
+        cfg = h5io_attr_text_read(pg, "config");
         H5Gclose(pg);
     }
     if (!src || !cfg || nn != n) {
@@ -312,7 +312,7 @@ out:
     util_free(theirs);
     if (file >= 0)
         H5Fclose(file);
-    h5_quiet_end(q);
+    h5io_quiet_end(q);
     return rc;
 }
 

@@ -7,7 +7,7 @@
 
 #include <hdf5.h>
 
-#include "h5put.h"
+#include "h5io.h"
 #include "util.h"
 
 /* The /static group of a static response. */
@@ -15,17 +15,17 @@ static void static_group(hid_t file, const response *rp, int *bad)
 {
     const response_static *st = rp->stat;
     const int n = rp->n;
-    h5put_data(file, "/static/kept", H5T_NATIVE_UCHAR, n, 1, st->kept_mask, NULL, bad);
-    h5put_data(file, "/static/displacement", H5T_NATIVE_DOUBLE, n, 2, st->disp, "L0", bad);
-    h5put_data(file, "/static/rotation", H5T_NATIVE_DOUBLE, n, 1, st->rot, "rad", bad);
-    h5put_data(file, "/static/contacts/i", H5T_NATIVE_INT, st->nct, 1, st->ci, NULL, bad);
-    h5put_data(file, "/static/contacts/j", H5T_NATIVE_INT, st->nct, 1, st->cj, NULL, bad);
-    h5put_data(file, "/static/contacts/dfn", H5T_NATIVE_DOUBLE, st->nct, 1, st->dfn, "p0 L0", bad);
-    h5put_data(file, "/static/contacts/dft", H5T_NATIVE_DOUBLE, st->nct, 1, st->dft, "p0 L0", bad);
-    h5put_data(file, "/static/unstable_ids", H5T_NATIVE_INT, st->unstable, 1, st->unstable_ids, NULL,
+    h5io_dset_write(file, "/static/kept", H5IO_UCHAR, n, 1, st->kept_mask, NULL, bad);
+    h5io_dset_write(file, "/static/displacement", H5IO_DOUBLE, n, 2, st->disp, "L0", bad);
+    h5io_dset_write(file, "/static/rotation", H5IO_DOUBLE, n, 1, st->rot, "rad", bad);
+    h5io_dset_write(file, "/static/contacts/i", H5IO_INT, st->nct, 1, st->ci, NULL, bad);
+    h5io_dset_write(file, "/static/contacts/j", H5IO_INT, st->nct, 1, st->cj, NULL, bad);
+    h5io_dset_write(file, "/static/contacts/dfn", H5IO_DOUBLE, st->nct, 1, st->dfn, "p0 L0", bad);
+    h5io_dset_write(file, "/static/contacts/dft", H5IO_DOUBLE, st->nct, 1, st->dft, "p0 L0", bad);
+    h5io_dset_write(file, "/static/unstable_ids", H5IO_INT, st->unstable, 1, st->unstable_ids, NULL,
              bad);
-    hid_t g = h5put_open_group(file, "/static", bad);
-    h5put_text(g, "sliding", st->sliding, bad);
+    hid_t g = h5io_group_open(file, "/static", bad);
+    h5io_attr_text(g, "sliding", st->sliding, bad);
     const struct {
         const char *name;
         int v;
@@ -34,7 +34,7 @@ static void static_group(hid_t file, const response *rp, int *bad)
                 {"wall_unknown", st->wall_unknown}, {"iterations", st->iterations},
                 {"unstable", st->unstable}};
     for (size_t k = 0; k < sizeof ints / sizeof ints[0]; k++)
-        h5put_attr(g, ints[k].name, H5T_NATIVE_INT, 0, NULL, &ints[k].v, bad);
+        h5io_attr(g, ints[k].name, H5IO_INT, 0, NULL, &ints[k].v, bad);
     const struct {
         const char *name;
         long v;
@@ -42,13 +42,13 @@ static void static_group(hid_t file, const response *rp, int *bad)
                  {"sliding_contacts", st->sliding_contacts}, {"nnz_K", st->nnz_k},
                  {"nnz_L", st->nnz_l}};
     for (size_t k = 0; k < sizeof longs / sizeof longs[0]; k++)
-        h5put_attr(g, longs[k].name, H5T_NATIVE_LONG, 0, NULL, &longs[k].v, bad);
-    h5put_double(g, "residual", st->residual, bad);
-    h5put_double(g, "assemble_s", st->assemble_s, bad);
-    h5put_double(g, "factor_s", st->factor_s, bad);
-    h5put_double(g, "solve_s", st->solve_s, bad);
-    h5put_double(g, "wall_dx", st->wall_dx, bad);
-    h5put_close_group(g);
+        h5io_attr(g, longs[k].name, H5IO_LONG, 0, NULL, &longs[k].v, bad);
+    h5io_attr_double(g, "residual", st->residual, bad);
+    h5io_attr_double(g, "assemble_s", st->assemble_s, bad);
+    h5io_attr_double(g, "factor_s", st->factor_s, bad);
+    h5io_attr_double(g, "solve_s", st->solve_s, bad);
+    h5io_attr_double(g, "wall_dx", st->wall_dx, bad);
+    h5io_group_close(g);
 }
 
 /* ---- XDMF sidecar ----------------------------------------------------- */
@@ -125,22 +125,22 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     memset(in_c, 0, (size_t)n);
     for (int k = 0; k < inc->nc; k++)
         in_c[inc->in_id[k]] = in_c[inc->out_id[k]] = 1;
-    h5put_data(file, "/response/id", H5T_NATIVE_INT, n, 1, id, NULL, &bad);
-    h5put_data(file, "/response/x", H5T_NATIVE_DOUBLE, n, 1, x, "L0", &bad);
-    h5put_data(file, "/response/y", H5T_NATIVE_DOUBLE, n, 1, y, "L0", &bad);
-    h5put_data(file, "/response/radius", H5T_NATIVE_DOUBLE, n, 1, rp->radius, "L0", &bad);
-    h5put_data(file, "/response/position", H5T_NATIVE_DOUBLE, n, 2, rp->pos0, "L0", &bad);
-    h5put_data(file, "/response/stress0", H5T_NATIVE_DOUBLE, n, 3, rp->st0, "p0", &bad);
-    h5put_data(file, "/response/stress1", H5T_NATIVE_DOUBLE, n, 3, rp->st1, "p0", &bad);
-    h5put_data(file, "/response/dstress", H5T_NATIVE_DOUBLE, n, 3, ds, "p0", &bad);
-    h5put_data(file, "/response/inside", H5T_NATIVE_UCHAR, n, 1, in, NULL, &bad);
-    h5put_data(file, "/response/dstress_tensor6", H5T_NATIVE_DOUBLE, n, 6, t6, "p0", &bad);
-    h5put_data(file, "/response/in_C", H5T_NATIVE_UCHAR, n, 1, in_c, NULL, &bad);
-    h5put_data(file, "/inclusion/i", H5T_NATIVE_INT, inc->nc, 1, inc->in_id, NULL, &bad);
-    h5put_data(file, "/inclusion/j", H5T_NATIVE_INT, inc->nc, 1, inc->out_id, NULL, &bad);
-    h5put_data(file, "/inclusion/xo", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->xo, "L0", &bad);
-    h5put_data(file, "/inclusion/n", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->n, NULL, &bad);
-    h5put_data(file, "/inclusion/force", H5T_NATIVE_DOUBLE, inc->nc, 2, inc->f, "p0 L0", &bad);
+    h5io_dset_write(file, "/response/id", H5IO_INT, n, 1, id, NULL, &bad);
+    h5io_dset_write(file, "/response/x", H5IO_DOUBLE, n, 1, x, "L0", &bad);
+    h5io_dset_write(file, "/response/y", H5IO_DOUBLE, n, 1, y, "L0", &bad);
+    h5io_dset_write(file, "/response/radius", H5IO_DOUBLE, n, 1, rp->radius, "L0", &bad);
+    h5io_dset_write(file, "/response/position", H5IO_DOUBLE, n, 2, rp->pos0, "L0", &bad);
+    h5io_dset_write(file, "/response/stress0", H5IO_DOUBLE, n, 3, rp->st0, "p0", &bad);
+    h5io_dset_write(file, "/response/stress1", H5IO_DOUBLE, n, 3, rp->st1, "p0", &bad);
+    h5io_dset_write(file, "/response/dstress", H5IO_DOUBLE, n, 3, ds, "p0", &bad);
+    h5io_dset_write(file, "/response/inside", H5IO_UCHAR, n, 1, in, NULL, &bad);
+    h5io_dset_write(file, "/response/dstress_tensor6", H5IO_DOUBLE, n, 6, t6, "p0", &bad);
+    h5io_dset_write(file, "/response/in_C", H5IO_UCHAR, n, 1, in_c, NULL, &bad);
+    h5io_dset_write(file, "/inclusion/i", H5IO_INT, inc->nc, 1, inc->in_id, NULL, &bad);
+    h5io_dset_write(file, "/inclusion/j", H5IO_INT, inc->nc, 1, inc->out_id, NULL, &bad);
+    h5io_dset_write(file, "/inclusion/xo", H5IO_DOUBLE, inc->nc, 2, inc->xo, "L0", &bad);
+    h5io_dset_write(file, "/inclusion/n", H5IO_DOUBLE, inc->nc, 2, inc->n, NULL, &bad);
+    h5io_dset_write(file, "/inclusion/force", H5IO_DOUBLE, inc->nc, 2, inc->f, "p0 L0", &bad);
     util_free(id);
     util_free(x);
     util_free(y);
@@ -148,49 +148,49 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     util_free(t6);
     util_free(in);
     util_free(in_c);
-    hid_t ig = h5put_open_group(file, "/inclusion", &bad);
-    h5put_attr(ig, "dropped", H5T_NATIVE_INT, 0, NULL, &inc->dropped, &bad);
-    h5put_close_group(ig);
-    hid_t gr = h5put_open_group(file, "/response", &bad);
-    h5put_double(gr, "alpha", rp->alpha, &bad);
-    h5put_sym(gr, "sigma_star", inc->sigma, &bad);
-    h5put_double(gr, "R", inc->R, &bad);
+    hid_t ig = h5io_group_open(file, "/inclusion", &bad);
+    h5io_attr(ig, "dropped", H5IO_INT, 0, NULL, &inc->dropped, &bad);
+    h5io_group_close(ig);
+    hid_t gr = h5io_group_open(file, "/response", &bad);
+    h5io_attr_double(gr, "alpha", rp->alpha, &bad);
+    h5io_attr_sym(gr, "sigma_star", inc->sigma, &bad);
+    h5io_attr_double(gr, "R", inc->R, &bad);
     hsize_t two = 2;
     double centre[2] = {inc->cx, inc->cy};
-    h5put_attr(gr, "centre", H5T_NATIVE_DOUBLE, 1, &two, centre, &bad);
-    h5put_double(gr, "r_mean", rp->r_mean, &bad);
-    h5put_attr(gr, "n_C", H5T_NATIVE_INT, 0, NULL, &inc->nc, &bad);
-    h5put_sym(gr, "M", inc->M, &bad);
-    h5put_sym(gr, "D", inc->D, &bad);
-    h5put_double(gr, "check_residual", inc->residual, &bad);
-    h5put_double(gr, "phi", rp->phi, &bad);
-    h5put_double(gr, "eps_yy", rp->sv->eps_yy, &bad);
-    h5put_double(gr, "mu", rp->mu, &bad);
-    h5put_double(gr, "t_ramp", rp->t_ramp, &bad);
-    h5put_double(gr, "t_hold", rp->t_hold, &bad);
-    h5put_attr(gr, "n", H5T_NATIVE_INT, 0, NULL, &n, &bad);
-    h5put_double(gr, "p0", rp->p0, &bad);
-    h5put_attr(gr, "frame", H5T_NATIVE_LONG, 0, NULL, &rp->sv->frame, &bad);
-    h5put_attr(gr, "step", H5T_NATIVE_LONG, 0, NULL, &rp->sv->st.step, &bad);
-    h5put_attr(gr, "steps", H5T_NATIVE_LONG, 0, NULL, &rp->steps, &bad);
-    h5put_text(gr, "source", rp->source, &bad);
-    h5put_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
-    h5put_text(gr, "method", rp->method, &bad);
-    h5put_close_group(gr);
+    h5io_attr(gr, "centre", H5IO_DOUBLE, 1, &two, centre, &bad);
+    h5io_attr_double(gr, "r_mean", rp->r_mean, &bad);
+    h5io_attr(gr, "n_C", H5IO_INT, 0, NULL, &inc->nc, &bad);
+    h5io_attr_sym(gr, "M", inc->M, &bad);
+    h5io_attr_sym(gr, "D", inc->D, &bad);
+    h5io_attr_double(gr, "check_residual", inc->residual, &bad);
+    h5io_attr_double(gr, "phi", rp->phi, &bad);
+    h5io_attr_double(gr, "eps_yy", rp->sv->eps_yy, &bad);
+    h5io_attr_double(gr, "mu", rp->mu, &bad);
+    h5io_attr_double(gr, "t_ramp", rp->t_ramp, &bad);
+    h5io_attr_double(gr, "t_hold", rp->t_hold, &bad);
+    h5io_attr(gr, "n", H5IO_INT, 0, NULL, &n, &bad);
+    h5io_attr_double(gr, "p0", rp->p0, &bad);
+    h5io_attr(gr, "frame", H5IO_LONG, 0, NULL, &rp->sv->frame, &bad);
+    h5io_attr(gr, "step", H5IO_LONG, 0, NULL, &rp->sv->st.step, &bad);
+    h5io_attr(gr, "steps", H5IO_LONG, 0, NULL, &rp->steps, &bad);
+    h5io_attr_text(gr, "source", rp->source, &bad);
+    h5io_attr_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
+    h5io_attr_text(gr, "method", rp->method, &bad);
+    h5io_group_close(gr);
     if (rp->stat)
         static_group(file, rp, &bad);
     hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     h5out_meta meta = cli_meta(rp->c);
-    h5put_text(pg, "config", meta.config, &bad);
-    h5put_text(pg, "command", meta.command, &bad);
-    h5put_text(pg, "version", meta.version, &bad);
-    h5put_text(pg, "git", meta.git, &bad);
-    h5put_text(pg, "compiler", meta.compiler, &bad);
-    h5put_text(pg, "flags", meta.flags, &bad);
-    h5put_text(pg, "cpu", meta.cpu, &bad);
-    h5put_attr(pg, "threads", H5T_NATIVE_INT, 0, NULL, &meta.threads, &bad);
+    h5io_attr_text(pg, "config", meta.config, &bad);
+    h5io_attr_text(pg, "command", meta.command, &bad);
+    h5io_attr_text(pg, "version", meta.version, &bad);
+    h5io_attr_text(pg, "git", meta.git, &bad);
+    h5io_attr_text(pg, "compiler", meta.compiler, &bad);
+    h5io_attr_text(pg, "flags", meta.flags, &bad);
+    h5io_attr_text(pg, "cpu", meta.cpu, &bad);
+    h5io_attr(pg, "threads", H5IO_INT, 0, NULL, &meta.threads, &bad);
     long seed = (long)meta.seed;
-    h5put_attr(pg, "seed", H5T_NATIVE_LONG, 0, NULL, &seed, &bad);
+    h5io_attr(pg, "seed", H5IO_LONG, 0, NULL, &seed, &bad);
     H5Gclose(pg);
     if (H5Fclose(file) < 0)
         bad = 1;

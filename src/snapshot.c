@@ -88,7 +88,7 @@ static long nearest_frame(const double *fe, const double *fk, long nf, double ep
 static int read_contacts(snapshot *sv, const char *path, long frame, char *err, int errlen)
 {
     long no, got;
-    long *off = h5in_read_range(path, "/contacts/offset", H5IN_LONG, frame, 2, &no, err, errlen);
+    long *off = h5in_read_range(path, "/contacts/offset", H5IO_LONG, frame, 2, &no, err, errlen);
     if (!off)
         return -1;
     if (no != 2 || off[1] < off[0]) {
@@ -100,13 +100,13 @@ static int read_contacts(snapshot *sv, const char *path, long frame, char *err, 
     const long at = off[0], m = off[1] - off[0];
     util_free(off);
     sv->nc = m;
-    sv->ci = h5in_read_range(path, "/contacts/i", H5IN_INT, at, m, &got, err, errlen);
-    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IN_INT, at, m, &got, err, errlen) : NULL;
-    sv->fn = sv->cj ? h5in_read_range(path, "/contacts/fn", H5IN_DOUBLE, at, m, &got, err, errlen)
+    sv->ci = h5in_read_range(path, "/contacts/i", H5IO_INT, at, m, &got, err, errlen);
+    sv->cj = sv->ci ? h5in_read_range(path, "/contacts/j", H5IO_INT, at, m, &got, err, errlen) : NULL;
+    sv->fn = sv->cj ? h5in_read_range(path, "/contacts/fn", H5IO_DOUBLE, at, m, &got, err, errlen)
                     : NULL;
-    sv->ft = sv->fn ? h5in_read_range(path, "/contacts/ft", H5IN_DOUBLE, at, m, &got, err, errlen)
+    sv->ft = sv->fn ? h5in_read_range(path, "/contacts/ft", H5IO_DOUBLE, at, m, &got, err, errlen)
                     : NULL;
-    sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IN_DOUBLE, at, m, &got, err, errlen)
+    sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IO_DOUBLE, at, m, &got, err, errlen)
                     : NULL;
     return sv->xi ? 0 : -1;
 }
@@ -116,11 +116,11 @@ int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int qu
 {
     memset(sv, 0, sizeof *sv);
     long nf, nr, n2, n3, n4;
-    long *fs = h5in_read_range(path, "/particles/grains/position/step", H5IN_LONG, 0, -1, &nf, err, errlen);
-    long *rs = fs ? h5in_read_range(path, "/observables/step", H5IN_LONG, 0, -1, &nr, err, errlen) : NULL;
-    double *re = rs ? h5in_read_range(path, "/observables/eps_yy/value", H5IN_DOUBLE, 0, -1, &n2, err, errlen) : NULL;
-    double *rk = re ? h5in_read_range(path, "/observables/ke_trans/value", H5IN_DOUBLE, 0, -1, &n3, err, errlen) : NULL;
-    double *rv = rk ? h5in_read_range(path, "/observables/v_right/value", H5IN_DOUBLE, 0, -1, &n4, err, errlen) : NULL;
+    long *fs = h5in_read_range(path, "/particles/grains/position/step", H5IO_LONG, 0, -1, &nf, err, errlen);
+    long *rs = fs ? h5in_read_range(path, "/observables/step", H5IO_LONG, 0, -1, &nr, err, errlen) : NULL;
+    double *re = rs ? h5in_read_range(path, "/observables/eps_yy/value", H5IO_DOUBLE, 0, -1, &n2, err, errlen) : NULL;
+    double *rk = re ? h5in_read_range(path, "/observables/ke_trans/value", H5IO_DOUBLE, 0, -1, &n3, err, errlen) : NULL;
+    double *rv = rk ? h5in_read_range(path, "/observables/v_right/value", H5IO_DOUBLE, 0, -1, &n4, err, errlen) : NULL;
     int rc = -1;
     double *fe = NULL, *fk = NULL;
     if (!rv)
