@@ -267,22 +267,18 @@ static int write_data(const char *path, const snapshot *sv, const export_opts *o
     util_free(nodes);
     h5io_dset_write(file, "/contacts/fn", H5IO_DOUBLE, nc, 1, sv->fn, "p0*L0", &bad);
     h5io_dset_write(file, "/contacts/ft", H5IO_DOUBLE, nc, 1, sv->ft, "p0*L0", &bad);
-    hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (pg < 0) {
-        bad = 1;
-    } else {
-        h5io_attr_text(pg, "source", o->input, &bad);
-        h5io_attr(pg, "frame", H5IO_LONG, 0, NULL, &sv->frame, &bad);
-        h5io_attr(pg, "step", H5IO_LONG, 0, NULL, &st->step, &bad);
-        h5io_attr(pg, "time", H5IO_DOUBLE, 0, NULL, &st->time, &bad);
-        h5io_attr_text(pg, "config", st->config, &bad); /* the source's configuration */
-        h5io_attr_text(pg, "command", o->command, &bad);
-        h5io_attr_text(pg, "version", esh_version, &bad);
-        h5io_attr_text(pg, "git", esh_git, &bad);
-        h5io_attr_text(pg, "flags", esh_flags, &bad);
-        h5io_attr_text(pg, "cpu", host_cpu_text(), &bad);
-        H5Gclose(pg);
-    }
+    hid_t pg = h5io_group_create(file, "/parameters", &bad);
+    h5io_attr_text(pg, "source", o->input, &bad);
+    h5io_attr(pg, "frame", H5IO_LONG, 0, NULL, &sv->frame, &bad);
+    h5io_attr(pg, "step", H5IO_LONG, 0, NULL, &st->step, &bad);
+    h5io_attr(pg, "time", H5IO_DOUBLE, 0, NULL, &st->time, &bad);
+    h5io_attr_text(pg, "config", st->config, &bad); /* the source's configuration */
+    h5io_attr_text(pg, "command", o->command, &bad);
+    h5io_attr_text(pg, "version", esh_version, &bad);
+    h5io_attr_text(pg, "git", esh_git, &bad);
+    h5io_attr_text(pg, "flags", esh_flags, &bad);
+    h5io_attr_text(pg, "cpu", host_cpu_text(), &bad);
+    h5io_group_close(pg);
     if (H5Fclose(file) < 0)
         bad = 1;
     return bad ? -1 : 0;

@@ -1,3 +1,5 @@
+/* h5in.c: a frame of a run file read back (h5in.h), by the field table the
+ * writer uses (h5out.h). */
 #include "h5in.h"
 
 #include <stdio.h>

@@ -48,7 +48,7 @@ const h5out_field h5out_frame_fields[H5OUT_FRAME_FIELDS] = {
     [H5OUT_VELOCITY] = {"/particles/grains/velocity/value", H5IO_DOUBLE, 1, 2, "L0/T0",
                         {"vx", "vy"}, "velocity"},
     [H5OUT_OMEGA] = {"/grains/omega/value", H5IO_DOUBLE, 1, 0, "1/T0", {"omega"},
-                     "angular velocity, counterclockwise positive"},
+                     "angular velocity"},
     [H5OUT_STRESS] = {"/grains/stress/value", H5IO_DOUBLE, 1, 3, "p0", {"sxx", "syy", "sxy"},
                       "Love stress sxx, syy, sxy, compression positive (SPEC 7)"},
     [H5OUT_WALLS] = {"/particles/grains/box/walls/value", H5IO_DOUBLE, 0, 4, "L0", {NULL},
@@ -341,7 +341,8 @@ static int xdmf_write(const h5out *o, char *why, int whylen)
         /* XDMF vectors have three components: a 2-D vector goes as two scalars. */
         for (int k = 0; k < H5OUT_FRAME_FIELDS; k++) {
             const h5out_field *fd = &h5out_frame_fields[k];
-            for (int c = 0; c < (fd->ncomp > 0 ? fd->ncomp : 1) && fd->xdmf[0]; c++)
+            const int ncol = fd->ncomp > 0 ? fd->ncomp : 1;
+            for (int c = 0; c < ncol && fd->xdmf[c]; c++)
                 xdmf_scalar(f, o, fr, fd->xdmf[c], fd->path, fd->ncomp, c);
         }
         fputs("    </Grid>\n", f);

@@ -14,18 +14,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <hdf5.h>
-
 #include "cli.h"
 #include "forces.h"
-#include "h5in.h"
 #include "health.h"
 #include "response.h"
 #include "snapshot.h"
 #include "stiffness.h"
 #include "stress.h"
 #include "timestep.h"
-#include "h5io.h"
 #include "util.h"
 
 /* ---- V, C and F* ---------------------------------------------------------- */
@@ -247,72 +243,43 @@ static char *strip_perturbation_keys(const char *text)
     return out;
 }
 
-static int read_whole(hid_t file, const char *path, hid_t mt, void *buf)
-{
-    hid_t d = H5Dopen2(file, path, H5P_DEFAULT);
-    int rc = d < 0 || H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0;
-    if (d >= 0)
-        H5Dclose(d);
-    return rc;
-}
-
 /* Takes twin 0's final stresses and positions from an earlier response of
  * the same snapshot, duration and physics. Returns 0, or -1 with a message. */
 static int reuse_unperturbed(const char *path, const cli *c, const snapshot *sv, long steps,
                              double *st0, double *pos0, char *err, int errlen)
 {
-    h5io_quiet q = h5io_quiet_begin();
-    hid_t file = h5io_open_read(path);
-    int rc = -1, n = sv->st.n;
-    char *src = NULL, *cfg = NULL, *mine = NULL, *theirs = NULL;
-    if (file < 0) {
-        snprintf(err, (size_t)errlen, "--unperturbed: '%s' cannot be opened as an HDF5 file", path);
-        goto out;
+    response_data r;
+    char why[400];
+    const int n = sv->st.n;
+    if (response_read(path, 1u << RESPONSE_POSITION | 1u << RESPONSE_STRESS0, &r, why,
+                      sizeof why)) {
+        snprintf(err, (size_t)errlen, "--unperturbed: %s", why);
+        return -1;
     }
-    hid_t gr = H5Gopen2(file, "/response", H5P_DEFAULT), pg = H5Gopen2(file, "/parameters", H5P_DEFAULT);
-    long frame = -1, st = -1, nst = -1;
-    int nn = -1;
-    if (gr >= 0) {
-        hid_t a;
-        if ((a = H5Aopen(gr, "frame", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &frame); H5Aclose(a); }
-        if ((a = H5Aopen(gr, "step", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &st); H5Aclose(a); }
-        if ((a = H5Aopen(gr, "steps", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_LONG, &nst); H5Aclose(a); }
-        if ((a = H5Aopen(gr, "n", H5P_DEFAULT)) >= 0) { H5Aread(a, H5T_NATIVE_INT, &nn); H5Aclose(a); }
-        src = h5io_attr_text_read(gr, "source");
-        H5Gclose(gr);
-    }
-    if (pg >= 0) {
-        cfg = h5io_attr_text_read(pg, "config");
-        H5Gclose(pg);
-    }
-    if (!src || !cfg || nn != n) {
+    int rc = -1;
+    char *mine = NULL, *theirs = NULL;
+    if (!r.source || !r.config || r.n_attr != n || r.n != n) {
         snprintf(err, (size_t)errlen, "--unperturbed: '%s' is not a response of %d grains", path, n);
         goto out;
     }
     mine = strip_perturbation_keys(c->config_text);
-    theirs = strip_perturbation_keys(cfg);
-    if (strcmp(src, c->from) || frame != sv->frame || st != sv->st.step || nst != steps || strcmp(mine, theirs)) {
+    theirs = strip_perturbation_keys(r.config);
+    if (strcmp(r.source, c->from) || r.frame != sv->frame || r.step != sv->st.step ||
+        r.steps != steps || strcmp(mine, theirs)) {
         snprintf(err, (size_t)errlen,
                  "--unperturbed: '%s' comes from another run (source '%s' snapshot %ld, %ld steps, "
                  "or other settings than those of [inclusion] alpha, sxx, syy, sxy, radius, dx, dy, gap, "
                  "force_bearing)",
-                 path, src, frame, nst);
+                 path, r.source, r.frame, r.steps);
         goto out;
     }
-    if (read_whole(file, "/response/stress0", H5T_NATIVE_DOUBLE, st0) ||
-        read_whole(file, "/response/position", H5T_NATIVE_DOUBLE, pos0)) {
-        snprintf(err, (size_t)errlen, "--unperturbed: '%s': the response cannot be read", path);
-        goto out;
-    }
+    memcpy(st0, r.stress0, 3 * (size_t)n * sizeof(double));
+    memcpy(pos0, r.position, 2 * (size_t)n * sizeof(double));
     rc = 0;
 out:
-    util_free(src);
-    util_free(cfg);
     util_free(mine);
     util_free(theirs);
-    if (file >= 0)
-        H5Fclose(file);
-    h5io_quiet_end(q);
+    response_free(&r);
     return rc;
 }
 

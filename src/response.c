@@ -1,7 +1,12 @@
-/* response.c: the response file and its XDMF sidecar (layout in response.h). */
+/* response.c: the response file, its XDMF sidecar and its reader (layout in
+ * response.h), all three from the field tables below: one row per dataset or
+ * attribute, as SWIFT describes its snapshots' fields. */
 #include "response.h"
 
 #include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -10,20 +15,120 @@
 #include "h5io.h"
 #include "util.h"
 
-/* The /static group of a static response. */
-static void static_group(hid_t file, const response *rp, int *bad)
+/* ---- the layout ---------------------------------------------------------- */
+
+/* How many rows a dataset has. */
+enum { ROWS_GRAINS, ROWS_PAIRS, ROWS_CONTACTS, ROWS_UNSTABLE };
+
+/* A dataset: a row of the table. at: where response_read puts it in
+ * response_data (NOT_READ: it does not read it back). */
+typedef struct {
+    const char *path;
+    h5io_type type;
+    int ncomp;            /* 1: [rows]; otherwise [rows, ncomp] */
+    int rows;             /* ROWS_* */
+    int stat;             /* 1: static responses only */
+    const char *unit;     /* the "unit" attribute; NULL: none */
+    size_t at;
+    const char *meaning;
+} response_field;
+
+#define NOT_READ SIZE_MAX
+#define AT(member) offsetof(response_data, member)
+
+static const response_field fields[RESPONSE_FIELDS] = {
+    [RESPONSE_ID] = {"/response/id", H5IO_INT, 1, ROWS_GRAINS, 0, NULL, NOT_READ,
+                     "grain id (row k = id k)"},
+    [RESPONSE_X] = {"/response/x", H5IO_DOUBLE, 1, ROWS_GRAINS, 0, "L0", AT(x),
+                    "x of position relative to the centre of V"},
+    [RESPONSE_Y] = {"/response/y", H5IO_DOUBLE, 1, ROWS_GRAINS, 0, "L0", AT(y), "the same y"},
+    [RESPONSE_RADIUS] = {"/response/radius", H5IO_DOUBLE, 1, ROWS_GRAINS, 0, "L0", AT(radius),
+                         "radius"},
+    [RESPONSE_POSITION] = {"/response/position", H5IO_DOUBLE, 2, ROWS_GRAINS, 0, "L0",
+                           AT(position), "position of the unperturbed state (twin 0 at its end; static: the snapshot)"},
+    [RESPONSE_STRESS0] = {"/response/stress0", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",
+                          AT(stress0), "sxx, syy, sxy of the unperturbed state, compression positive (SPEC 7)"},
+    [RESPONSE_STRESS1] = {"/response/stress1", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",
+                          AT(stress1), "the same with the inclusion"},
+    [RESPONSE_DSTRESS] = {"/response/dstress", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",
+                          AT(dstress), "stress1 - stress0"},
+    [RESPONSE_INSIDE] = {"/response/inside", H5IO_UCHAR, 1, ROWS_GRAINS, 0, NULL, AT(inside),
+                         "1: centre inside V"},
+    [RESPONSE_TENSOR6] = {"/response/dstress_tensor6", H5IO_DOUBLE, 6, ROWS_GRAINS, 0, "p0",
+                          NOT_READ, "dstress as xx, xy, xz, yy, yz, zz, the z terms 0 (ParaView)"},
+    [RESPONSE_IN_C] = {"/response/in_C", H5IO_UCHAR, 1, ROWS_GRAINS, 0, NULL, NOT_READ,
+                       "1: a grain of a pair of C, one the inclusion's forces act on"},
+    [RESPONSE_PAIR_I] = {"/inclusion/i", H5IO_INT, 1, ROWS_PAIRS, 0, NULL, NOT_READ,
+                         "id of the pair's grain inside V"},
+    [RESPONSE_PAIR_J] = {"/inclusion/j", H5IO_INT, 1, ROWS_PAIRS, 0, NULL, NOT_READ,
+                         "id of the pair's grain outside"},
+    [RESPONSE_PAIR_XO] = {"/inclusion/xo", H5IO_DOUBLE, 2, ROWS_PAIRS, 0, "L0", NOT_READ,
+                          "where F* acts"},
+    [RESPONSE_PAIR_N] = {"/inclusion/n", H5IO_DOUBLE, 2, ROWS_PAIRS, 0, NULL, NOT_READ,
+                         "unit normal of the pair, from inside to outside"},
+    [RESPONSE_PAIR_FORCE] = {"/inclusion/force", H5IO_DOUBLE, 2, ROWS_PAIRS, 0, "p0 L0",
+                             NOT_READ, "F* on the outside grain"},
+    [RESPONSE_KEPT] = {"/static/kept", H5IO_UCHAR, 1, ROWS_GRAINS, 1, NULL, NOT_READ,
+                       "1: a force-bearing grain, kept in the solve"},
+    [RESPONSE_DISPLACEMENT] = {"/static/displacement", H5IO_DOUBLE, 2, ROWS_GRAINS, 1, "L0",
+                               NOT_READ, "first-order displacement"},
+    [RESPONSE_ROTATION] = {"/static/rotation", H5IO_DOUBLE, 1, ROWS_GRAINS, 1, "rad", NOT_READ,
+                           "first-order rotation"},
+    [RESPONSE_CONTACT_I] = {"/static/contacts/i", H5IO_INT, 1, ROWS_CONTACTS, 1, NULL, NOT_READ,
+                            "id of a kept contact's first grain"},
+    [RESPONSE_CONTACT_J] = {"/static/contacts/j", H5IO_INT, 1, ROWS_CONTACTS, 1, NULL, NOT_READ,
+                            "id of its second grain"},
+    [RESPONSE_CONTACT_DFN] = {"/static/contacts/dfn", H5IO_DOUBLE, 1, ROWS_CONTACTS, 1, "p0 L0",
+                              NOT_READ, "first-order change of the force on j by i along n"},
+    [RESPONSE_CONTACT_DFT] = {"/static/contacts/dft", H5IO_DOUBLE, 1, ROWS_CONTACTS, 1, "p0 L0",
+                              NOT_READ, "the same along t"},
+    [RESPONSE_UNSTABLE] = {"/static/unstable_ids", H5IO_INT, 1, ROWS_UNSTABLE, 1, NULL, NOT_READ,
+                           "ids of the grains removed where the factorisation stopped"},
+};
+
+/* An attribute of /response: count values (1: a scalar, 2: [2], 4: [2, 2]),
+ * at offset at of response_data, in unit (documentation only: attributes
+ * carry no unit attribute). need: a file without it is no response. */
+typedef struct {
+    const char *name;
+    h5io_type type;
+    int count;
+    size_t at;
+    int need;
+    const char *unit;
+} response_attr;
+
+static const response_attr attrs[] = {
+    {"alpha", H5IO_DOUBLE, 1, AT(alpha), 1, "1"},
+    {"sigma_star", H5IO_DOUBLE, 4, AT(sigma_star), 0, "p0"},
+    {"R", H5IO_DOUBLE, 1, AT(R), 1, "L0"},
+    {"centre", H5IO_DOUBLE, 2, AT(centre), 0, "L0"},
+    {"r_mean", H5IO_DOUBLE, 1, AT(r_mean), 0, "L0"},
+    {"n_C", H5IO_INT, 1, AT(n_c), 0, "1"},
+    {"M", H5IO_DOUBLE, 4, AT(M), 0, "1"},
+    {"D", H5IO_DOUBLE, 4, AT(D), 0, "p0 L0^2"},
+    {"check_residual", H5IO_DOUBLE, 1, AT(check_residual), 0, "1"},
+    {"phi", H5IO_DOUBLE, 1, AT(phi), 0, "1"},
+    {"eps_yy", H5IO_DOUBLE, 1, AT(eps_yy), 0, "1"},
+    {"mu", H5IO_DOUBLE, 1, AT(mu), 0, "1"},
+    {"t_ramp", H5IO_DOUBLE, 1, AT(t_ramp), 0, "T0"},
+    {"t_hold", H5IO_DOUBLE, 1, AT(t_hold), 0, "T0"},
+    {"n", H5IO_INT, 1, AT(n_attr), 0, "1"},
+    {"p0", H5IO_DOUBLE, 1, AT(p0), 0, "p0"},
+    {"frame", H5IO_LONG, 1, AT(frame), 0, "1"},
+    {"step", H5IO_LONG, 1, AT(step), 0, "1"},
+    {"steps", H5IO_LONG, 1, AT(steps), 0, "1"},
+    {"source", H5IO_TEXT, 1, AT(source), 0, NULL},
+    {"rate_factor", H5IO_DOUBLE, 1, AT(rate_factor), 0, "1"},
+    {"method", H5IO_TEXT, 1, AT(method), 0, NULL},
+};
+enum { N_ATTRS = sizeof attrs / sizeof attrs[0] };
+
+/* ---- writing --------------------------------------------------------------- */
+
+/* The /static group's attributes. */
+static void static_attrs(hid_t file, const response_static *st, int *bad)
 {
-    const response_static *st = rp->stat;
-    const int n = rp->n;
-    h5io_dset_write(file, "/static/kept", H5IO_UCHAR, n, 1, st->kept_mask, NULL, bad);
-    h5io_dset_write(file, "/static/displacement", H5IO_DOUBLE, n, 2, st->disp, "L0", bad);
-    h5io_dset_write(file, "/static/rotation", H5IO_DOUBLE, n, 1, st->rot, "rad", bad);
-    h5io_dset_write(file, "/static/contacts/i", H5IO_INT, st->nct, 1, st->ci, NULL, bad);
-    h5io_dset_write(file, "/static/contacts/j", H5IO_INT, st->nct, 1, st->cj, NULL, bad);
-    h5io_dset_write(file, "/static/contacts/dfn", H5IO_DOUBLE, st->nct, 1, st->dfn, "p0 L0", bad);
-    h5io_dset_write(file, "/static/contacts/dft", H5IO_DOUBLE, st->nct, 1, st->dft, "p0 L0", bad);
-    h5io_dset_write(file, "/static/unstable_ids", H5IO_INT, st->unstable, 1, st->unstable_ids, NULL,
-             bad);
     hid_t g = h5io_group_open(file, "/static", bad);
     h5io_attr_text(g, "sliding", st->sliding, bad);
     const struct {
@@ -53,6 +158,29 @@ static void static_group(hid_t file, const response *rp, int *bad)
 
 /* ---- XDMF sidecar ----------------------------------------------------- */
 
+/* The sidecar's node attributes, in its order: datasets of the table, whole
+ * (comp -1) or one column. */
+static const struct {
+    int field;
+    const char *name, *kind;
+    int comp;
+} xdmf_attrs[] = {
+    {RESPONSE_TENSOR6, "dsigma", "Tensor6", -1}, /* the reader makes it a full 3x3 tensor */
+    {RESPONSE_DSTRESS, "dsigma_xx", "Scalar", 0},
+    {RESPONSE_DSTRESS, "dsigma_yy", "Scalar", 1},
+    {RESPONSE_DSTRESS, "dsigma_xy", "Scalar", 2},
+    {RESPONSE_RADIUS, "radius", "Scalar", -1},
+    {RESPONSE_IN_C, "C", "Scalar", -1},
+    {RESPONSE_INSIDE, "inside", "Scalar", -1},
+    {RESPONSE_KEPT, "kept", "Scalar", -1},
+};
+
+/* XDMF's name of a number type. */
+static const char *xdmf_type(h5io_type t)
+{
+    return t == H5IO_UCHAR ? "UChar" : t == H5IO_INT ? "Int" : "Float";
+}
+
 /* Writes the sidecar to xtmp, naming the response file by the base name of
  * its final path (the two lie side by side). Returns 0, or -1. */
 static int xdmf_write(const char *xtmp, const char *path, const response *rp)
@@ -69,27 +197,59 @@ static int xdmf_write(const char *xtmp, const char *path, const response *rp)
     fprintf(f, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%d\" "
                "NodesPerElement=\"1\"/>\n", n);
     /* XY: the reader puts z = 0, as for the run's sidecar (h5out.c). */
+    const response_field *pos = &fields[RESPONSE_POSITION];
     fputs("      <Geometry GeometryType=\"XY\">\n", f);
-    h5out_xdmf_data(f, h5, "/response/position", n, 2, "Float");
+    h5out_xdmf_data(f, h5, pos->path, n, pos->ncomp, xdmf_type(pos->type));
     fputs("      </Geometry>\n", f);
-    h5out_xdmf_attr(f, h5, "dsigma", "Tensor6", "Node", "/response/dstress_tensor6", n, 6, -1,
-                    "Float");
-    const char *comp[3] = {"dsigma_xx", "dsigma_yy", "dsigma_xy"};
-    for (int k = 0; k < 3; k++)
-        h5out_xdmf_attr(f, h5, comp[k], "Scalar", "Node", "/response/dstress", n, 3, k, "Float");
-    h5out_xdmf_attr(f, h5, "radius", "Scalar", "Node", "/response/radius", n, 1, -1, "Float");
-    h5out_xdmf_attr(f, h5, "C", "Scalar", "Node", "/response/in_C", n, 1, -1, "UChar");
-    h5out_xdmf_attr(f, h5, "inside", "Scalar", "Node", "/response/inside", n, 1, -1, "UChar");
-    if (rp->stat)
-        h5out_xdmf_attr(f, h5, "kept", "Scalar", "Node", "/static/kept", n, 1, -1, "UChar");
+    for (size_t k = 0; k < sizeof xdmf_attrs / sizeof xdmf_attrs[0]; k++) {
+        const response_field *fd = &fields[xdmf_attrs[k].field];
+        if (fd->stat && !rp->stat)
+            continue;
+        h5out_xdmf_attr(f, h5, xdmf_attrs[k].name, xdmf_attrs[k].kind, "Node", fd->path, n,
+                        fd->ncomp, xdmf_attrs[k].comp, xdmf_type(fd->type));
+    }
     fputs("    </Grid>\n  </Domain>\n</Xdmf>\n", f);
     return (ferror(f) | fclose(f)) ? -1 : 0;
+}
+
+/* ---- the file -------------------------------------------------------------- */
+
+/* The datasets and attributes of the table, from data (by field) and a (the
+ * attributes of /response). */
+static void write_tables(hid_t file, const response *rp, const void *const *data,
+                         const response_data *a, int *bad)
+{
+    const response_static *st = rp->stat;
+    const long rows[] = {[ROWS_GRAINS] = rp->n, [ROWS_PAIRS] = rp->inc->nc,
+                         [ROWS_CONTACTS] = st ? st->nct : 0, [ROWS_UNSTABLE] = st ? st->unstable : 0};
+    for (int k = 0; k < RESPONSE_FIELDS; k++) {
+        const response_field *fd = &fields[k];
+        if (!fd->stat || st)
+            h5io_dset_write(file, fd->path, fd->type, rows[fd->rows], fd->ncomp, data[k], fd->unit,
+                            bad);
+    }
+    hid_t g = h5io_group_open(file, "/response", bad);
+    for (int k = 0; k < N_ATTRS; k++) {
+        const response_attr *at = &attrs[k];
+        const char *v = (const char *)a + at->at;
+        if (at->type == H5IO_TEXT) {
+            const char *text;
+            memcpy(&text, v, sizeof text);
+            h5io_attr_text(g, at->name, text, bad);
+        } else {
+            const hsize_t dims[2] = {2, 2};
+            h5io_attr(g, at->name, at->type, at->count == 1 ? 0 : at->count == 2 ? 1 : 2, dims, v,
+                      bad);
+        }
+    }
+    h5io_group_close(g);
 }
 
 /* Writes PATH.tmp, then renames it over PATH. */
 int response_write(const char *path, const response *rp, char *err, int errlen)
 {
     const inclusion *inc = rp->inc;
+    const response_static *st = rp->stat;
     const int n = rp->n;
     char *tmp = util_tmp_path(path);
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -125,22 +285,58 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     memset(in_c, 0, (size_t)n);
     for (int k = 0; k < inc->nc; k++)
         in_c[inc->in_id[k]] = in_c[inc->out_id[k]] = 1;
-    h5io_dset_write(file, "/response/id", H5IO_INT, n, 1, id, NULL, &bad);
-    h5io_dset_write(file, "/response/x", H5IO_DOUBLE, n, 1, x, "L0", &bad);
-    h5io_dset_write(file, "/response/y", H5IO_DOUBLE, n, 1, y, "L0", &bad);
-    h5io_dset_write(file, "/response/radius", H5IO_DOUBLE, n, 1, rp->radius, "L0", &bad);
-    h5io_dset_write(file, "/response/position", H5IO_DOUBLE, n, 2, rp->pos0, "L0", &bad);
-    h5io_dset_write(file, "/response/stress0", H5IO_DOUBLE, n, 3, rp->st0, "p0", &bad);
-    h5io_dset_write(file, "/response/stress1", H5IO_DOUBLE, n, 3, rp->st1, "p0", &bad);
-    h5io_dset_write(file, "/response/dstress", H5IO_DOUBLE, n, 3, ds, "p0", &bad);
-    h5io_dset_write(file, "/response/inside", H5IO_UCHAR, n, 1, in, NULL, &bad);
-    h5io_dset_write(file, "/response/dstress_tensor6", H5IO_DOUBLE, n, 6, t6, "p0", &bad);
-    h5io_dset_write(file, "/response/in_C", H5IO_UCHAR, n, 1, in_c, NULL, &bad);
-    h5io_dset_write(file, "/inclusion/i", H5IO_INT, inc->nc, 1, inc->in_id, NULL, &bad);
-    h5io_dset_write(file, "/inclusion/j", H5IO_INT, inc->nc, 1, inc->out_id, NULL, &bad);
-    h5io_dset_write(file, "/inclusion/xo", H5IO_DOUBLE, inc->nc, 2, inc->xo, "L0", &bad);
-    h5io_dset_write(file, "/inclusion/n", H5IO_DOUBLE, inc->nc, 2, inc->n, NULL, &bad);
-    h5io_dset_write(file, "/inclusion/force", H5IO_DOUBLE, inc->nc, 2, inc->f, "p0 L0", &bad);
+    const void *data[RESPONSE_FIELDS] = {
+        [RESPONSE_ID] = id,
+        [RESPONSE_X] = x,
+        [RESPONSE_Y] = y,
+        [RESPONSE_RADIUS] = rp->radius,
+        [RESPONSE_POSITION] = rp->pos0,
+        [RESPONSE_STRESS0] = rp->st0,
+        [RESPONSE_STRESS1] = rp->st1,
+        [RESPONSE_DSTRESS] = ds,
+        [RESPONSE_INSIDE] = in,
+        [RESPONSE_TENSOR6] = t6,
+        [RESPONSE_IN_C] = in_c,
+        [RESPONSE_PAIR_I] = inc->in_id,
+        [RESPONSE_PAIR_J] = inc->out_id,
+        [RESPONSE_PAIR_XO] = inc->xo,
+        [RESPONSE_PAIR_N] = inc->n,
+        [RESPONSE_PAIR_FORCE] = inc->f,
+        [RESPONSE_KEPT] = st ? st->kept_mask : NULL,
+        [RESPONSE_DISPLACEMENT] = st ? st->disp : NULL,
+        [RESPONSE_ROTATION] = st ? st->rot : NULL,
+        [RESPONSE_CONTACT_I] = st ? st->ci : NULL,
+        [RESPONSE_CONTACT_J] = st ? st->cj : NULL,
+        [RESPONSE_CONTACT_DFN] = st ? st->dfn : NULL,
+        [RESPONSE_CONTACT_DFT] = st ? st->dft : NULL,
+        [RESPONSE_UNSTABLE] = st ? st->unstable_ids : NULL,
+    };
+    const double *sg = inc->sigma, *m = inc->M, *d = inc->D; /* xx, yy, xy */
+    const response_data a = {
+        .alpha = rp->alpha,
+        .sigma_star = {sg[0], sg[2], sg[2], sg[1]},
+        .R = inc->R,
+        .centre = {inc->cx, inc->cy},
+        .r_mean = rp->r_mean,
+        .n_c = inc->nc,
+        .M = {m[0], m[2], m[2], m[1]},
+        .D = {d[0], d[2], d[2], d[1]},
+        .check_residual = inc->residual,
+        .phi = rp->phi,
+        .eps_yy = rp->sv->eps_yy,
+        .mu = rp->mu,
+        .t_ramp = rp->t_ramp,
+        .t_hold = rp->t_hold,
+        .n_attr = n,
+        .p0 = rp->p0,
+        .frame = rp->sv->frame,
+        .step = rp->sv->st.step,
+        .steps = rp->steps,
+        .source = rp->source,
+        .rate_factor = rp->c->cfg.inclusion.rate_factor,
+        .method = rp->method,
+    };
+    write_tables(file, rp, data, &a, &bad);
     util_free(id);
     util_free(x);
     util_free(y);
@@ -151,35 +347,9 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     hid_t ig = h5io_group_open(file, "/inclusion", &bad);
     h5io_attr(ig, "dropped", H5IO_INT, 0, NULL, &inc->dropped, &bad);
     h5io_group_close(ig);
-    hid_t gr = h5io_group_open(file, "/response", &bad);
-    h5io_attr_double(gr, "alpha", rp->alpha, &bad);
-    h5io_attr_sym(gr, "sigma_star", inc->sigma, &bad);
-    h5io_attr_double(gr, "R", inc->R, &bad);
-    hsize_t two = 2;
-    double centre[2] = {inc->cx, inc->cy};
-    h5io_attr(gr, "centre", H5IO_DOUBLE, 1, &two, centre, &bad);
-    h5io_attr_double(gr, "r_mean", rp->r_mean, &bad);
-    h5io_attr(gr, "n_C", H5IO_INT, 0, NULL, &inc->nc, &bad);
-    h5io_attr_sym(gr, "M", inc->M, &bad);
-    h5io_attr_sym(gr, "D", inc->D, &bad);
-    h5io_attr_double(gr, "check_residual", inc->residual, &bad);
-    h5io_attr_double(gr, "phi", rp->phi, &bad);
-    h5io_attr_double(gr, "eps_yy", rp->sv->eps_yy, &bad);
-    h5io_attr_double(gr, "mu", rp->mu, &bad);
-    h5io_attr_double(gr, "t_ramp", rp->t_ramp, &bad);
-    h5io_attr_double(gr, "t_hold", rp->t_hold, &bad);
-    h5io_attr(gr, "n", H5IO_INT, 0, NULL, &n, &bad);
-    h5io_attr_double(gr, "p0", rp->p0, &bad);
-    h5io_attr(gr, "frame", H5IO_LONG, 0, NULL, &rp->sv->frame, &bad);
-    h5io_attr(gr, "step", H5IO_LONG, 0, NULL, &rp->sv->st.step, &bad);
-    h5io_attr(gr, "steps", H5IO_LONG, 0, NULL, &rp->steps, &bad);
-    h5io_attr_text(gr, "source", rp->source, &bad);
-    h5io_attr_double(gr, "rate_factor", rp->c->cfg.inclusion.rate_factor, &bad);
-    h5io_attr_text(gr, "method", rp->method, &bad);
-    h5io_group_close(gr);
-    if (rp->stat)
-        static_group(file, rp, &bad);
-    hid_t pg = H5Gcreate2(file, "/parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (st)
+        static_attrs(file, st, &bad);
+    hid_t pg = h5io_group_create(file, "/parameters", &bad);
     h5out_meta meta = cli_meta(rp->c);
     h5io_attr_text(pg, "config", meta.config, &bad);
     h5io_attr_text(pg, "command", meta.command, &bad);
@@ -191,7 +361,7 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     h5io_attr(pg, "threads", H5IO_INT, 0, NULL, &meta.threads, &bad);
     long seed = (long)meta.seed;
     h5io_attr(pg, "seed", H5IO_LONG, 0, NULL, &seed, &bad);
-    H5Gclose(pg);
+    h5io_group_close(pg);
     if (H5Fclose(file) < 0)
         bad = 1;
     /* The sidecar is made before the file is renamed and renamed just after
@@ -218,4 +388,112 @@ int response_write(const char *path, const response *rp, char *err, int errlen)
     util_free(xtmp);
     util_free(xdmf);
     return rc;
+}
+
+/* ---- reading --------------------------------------------------------------- */
+
+int response_read(const char *path, unsigned mask, response_data *r, char *err, int errlen)
+{
+    memset(r, 0, sizeof *r);
+    FILE *probe = fopen(path, "rb");
+    if (!probe) {
+        snprintf(err, (size_t)errlen, "'%s': %s", path, strerror(errno));
+        return -1;
+    }
+    fclose(probe);
+    h5io_quiet q = h5io_quiet_begin(); /* our messages, not the library's stack */
+    hid_t file = h5io_open_read(path);
+    hid_t g = -1;
+    int rc = -1;
+    char why[256] = "";
+    if (file < 0) {
+        snprintf(err, (size_t)errlen, "'%s' is not an HDF5 file", path);
+        goto out;
+    }
+    if (H5Lexists(file, "/response", H5P_DEFAULT) <= 0 ||
+        (g = H5Gopen2(file, "/response", H5P_DEFAULT)) < 0) {
+        snprintf(err, (size_t)errlen,
+                 "'%s' has no /response group (not an 'eshelby inclusion' file)", path);
+        goto out;
+    }
+    int bad = 0;
+    for (int k = 0; k < N_ATTRS; k++) {
+        const response_attr *at = &attrs[k];
+        char *v = (char *)r + at->at;
+        if (at->type == H5IO_TEXT) {
+            char *text = h5io_attr_text_read(g, at->name);
+            memcpy(v, &text, sizeof text);
+            continue;
+        }
+        for (int c = 0; c < at->count; c++) {
+            if (at->type == H5IO_DOUBLE)
+                ((double *)v)[c] = NAN;
+            else if (at->type == H5IO_INT)
+                ((int *)v)[c] = -1;
+            else
+                ((long *)v)[c] = -1;
+        }
+        int a = h5io_attr_read(g, at->name, at->type, at->count, v);
+        if (a < 0 || (a > 0 && at->need)) {
+            size_t len = strlen(why);
+            snprintf(why + len, sizeof why - len, "%s%s %s", bad ? ", " : "",
+                     a < 0 ? "misshapen" : "missing", at->name);
+            bad++;
+        }
+    }
+    if (bad) {
+        snprintf(err, (size_t)errlen, "'%s': /response attributes: %s", path, why);
+        goto out;
+    }
+    if (isnan(r->p0))
+        r->p0 = 1.0;
+    if (H5Lexists(file, "/parameters", H5P_DEFAULT) > 0) {
+        hid_t pg = H5Gopen2(file, "/parameters", H5P_DEFAULT);
+        if (pg >= 0) {
+            r->config = h5io_attr_text_read(pg, "config");
+            H5Gclose(pg);
+        }
+    }
+    long n = -1;
+    for (int k = 0; k < RESPONSE_FIELDS; k++) {
+        const response_field *fd = &fields[k];
+        if (!(mask & 1u << k))
+            continue;
+        if (fd->at == NOT_READ)
+            util_die("response_read: %s is not read back", fd->path);
+        char e2[200] = "";
+        void *buf = h5io_dset_read(file, fd->path, fd->type, fd->ncomp, &n, e2, sizeof e2);
+        if (!buf) {
+            snprintf(err, (size_t)errlen, "'%s': %s", path, e2);
+            goto out;
+        }
+        memcpy((char *)r + fd->at, &buf, sizeof buf);
+    }
+    r->n = n < 0 ? 0 : (int)n;
+    rc = 0;
+out:
+    if (g >= 0)
+        H5Gclose(g);
+    if (file >= 0)
+        H5Fclose(file);
+    h5io_quiet_end(q);
+    if (rc)
+        response_free(r);
+    return rc;
+}
+
+void response_free(response_data *r)
+{
+    util_free(r->x);
+    util_free(r->y);
+    util_free(r->radius);
+    util_free(r->position);
+    util_free(r->stress0);
+    util_free(r->stress1);
+    util_free(r->dstress);
+    util_free(r->inside);
+    util_free((char *)r->source);
+    util_free((char *)r->method);
+    util_free((char *)r->config);
+    memset(r, 0, sizeof *r);
 }
