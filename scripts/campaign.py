@@ -40,8 +40,11 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from eshelby_files import IniError, ini_values, read_ini  # noqa: E402
 
 # ---- the experiment file ----------------------------------------------------
 
@@ -77,31 +80,6 @@ class ExperimentError(Exception):
     pass
 
 
-def read_ini(path):
-    """Sections of an INI file: {section: {key: (value, line)}}, with line numbers
-    for error messages (inih's syntax: ; and # comments, key = value)."""
-    sections, sec = {}, None
-    with open(path) as f:
-        for no, raw in enumerate(f, 1):
-            line = raw.strip()
-            if not line or line[0] in ";#":
-                continue
-            if line.startswith("["):
-                if not line.endswith("]"):
-                    raise ExperimentError("%s:%d: a section header ends with ]" % (path, no))
-                sec = line[1:-1].strip()
-                sections.setdefault(sec, {})
-                continue
-            if "=" not in line or sec is None:
-                raise ExperimentError("%s:%d: expected 'key = value' inside a [section]" % (path, no))
-            key, val = line.split("=", 1)
-            for c in (" ;", " #"):
-                if c in val:
-                    val = val[:val.index(c)]
-            sections[sec][key.strip()] = (val.strip(), no)
-    return sections
-
-
 def parse_value(kind, text):
     if kind is str:
         return text
@@ -123,7 +101,10 @@ def parse_value(kind, text):
 def load_experiment(path):
     """The [experiment] section, checked, with defaults filled in. Every problem
     is reported at once, with file:line and the valid range."""
-    sections = read_ini(path)
+    try:
+        sections = read_ini(path)
+    except IniError as e:
+        raise ExperimentError(str(e))
     given = sections.get("experiment", {})
     exp, problems = {}, []
     for key, (val, no) in given.items():
@@ -225,12 +206,6 @@ def fmt_time(s):
 
 # ---- the study --------------------------------------------------------------
 
-# The configuration sections each kind of stage reads: a change elsewhere
-# leaves it done (analyze, states and report read only their input files).
-PHYSICS = ("grains", "contact", "walls", "numerics")
-CONFIG_USED = {"prepare": PHYSICS + ("prepare",), "biaxial": PHYSICS + ("biaxial",),
-               "inclusion": PHYSICS + ("biaxial", "inclusion"),
-               "static": PHYSICS + ("inclusion", "static"), "moduli": PHYSICS + ("inclusion", "static")}
 # static.sliding for contacts at the Coulomb limit: the two bounds of the
 # incremental response, one static stage each.
 RULES = ("free", "stuck")
@@ -261,6 +236,7 @@ class Study:
         self.out = self.exp["output"]
         self.cores = args.cores or self.exp["cores"] or os.cpu_count() or 1
         self.base_config = self.check_config()
+        self.config = ini_values(self.base_config, "eshelby config -c " + self.exp_path)
         self.n = int(self.config_value("grains", "n"))
         self.labels = ["beginning", "max_density", "max_stress"] + \
             ["s%d" % (k + 1) for k in range(self.exp["series"])]
@@ -282,14 +258,10 @@ class Study:
         return p.stdout
 
     def config_value(self, section, key):
-        sec = None
-        for line in self.base_config.splitlines():
-            line = line.strip()
-            if line.startswith("["):
-                sec = line[1:-1]
-            elif sec == section and line.split("=")[0].strip() == key:
-                return line.split("=", 1)[1].split(";")[0].strip()
-        raise KeyError("%s.%s" % (section, key))
+        try:
+            return self.config[section][key]
+        except KeyError:
+            raise KeyError("%s.%s" % (section, key)) from None
 
     def path(self, *parts):
         return os.path.join(self.out, *parts)
@@ -363,47 +335,10 @@ class Study:
             return [x.failed]
         return x.outputs
 
-    # the command of a stage, once its inputs exist
     def command(self, x, resume=False):
-        e, cfg = self.eshelby, ["-c", self.path("config.ini")]
-        if x.kind == "prepare":
-            return [e, "prepare"] + cfg + ["-o", x.outputs[0], "--force"]
-        if x.kind == "biaxial":
-            mu = ["--set", "contact.mu=%g" % x.mu]
-            if resume:
-                return [e, "biaxial"] + cfg + mu + ["-o", x.outputs[0], "--resume"]
-            return [e, "biaxial"] + cfg + mu + ["--from", self.path("packing.h5"),
-                                               "-o", x.outputs[0], "--force"]
-        if x.kind == "states":
-            return [sys.executable, os.path.abspath(__file__), "--states",
-                    self.path(mu_tag(x.mu), "biaxial.h5"), str(self.exp["beginning_strain"]),
-                    str(self.exp["series"]), x.outputs[0], str(self.every)]
-        if x.kind == "inclusion":
-            cmd = [e, "inclusion"] + cfg + ["--set", "contact.mu=%g" % x.mu] + self.snapshot_args(x)
-            if x.label != "beginning":
-                cmd += ["--set", "inclusion.rate_factor=%g" % self.exp["late_rate_factor"]]
-                if self.exp["late_quiet_time"]:
-                    cmd.append("--quiet-time")
-            return cmd + ["-o", x.outputs[0], "--force", "-q"]
-        if x.kind in ("static", "moduli"):
-            # the snapshot the inclusion of this label starts from (no rate factor:
-            # nothing moves); exit status 1 is recorded by --tolerate
-            cmd = [e, x.kind] + cfg + ["--set", "contact.mu=%g" % x.mu]
-            if x.rule:
-                cmd += ["--set", "static.sliding=" + x.rule]
-            cmd += self.snapshot_args(x)
-            if x.label != "beginning" and self.exp["late_quiet_time"]:
-                cmd.append("--quiet-time")
-            cmd += ["-o", x.outputs[0], "--force", "-q"]
-            if x.kind == "static":
-                cmd += ["--then", e, "analyze", x.outputs[0], "-o", x.outputs[1], "--force", "--quiet"]
-            return [sys.executable, os.path.abspath(__file__), "--tolerate", x.failed, "--"] + cmd
-        if x.kind == "analyze":
-            return [e, "analyze", self.path(mu_tag(x.mu), "inc-%s.h5" % x.label),
-                    "-o", x.outputs[0], "--force", "--quiet"]
-        if x.kind == "report":
-            return [sys.executable, os.path.join(HERE, "report.py"), self.out]
-        raise ValueError(x.kind)
+        """The command of a stage, once its inputs exist; resume: from the
+        checkpoint of an interrupted run (a kind that resumes)."""
+        return KINDS[x.kind].command(self, x, resume)
 
     def snapshot_args(self, x):
         with open(self.path(mu_tag(x.mu), "states.json")) as f:
@@ -414,12 +349,7 @@ class Study:
         files = []
         for d in x.deps:
             files += self.written(self.stages[d])
-        if x.kind in ("inclusion", "static", "moduli"):
-            files = [self.path(mu_tag(x.mu), "biaxial.h5")] + files
-        if x.kind == "report":
-            files = [self.path("study.json")] + files + [
-                y.outputs[0] for y in self.stages.values() if y.kind in ("biaxial", "inclusion")]
-        return files
+        return KINDS[x.kind].inputs(self, x, files)
 
     def study_json(self):
         return json.dumps({"name": self.exp["name"], "n": self.n, "frictions": self.exp["frictions"],
@@ -437,25 +367,21 @@ class Study:
         cmd = [a for a in cmd if a not in ("--force", "-q", "--quiet")]
         cmd = [a.replace(self.out, "OUT", 1) if a.startswith(self.out) else a for a in cmd]
         cmd[0] = os.path.basename(cmd[0])
-        if x.kind in ("states", "report"):
+        kind = KINDS[x.kind]
+        if kind.script:
             cmd[1] = os.path.basename(cmd[1])
             cmd.append(hasher(cmd[1] if os.path.isabs(cmd[1]) else os.path.join(HERE, cmd[1])))
-        picks_only = x.kind in ("inclusion", "static", "moduli")  # one pick, in the command
-        ins = {os.path.relpath(p, self.out): twin_digest(p) if picks_only and p.endswith("states.json")
+        ins = {os.path.relpath(p, self.out): twin_digest(p) if kind.snapshot and p.endswith("states.json")
                else hasher(p) for p in self.inputs(x)}
-        cfg = self.config_sections(CONFIG_USED.get(x.kind, ()))
+        cfg = self.config_sections(kind.config)
         h = hashlib.sha256(json.dumps([cmd, cfg, ins], sort_keys=True).encode())
         return h.hexdigest()
 
     def config_sections(self, names):
-        """The lines of the effective configuration in these sections."""
-        keep, sec = [], None
-        for line in self.base_config.splitlines():
-            if line.startswith("["):
-                sec = line.strip()[1:-1]
-            elif sec in names and line.strip():
-                keep.append("%s.%s" % (sec, line.split(";")[0].strip()))
-        return keep
+        """The settings of the effective configuration in these sections, as
+        SECTION.KEY = VALUE (the stamps' form)."""
+        return ["%s.%s = %s" % (sec, key, val) for sec, keys in self.config.items() if sec in names
+                for key, val in keys.items()]
 
     def stamp_path(self, x):
         return self.path(".stamps", x.id.replace("/", "_") + ".json")
@@ -481,31 +407,140 @@ class Study:
             json.dump(stamp, f, indent=1)
         os.replace(tmp, self.stamp_path(x))
 
-    # ---- cost estimates (particle-steps) ----
     def estimate(self, dt):
-        n = self.n
-        rate = float(self.config_value("biaxial", "rate"))
-        target = float(self.config_value("biaxial", "target_strain"))
-        hold = float(self.config_value("inclusion", "t_ramp")) + \
-            float(self.config_value("inclusion", "t_hold"))
-        # Preparation steps measured at N = 2048, 4096 and 65536 (PERFORMANCE.md):
-        # about 1.6e5 (N / 2048)^0.39. The wall takes about a fifth of the
-        # top wall's travel, so reaching eps_yy needs 1.2 eps_yy / rate of time.
-        self.costs = {"prepare": 1.6e5 * (n / 2048) ** 0.39 * n,
-                      "biaxial": 1.2 * target / rate / dt * n,
-                      "inclusion": 2 * hold / dt * n,
-                      "static": STATIC_COST * (n / 4096) ** 0.8,
-                      "moduli": STATIC_COST * (n / 4096) ** 0.8}
+        """Each stage's cost in particle-steps, for a time step dt."""
+        self.costs = {name: kind.cost(self, dt) for name, kind in KINDS.items() if kind.cost}
         for x in self.stages.values():
             x.cost = self.costs.get(x.kind, 0.0)
 
 
-# A static response with its analysis, or the moduli, in particle-steps at the
-# probe's speed (25 to 40 M/s on one thread here): CPU time measured 0.2 to 0.4 s
-# at N = 4096 (105 such stages of the quick study in 28 s), 0.8 to 1.0 s at
-# 16384, the processes' start and the loading of the snapshot included; so
-# about 0.4 s at 4096, as N^0.8 at these sizes.
+# ---- the kinds of stage -------------------------------------------------------------
+#
+# Each kind's command (a function of the study, the stage and whether it
+# resumes), and what the scheduler and the stamps need to know of it.
+
+def prepare_command(s, x, resume):
+    return [s.eshelby, "prepare", "-c", s.path("config.ini"), "-o", x.outputs[0], "--force"]
+
+
+def biaxial_command(s, x, resume):
+    head = [s.eshelby, "biaxial", "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu]
+    if resume:
+        return head + ["-o", x.outputs[0], "--resume"]
+    return head + ["--from", s.path("packing.h5"), "-o", x.outputs[0], "--force"]
+
+
+def states_command(s, x, resume):
+    return [sys.executable, os.path.abspath(__file__), "--states",
+            s.path(mu_tag(x.mu), "biaxial.h5"), str(s.exp["beginning_strain"]),
+            str(s.exp["series"]), x.outputs[0], str(s.every)]
+
+
+def inclusion_command(s, x, resume):
+    cmd = [s.eshelby, "inclusion", "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu] + \
+        s.snapshot_args(x)
+    if x.label != "beginning":
+        cmd += ["--set", "inclusion.rate_factor=%g" % s.exp["late_rate_factor"]]
+        if s.exp["late_quiet_time"]:
+            cmd.append("--quiet-time")
+    return cmd + ["-o", x.outputs[0], "--force", "-q"]
+
+
+def static_command(s, x, resume):
+    """eshelby static (and its analysis) or moduli, at the snapshot the
+    inclusion of this label starts from (no rate factor: nothing moves);
+    exit status 1 is recorded by --tolerate."""
+    e = s.eshelby
+    cmd = [e, x.kind, "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu]
+    if x.rule:
+        cmd += ["--set", "static.sliding=" + x.rule]
+    cmd += s.snapshot_args(x)
+    if x.label != "beginning" and s.exp["late_quiet_time"]:
+        cmd.append("--quiet-time")
+    cmd += ["-o", x.outputs[0], "--force", "-q"]
+    if x.kind == "static":
+        cmd += ["--then", e, "analyze", x.outputs[0], "-o", x.outputs[1], "--force", "--quiet"]
+    return [sys.executable, os.path.abspath(__file__), "--tolerate", x.failed, "--"] + cmd
+
+
+def analyze_command(s, x, resume):
+    return [s.eshelby, "analyze", s.path(mu_tag(x.mu), "inc-%s.h5" % x.label),
+            "-o", x.outputs[0], "--force", "--quiet"]
+
+
+def report_command(s, x, resume):
+    return [sys.executable, os.path.join(HERE, "report.py"), s.out]
+
+
+def dep_inputs(s, x, files):
+    """The files a stage reads: those its dependencies wrote."""
+    return files
+
+
+def snapshot_inputs(s, x, files):
+    return [s.path(mu_tag(x.mu), "biaxial.h5")] + files
+
+
+def report_inputs(s, x, files):
+    return [s.path("study.json")] + files + [
+        y.outputs[0] for y in s.stages.values() if y.kind in ("biaxial", "inclusion")]
+
+
+# Costs in particle-steps. Preparation steps measured at N = 2048, 4096 and
+# 65536 (PERFORMANCE.md): about 1.6e5 (N / 2048)^0.39. The wall takes about a
+# fifth of the top wall's travel, so reaching eps_yy needs 1.2 eps_yy / rate of
+# time. A static response with its analysis, or the moduli, at the probe's
+# speed (25 to 40 M/s on one thread here): CPU time measured 0.2 to 0.4 s at
+# N = 4096 (105 such stages of the quick study in 28 s), 0.8 to 1.0 s at 16384,
+# the processes' start and the loading of the snapshot included; so about 0.4 s
+# at 4096, as N^0.8 at these sizes.
 STATIC_COST = 1e7
+
+
+def prepare_cost(s, dt):
+    return 1.6e5 * (s.n / 2048) ** 0.39 * s.n
+
+
+def biaxial_cost(s, dt):
+    return 1.2 * float(s.config_value("biaxial", "target_strain")) / \
+        float(s.config_value("biaxial", "rate")) / dt * s.n
+
+
+def inclusion_cost(s, dt):
+    hold = float(s.config_value("inclusion", "t_ramp")) + float(s.config_value("inclusion", "t_hold"))
+    return 2 * hold / dt * s.n
+
+
+def static_cost(s, dt):
+    return STATIC_COST * (s.n / 4096) ** 0.8
+
+
+@dataclass(frozen=True)
+class Kind:
+    command: object          # (study, stage, resume) -> the command line
+    config: tuple = ()       # the configuration sections it reads: a change elsewhere leaves it done
+    inputs: object = dep_inputs  # (study, stage, its dependencies' files) -> the files it reads
+    snapshot: bool = False   # starts from the snapshot one pick of the states file names
+    script: bool = False     # runs a script of this folder, whose contents it depends on
+    cost: object = None      # (study, dt) -> particle-steps; None: negligible (one thread)
+    resumes: bool = False    # an interrupted run continues from its checkpoint
+    replans: bool = False    # its file names the denser series: the graph is built again
+
+
+PHYSICS = ("grains", "contact", "walls", "numerics")
+KINDS = {
+    "prepare": Kind(prepare_command, PHYSICS + ("prepare",), cost=prepare_cost),
+    "biaxial": Kind(biaxial_command, PHYSICS + ("biaxial",), cost=biaxial_cost, resumes=True),
+    "states": Kind(states_command, script=True, replans=True),
+    "inclusion": Kind(inclusion_command, PHYSICS + ("biaxial", "inclusion"), snapshot_inputs,
+                      snapshot=True, cost=inclusion_cost),
+    "analyze": Kind(analyze_command),
+    "static": Kind(static_command, PHYSICS + ("inclusion", "static"), snapshot_inputs,
+                   snapshot=True, cost=static_cost),
+    "moduli": Kind(static_command, PHYSICS + ("inclusion", "static"), snapshot_inputs,
+                   snapshot=True, cost=static_cost),
+    "report": Kind(report_command, inputs=report_inputs, script=True),
+}
 
 # ---- running ------------------------------------------------------------------
 
@@ -577,29 +612,55 @@ def bench_probe(study, n):
     return speeds, r
 
 
-def plan_wall_time(study, todo, speed, cores):
-    """Wall time of the to-do stages when run by the scheduler below, with
-    speed particle-steps/s per thread and 90% efficiency per extra thread."""
-    done, running, t, left = set(x.id for x in study.stages.values() if x.id not in todo), {}, 0.0, \
-        [study.stages[s] for s in todo]
-    chain = chain_costs(study.stages)
+def schedule(left, done, cores, priority, start, wait, keep=None):
+    """Runs the stages of left, in eshelby run and in its estimates alike:
+    whenever stages are ready (their dependencies in done), the one first in
+    priority order starts first, and the free cores are split between those
+    that cost something (one thread each for the rest) until none is free.
+    start(stage, threads) starts one; wait() returns the ids of those that
+    finished since (maybe none), having added to done those that succeeded
+    (and changed left as it needs); keep(ready), when given, may mark ready
+    stages done without running them, and is true when it did. Returns when
+    nothing is left to start and nothing runs."""
+    running = {}  # id: threads
     while left or running:
-        ready = sorted((x for x in left if all(d in done for d in x.deps)), key=lambda x: -chain[x.id])
-        free = cores - sum(th for _, th in running.values())
+        ready = [x for x in left if all(d in done for d in x.deps)]
+        if keep and keep(ready):
+            continue
+        ready.sort(key=priority)
+        free = cores - sum(running.values())
         for i, x in enumerate(ready):
             if free <= 0:
                 break
             th = 1 if not x.cost else max(1, free // (len(ready) - i))
-            eff = th * (1 - 0.1 * (th - 1) / th)
-            running[x.id] = (t + (x.cost / (speed * eff) if x.cost else 2.0), th)
+            start(x, th)
+            running[x.id] = th
             free -= th
             left.remove(x)
         if not running:
             break
-        sid = min(running, key=lambda k: running[k][0])
-        t = running.pop(sid)[0]
+        for sid in wait():
+            del running[sid]
+
+
+def plan_wall_time(study, todo, speed, cores):
+    """Wall time of the to-do stages when run by schedule(), with speed
+    particle-steps/s per thread and 90% efficiency per extra thread."""
+    done = set(x.id for x in study.stages.values() if x.id not in todo)
+    chain = chain_costs(study.stages)
+    ends, now = {}, [0.0]
+
+    def start(x, th):
+        eff = th * (1 - 0.1 * (th - 1) / th)
+        ends[x.id] = now[0] + (x.cost / (speed * eff) if x.cost else 2.0)
+
+    def wait():
+        sid = min(ends, key=ends.get)
+        now[0] = ends.pop(sid)
         done.add(sid)
-    return t
+        return [sid]
+    schedule([study.stages[i] for i in todo], done, cores, lambda x: -chain[x.id], start, wait)
+    return now[0]
 
 
 def chain_costs(stages):
@@ -757,7 +818,7 @@ class Runner:
             done.add(x.id)
             self.say("kept %-30s (its inputs are those of its stamp)" % x.id)
         left[:] = [y for y in left if y.id not in done]
-        if any(x.kind == "states" for x in kept):
+        if any(KINDS[x.kind].replans for x in kept):
             self.replan(left, todo, grow)
         return bool(kept)
 
@@ -769,71 +830,62 @@ class Runner:
         signal.signal(signal.SIGTERM, on_term)
         signal.signal(signal.SIGINT, on_term)  # even where the shell started us ignoring it
         left = [s.stages[i] for i in todo]
-        failed, last_news, checked = [], time.time(), set()
-        chain = chain_costs(s.stages)
+        failed, checked, news = [], set(), [time.time()]
+        chain = [chain_costs(s.stages)]  # the longest chain first: the biaxial tests are the critical path
+
+        def keep(ready):
+            if self.keep_valid(ready, checked, left, todo, done, grow):
+                chain[0] = chain_costs(s.stages)
+                return True
+            return False
+
+        def wait():
+            time.sleep(0.2)
+            if time.time() - news[0] >= self.news_every:
+                news[0] = time.time()
+                for sid, (_, started, _, log) in self.procs.items():
+                    self.say("  %-30s %s: %s" % (sid, fmt_time(time.time() - started),
+                                                 last_line(log.name)))
+            finished = [sid for sid in self.procs if self.procs[sid][0].poll() is not None]
+            for sid in finished:
+                p, started, th, log = self.procs.pop(sid)
+                log.close()
+                x = s.stages[sid]
+                took = time.time() - started
+                if p.returncode == 0 and all(os.path.exists(o) for o in s.written(x)):
+                    s.write_stamp(x, self.hasher, took, th)
+                    self.hasher.save()
+                    done.add(sid)
+                    if KINDS[x.kind].replans:
+                        self.replan(left, todo, grow)
+                        chain[0] = chain_costs(s.stages)
+                    if x.failed and os.path.exists(x.failed):
+                        self.say("  %s: %s (recorded in %s)" % (sid, failure_of(x.failed),
+                                                               os.path.relpath(x.failed, s.out)))
+                    el = time.time() - t0
+                    eta = ""
+                    if self.speed:
+                        rest = [i for i in todo if i not in done]
+                        eta = ", ETA %s" % fmt_time(plan_wall_time(s, rest, self.speed, s.cores))
+                    self.say("done %-30s %8s on %d thread%s   [%d/%d, elapsed %s%s]"
+                             % (sid, fmt_time(took), th, "" if th == 1 else "s",
+                                len(done), len(s.stages), fmt_time(el), eta))
+                else:
+                    failed.append(sid)
+                    self.say("FAILED %s (exit status %d); its log: %s"
+                             % (sid, p.returncode, log.name))
+                    tail = open(log.name).read().splitlines()[-8:]
+                    for line in tail:
+                        self.say("    " + line)
+                    # what depends on it cannot run; the rest goes on
+                    blocked = {sid}
+                    for y in list(left):
+                        if any(d in blocked for d in y.deps):
+                            blocked.add(y.id)
+                            left.remove(y)
+            return finished
         try:
-            while left or self.procs:
-                ready = [x for x in left if all(d in done for d in x.deps)]
-                if self.keep_valid(ready, checked, left, todo, done, grow):
-                    chain = chain_costs(s.stages)
-                    continue
-                # the longest chain first: the biaxial tests are the critical path
-                ready.sort(key=lambda x: -chain[x.id])
-                free = s.cores - sum(p[2] for p in self.procs.values())
-                for i, x in enumerate(ready):
-                    if free <= 0:
-                        break
-                    th = 1 if not x.cost else max(1, free // (len(ready) - i))
-                    self.launch(x, th)
-                    free -= th
-                    left.remove(x)
-                if not self.procs:
-                    break
-                time.sleep(0.2)
-                if time.time() - last_news >= self.news_every:
-                    last_news = time.time()
-                    for sid, (_, started, _, log) in self.procs.items():
-                        self.say("  %-30s %s: %s" % (sid, fmt_time(time.time() - started),
-                                                     last_line(log.name)))
-                for sid in list(self.procs):
-                    p, started, th, log = self.procs[sid]
-                    if p.poll() is None:
-                        continue
-                    del self.procs[sid]
-                    log.close()
-                    x = s.stages[sid]
-                    took = time.time() - started
-                    if p.returncode == 0 and all(os.path.exists(o) for o in s.written(x)):
-                        s.write_stamp(x, self.hasher, took, th)
-                        self.hasher.save()
-                        done.add(sid)
-                        if x.kind == "states":
-                            self.replan(left, todo, grow)
-                            chain = chain_costs(s.stages)
-                        if x.failed and os.path.exists(x.failed):
-                            self.say("  %s: %s (recorded in %s)" % (sid, failure_of(x.failed),
-                                                                   os.path.relpath(x.failed, s.out)))
-                        el = time.time() - t0
-                        eta = ""
-                        if self.speed:
-                            rest = [i for i in todo if i not in done]
-                            eta = ", ETA %s" % fmt_time(plan_wall_time(s, rest, self.speed, s.cores))
-                        self.say("done %-30s %8s on %d thread%s   [%d/%d, elapsed %s%s]"
-                                 % (sid, fmt_time(took), th, "" if th == 1 else "s",
-                                    len(done), len(s.stages), fmt_time(el), eta))
-                    else:
-                        failed.append(sid)
-                        self.say("FAILED %s (exit status %d); its log: %s"
-                                 % (sid, p.returncode, log.name))
-                        tail = open(log.name).read().splitlines()[-8:]
-                        for line in tail:
-                            self.say("    " + line)
-                        # what depends on it cannot run; the rest goes on
-                        blocked = {sid}
-                        for y in list(left):
-                            if any(d in blocked for d in y.deps):
-                                blocked.add(y.id)
-                                left.remove(y)
+            schedule(left, done, s.cores, lambda x: -chain[0][x.id], self.launch, wait, keep)
         except KeyboardInterrupt:
             self.stop_all()
             self.say("interrupted: the running stages stopped (a biaxial test at its "
@@ -851,13 +903,13 @@ class Runner:
 
     def launch(self, x, th):
         s = self.s
-        resume = x.kind == "biaxial" and self.resumable(x)
+        resume = KINDS[x.kind].resumes and self.resumable(x)
         cmd = s.command(x, resume)
         log = open(keep_earlier(s.path("logs", x.id.replace("/", "_") + ".log")), "w")
         log.write("$ OMP_NUM_THREADS=%d %s\n" % (th, " ".join(shlex.quote(a) for a in cmd)))
         log.flush()
         env = dict(os.environ, OMP_NUM_THREADS=str(th))
-        if x.kind == "biaxial":
+        if KINDS[x.kind].resumes:
             with open(s.stamp_path(x) + ".started", "w") as f:
                 json.dump({"key": s.key(x, self.hasher)}, f)
         p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env,
@@ -1104,7 +1156,7 @@ def write_slurm(study, folder, cpus):
              "# or edit the #SBATCH lines of the job scripts). Written by eshelby run --slurm.",
              "set -euo pipefail", 'cd "$(dirname "$0")"']
     for name, tasks, after in groups:
-        threads = 1 if name in ("analyze", "report") else cpus
+        threads = cpus if KINDS[name].cost else 1  # each job is named after its first kind
         limit = 60 * math.ceil((times[name] or study.exp["slurm_time_max"] * 3600.0) / 60)
         script = os.path.join(folder, "%s.sbatch" % name)
         with open(script, "w") as f:

@@ -1,0 +1,125 @@
+"""Reading eshelby's files from Python: its HDF5 outputs, the response of
+`eshelby inclusion` and `eshelby static`, and INI text (experiment files,
+`eshelby config` output, the /parameters config attribute of every output).
+
+Used by the scripts in scripts/ and bench/ (bench adds scripts/ to sys.path).
+h5py and numpy are imported by the functions that need them, so that the INI
+reader works without them.
+"""
+import configparser
+
+
+# ---- HDF5 -----------------------------------------------------------------------
+
+def open_h5(path):
+    """The file for reading; a file whose writer was killed still carries the
+    SWMR writer's mark, which only a SWMR reader accepts."""
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        return h5py.File(path, "r", swmr=True)
+
+
+def text(value):
+    """An HDF5 text attribute as str (h5py gives bytes or str)."""
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
+
+
+def stored_config(f):
+    """The INI text of an open output file's /parameters config attribute, or None."""
+    if "parameters" in f and "config" in f["parameters"].attrs:
+        return text(f["parameters"].attrs["config"])
+    return None
+
+
+RESPONSE_FIELDS = ("x", "y", "radius", "dstress", "inside")
+RESPONSE_ATTRS = ("R", "alpha", "mu", "eps_yy", "p0")
+
+
+def read_response(path):
+    """The /response group of `eshelby inclusion` or `eshelby static` (src/response.c):
+    ({x, y, radius, dstress [N, 3], inside} as arrays, {R, alpha, mu, eps_yy, p0} as
+    floats, None where absent). Exits with a message for a file without it."""
+    import numpy as np
+
+    with open_h5(path) as f:
+        if "response" not in f:
+            raise SystemExit("%s: no /response group (not an 'eshelby inclusion' file)" % path)
+        g = f["response"]
+        for k in RESPONSE_FIELDS:
+            if k not in g:
+                raise SystemExit("%s: no dataset /response/%s" % (path, k))
+        d = {k: np.asarray(g[k][()]) for k in RESPONSE_FIELDS}
+        attrs = {k: float(np.asarray(g.attrs[k]).ravel()[0]) if k in g.attrs else None
+                 for k in RESPONSE_ATTRS}
+    return d, attrs
+
+
+# ---- INI ------------------------------------------------------------------------
+
+class IniError(Exception):
+    """Every malformed line of an INI text, one "NAME:LINE: what" per line."""
+
+
+def parse_ini(lines, name):
+    """{section: {key: (value, line)}} of INI text (an iterable of lines; name
+    for messages), read as src/config.c reads it with inih: `;` and `#` start a
+    comment line, `;` after a blank ends a value, key = value (or key: value),
+    keys and sections keep their case, a section may come back (its keys
+    join the first), leading blanks are dropped (an indented line is not the
+    continuation of the one above), a key given twice is an error.
+
+    configparser does the parsing; it knows no line numbers, so the key it
+    hands to optionxform carries the line it came from (configparser reads
+    lazily, one line at a time), and the reader counts the lines it gives."""
+    at = [0]
+
+    def numbered():
+        for no, line in enumerate(lines, 1):
+            at[0] = no
+            yield line.lstrip()
+
+    p = configparser.ConfigParser(delimiters=("=", ":"), comment_prefixes=(";", "#"),
+                                  inline_comment_prefixes=(";",), strict=False,
+                                  empty_lines_in_values=False, interpolation=None,
+                                  default_section="\0")  # [DEFAULT] is no special section
+    p.optionxform = lambda key: "%s\0%d" % (key, at[0])
+    problems = []
+    try:
+        p.read_file(numbered(), name)
+    except configparser.MissingSectionHeaderError as e:
+        problems.append((e.lineno, "expected 'key = value' inside a [section]"))
+    except configparser.ParsingError as e:
+        for no, line in e.errors:
+            header = line.strip("'\"").startswith("[")  # line: the repr of the line
+            problems.append((no, "a section header ends with ]" if header
+                             else "expected 'key = value' inside a [section]"))
+    sections = {}
+    for raw in p.sections():
+        sec = sections.setdefault(raw.strip(), {})
+        for tagged, value in p.items(raw, raw=True):
+            key, no = tagged.rsplit("\0", 1)
+            no = int(no)
+            if key.startswith("["):  # "[name = x": a header without its ]
+                problems.append((no, "a section header ends with ]"))
+            elif key in sec:
+                problems.append((no, "duplicate key, first set on line %d" % sec[key][1]))
+            else:
+                sec[key] = (value, no)
+    if problems:
+        raise IniError("\n".join("%s:%d: %s" % (name, no, why) for no, why in sorted(problems)))
+    return sections
+
+
+def read_ini(path):
+    """parse_ini of a file (a UTF-8 byte-order mark is dropped, as eshelby does)."""
+    with open(path, encoding="utf-8-sig") as f:
+        return parse_ini(f, path)
+
+
+def ini_values(text, name="<config>"):
+    """{section: {key: value}} of INI text, such as `eshelby config` prints."""
+    return {sec: {k: v for k, (v, _) in keys.items()}
+            for sec, keys in parse_ini(text.splitlines(True), name).items()}
