@@ -12,15 +12,19 @@ touched the inner walls face the next tile's, touching some of them (those new
 contacts start with no spring). It is a benchmark of the solver's size, not a
 physical state; the run's configuration needs --set grains.n=K^2 N.
 """
+import os
 import sys
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from eshelby_files import open_h5  # noqa: E402
+
 
 def main():
     src, frame, k, out = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
-    with h5py.File(src, "r", swmr=True) as f:
+    with open_h5(src) as f:
         pos = f["particles/grains/position/value"][frame]
         vel = f["particles/grains/velocity/value"][frame]
         omega = f["grains/omega/value"][frame]

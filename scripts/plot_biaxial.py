@@ -16,57 +16,58 @@ OUT_PREFIX: the first file's path without .h5. Needs h5py and matplotlib
 """
 import argparse
 import os
-import re
 import sys
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only, no display needed
 import matplotlib.pyplot as plt  # noqa: E402
-import h5py  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from eshelby_files import IniError, ini_values, open_h5, stored_config  # noqa: E402
 
-def open_h5(path):
-    """The file for reading; a file whose writer was killed still carries the
-    SWMR writer's mark, which only a SWMR reader accepts."""
-    try:
-        return h5py.File(path, "r")
-    except OSError:
-        return h5py.File(path, "r", swmr=True)
-
-
-def text(value):
-    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
+SERIES = ("eps_yy", "eps_v", "sigma_yy")
+# the quantities against eps_yy: (factor, y label); strains in percent
+CURVES = {"sigma_yy": (1.0, r"$\sigma_{yy} / p_0$"),
+          "eps_v": (100.0, r"$\varepsilon_v = \varepsilon_{xx} + \varepsilon_{yy}$ [%] (compaction > 0)")}
 
 
 def friction(config):
     """mu from the [contact] section of the INI text, or None."""
-    section = None
-    for line in config.splitlines():
-        line = re.split(r"[;#]", line, maxsplit=1)[0].strip()
-        m = re.match(r"^\[(.+)\]$", line)
-        if m:
-            section = m.group(1).strip()
-            continue
-        m = re.match(r"^mu\s*=\s*(\S+)$", line)
-        if m and section == "contact":
-            return m.group(1)
-    return None
+    try:
+        return ini_values(config).get("contact", {}).get("mu")
+    except IniError:
+        return None
 
 
 def read_run(path):
-    """(eps_yy, eps_v, sigma_yy, mu or None) of one output file."""
+    """({eps_yy, eps_v, sigma_yy} as arrays, mu or None) of one output file."""
     with open_h5(path) as f:
         obs = f.get("observables")
-        missing = [k for k in ("eps_yy", "eps_v", "sigma_yy") if obs is None or k not in obs]
+        missing = [k for k in SERIES if obs is None or k not in obs]
         if missing:
             raise SystemExit("%s: no observable %s" % (path, ", ".join(missing)))
-        data = [np.asarray(obs[k]["value"][()], dtype=float) for k in ("eps_yy", "eps_v", "sigma_yy")]
-        mu = None
-        if "parameters" in f and "config" in f["parameters"].attrs:
-            mu = friction(text(f["parameters"].attrs["config"]))
-    return data[0], data[1], data[2], mu
+        series = {k: np.asarray(obs[k]["value"][()], dtype=float) for k in SERIES}
+        config = stored_config(f)
+    return series, friction(config) if config is not None else None
+
+
+def draw_curves(ax, runs, key, colours=None):
+    """key (sigma_yy or eps_v) against eps_yy for each run of runs, [(label,
+    series)], in the colours given (else matplotlib's), with the axes'
+    labels and grid. Returns the factor the values were drawn with (100 for
+    eps_v: percent)."""
+    scale, ylabel = CURVES[key]
+    for k, (label, s) in enumerate(runs):
+        ax.plot(100.0 * s["eps_yy"], scale * s[key], label=label,
+                **({"color": colours[k]} if colours else {}))
+    if key == "eps_v":
+        ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel(r"$\varepsilon_{yy}$ [%] (compression > 0)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return scale
 
 
 def main(argv=None):
@@ -88,40 +89,24 @@ def main(argv=None):
 
     runs = []
     for k, path in enumerate(args.files):
-        eps_yy, eps_v, sigma_yy, mu = read_run(path)
+        series, mu = read_run(path)
         if args.label:
             label = args.label[k]
         elif mu is not None:
             label = r"$\mu = %g$" % float(mu)
         else:
             label = os.path.splitext(os.path.basename(path))[0]
-        runs.append((label, eps_yy, eps_v, sigma_yy))
+        runs.append((label, series))
 
     written = []
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for label, eps_yy, _, sigma_yy in runs:
-        ax.plot(100.0 * eps_yy, sigma_yy, label=label)
-    ax.set_xlabel(r"$\varepsilon_{yy}$ [%] (compression > 0)")
-    ax.set_ylabel(r"$\sigma_{yy} / p_0$")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    written.append(prefix + "-stress.png")
-    fig.savefig(written[-1], dpi=150)
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for label, eps_yy, eps_v, _ in runs:
-        ax.plot(100.0 * eps_yy, 100.0 * eps_v, label=label)
-    ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel(r"$\varepsilon_{yy}$ [%] (compression > 0)")
-    ax.set_ylabel(r"$\varepsilon_v = \varepsilon_{xx} + \varepsilon_{yy}$ [%] (compaction > 0)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    written.append(prefix + "-volume.png")
-    fig.savefig(written[-1], dpi=150)
-    plt.close(fig)
+    for key, name in (("sigma_yy", "-stress.png"), ("eps_v", "-volume.png")):
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        draw_curves(ax, runs, key)
+        ax.legend()
+        fig.tight_layout()
+        written.append(prefix + name)
+        fig.savefig(written[-1], dpi=150)
+        plt.close(fig)
     for p in written:
         print(p)
     return 0

@@ -44,6 +44,9 @@ from matplotlib.colors import Normalize  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from eshelby_files import read_response  # noqa: E402
+
 DPI = 150
 KMAX = 8
 
@@ -54,32 +57,6 @@ def stem(path, ext):
 
 def fmt(v, spec="%g"):
     return "?" if v is None or (isinstance(v, float) and not np.isfinite(v)) else spec % v
-
-
-def open_h5(path):
-    """The file for reading; a file left by a killed SWMR writer only opens
-    for a SWMR reader."""
-    import h5py
-
-    try:
-        return h5py.File(path, "r")
-    except OSError:
-        return h5py.File(path, "r", swmr=True)
-
-
-def read_response(path):
-    with open_h5(path) as f:
-        if "response" not in f:
-            raise SystemExit("%s: no /response group (not an 'eshelby inclusion' file)" % path)
-        g = f["response"]
-        for k in ("x", "y", "radius", "dstress", "inside"):
-            if k not in g:
-                raise SystemExit("%s: no dataset /response/%s" % (path, k))
-        d = {k: np.asarray(g[k][()]) for k in ("x", "y", "radius", "dstress", "inside")}
-        attrs = {}
-        for k in ("R", "alpha", "mu", "eps_yy", "p0"):
-            attrs[k] = float(np.asarray(g.attrs[k]).ravel()[0]) if k in g.attrs else None
-    return d, attrs
 
 
 def load_summary(path):
@@ -149,22 +126,21 @@ def map_title(at, label):
             % (fmt(at["mu"]), fmt(None if eps is None else 100 * eps, "%.3g"), fmt(at["alpha"])))
 
 
-def cmd_map(args):
-    """One panel per response, all on one colour scale: --limit, or the largest
+def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
+    """One panel per response, all on one colour scale: limit, or the largest
     of the panels' own 98th-percentile limits."""
-    if args.label and len(args.label) != len(args.responses):
-        raise SystemExit("map: %d labels for %d responses" % (len(args.label), len(args.responses)))
+    if labels and len(labels) != len(responses):
+        raise SystemExit("map: %d labels for %d responses" % (len(labels), len(responses)))
     panels = []
-    for path in args.responses:
+    for path in responses:
         d, at = read_response(path)
         ds = d["dstress"]
         if ds.ndim != 2 or ds.shape[1] != 3:
             raise SystemExit("%s: /response/dstress should be [N, 3]" % path)
         panels.append((d, at))
-    lim = args.limit
+    lim = limit
     if not lim and len(panels) > 1:
         lim = max(draw_limit(d) for d, _ in panels)
-    diverging = args.cmap == "diverging"
     n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(8 * n, 7.2 if diverging else 8), squeeze=False)
     for i, ((d, at), ax) in enumerate(zip(panels, axes[0])):
@@ -172,7 +148,7 @@ def cmd_map(args):
         ax.set_xlabel(r"$x - x_c$ [$L_0$]" + ("" if diverging else
                       "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim_used))
         ax.set_ylabel(r"$y - y_c$ [$L_0$]")
-        label = args.label[i] if args.label else None
+        label = labels[i] if labels else None
         ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  " + map_title(at, label)
                      if n == 1 else map_title(at, label))
     if diverging:
@@ -180,21 +156,21 @@ def cmd_map(args):
         cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
     else:
         fig.tight_layout()
-    out = args.out or stem(args.responses[0], ".h5") + "-map.png"
+    out = out or stem(responses[0], ".h5") + "-map.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
 
 
-def cmd_collapse(args):
-    s = load_summary(args.summary)
+def plot_collapse(summary, out=None):
+    s = load_summary(summary)
     try:
         col = s["collapse"]
         edges, centres = col["class_edges"], np.array(col["bin_centres_deg"], dtype=float)
         profiles = [nan_list(p) for p in col["profiles"]]
         fo = s["fourier"]
     except (KeyError, TypeError) as e:
-        raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (args.summary, e))
+        raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (summary, e))
     fig, ax = plt.subplots(figsize=(7, 4.5))
     cm = plt.get_cmap("viridis")
     n = len(profiles)
@@ -216,29 +192,29 @@ def cmd_collapse(args):
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    out = args.out or stem(args.summary, ".json") + "-collapse.png"
+    out = out or stem(summary, ".json") + "-collapse.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
 
 
-def cmd_harmonics(args):
-    if args.label and len(args.label) != len(args.summaries):
-        raise SystemExit("%d labels for %d summaries" % (len(args.label), len(args.summaries)))
+def plot_harmonics(summaries, out=None, labels=(), signed=False):
+    if labels and len(labels) != len(summaries):
+        raise SystemExit("%d labels for %d summaries" % (len(labels), len(summaries)))
     runs = []
-    for i, path in enumerate(args.summaries):
+    for i, path in enumerate(summaries):
         s = load_summary(path)
         try:
             fo, c = s["fourier"], nan_list(s["harmonics"])
         except (KeyError, TypeError) as e:
             raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (path, e))
-        label = args.label[i] if args.label else (
+        label = labels[i] if labels else (
             r"$\mu_m$ = %s, $\varepsilon_{yy}$ = %s" % (fmt(s.get("mu")), fmt(s.get("eps_yy")))
             if s.get("mu") is not None else os.path.basename(stem(path, ".json")))
         runs.append((label, c, nan_list(fo["a"]), nan_list(fo["b"])))
     k = np.arange(1, KMAX + 1)
     w = 0.8 / len(runs)
-    panels = [("$c_k$", 1)] if not args.signed else [("$a_k$ (sin)", 2), ("$b_k$ (cos)", 3)]
+    panels = [("$c_k$", 1)] if not signed else [("$a_k$ (sin)", 2), ("$b_k$ (cos)", 3)]
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 3.6 * len(panels)), squeeze=False)
     for ax, (name, col) in zip(axes[:, 0], panels):
         for i, run in enumerate(runs):
@@ -251,15 +227,16 @@ def cmd_harmonics(args):
         ax.legend(fontsize=8)
     axes[0, 0].set_title("harmonics of the fit (per $\\alpha^* p_0$)")
     fig.tight_layout()
-    out = args.out or stem(args.summaries[0], ".json") + "-harmonics.png"
+    out = out or stem(summaries[0], ".json") + "-harmonics.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
 
 
-def cmd_theory(args):
-    exx = args.exx or [0.3, 0.7]
-    eyy = args.eyy or [-0.7, -0.3]
+def plot_theory(exx=None, eyy=None, out=None):
+    """One panel per (exx, eyy) pair, default the paper's."""
+    exx = exx or [0.3, 0.7]
+    eyy = eyy or [-0.7, -0.3]
     if len(exx) != len(eyy):
         raise SystemExit("give as many --eyy as --exx (%d, %d)" % (len(exx), len(eyy)))
     n = len(exx)
@@ -282,7 +259,7 @@ def cmd_theory(args):
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8)
     fig.subplots_adjust(left=0.06, right=0.94, top=0.8, bottom=0.1, wspace=0.35)
-    out = args.out or "eshelby-theory.png"
+    out = out or "eshelby-theory.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
@@ -303,24 +280,25 @@ def main(argv=None):
     p.add_argument("--limit", type=float, metavar="P0",
                    help="colour limit +-P0 [p0] (default: the 98th percentile of |value|), "
                    "to draw several maps on one scale")
-    p.set_defaults(func=cmd_map)
+    p.set_defaults(func=lambda a: plot_map(a.responses, a.out, a.label, a.cmap == "diverging",
+                                           a.limit))
     p = sub.add_parser("collapse", help="f(theta) per radial class and the fit (Fig. 7)")
     p.add_argument("summary", metavar="SUMMARY.json")
     p.add_argument("-o", "--out", metavar="OUT.png")
-    p.set_defaults(func=cmd_collapse)
+    p.set_defaults(func=lambda a: plot_collapse(a.summary, a.out))
     p = sub.add_parser("harmonics", help="harmonic amplitudes of the fits (Fig. 9)")
     p.add_argument("summaries", nargs="+", metavar="SUMMARY.json")
     p.add_argument("-o", "--out", metavar="OUT.png")
     p.add_argument("--label", nargs="+", action="extend", default=[], metavar="L")
     p.add_argument("--signed", action="store_true", help="a_k and b_k instead of c_k")
-    p.set_defaults(func=cmd_harmonics)
+    p.set_defaults(func=lambda a: plot_harmonics(a.summaries, a.out, a.label, a.signed))
     p = sub.add_parser("theory", help="polar plot of the theory's f(theta) (Fig. 5)")
     p.add_argument("--exx", type=float, nargs="+", action="extend", metavar="E",
                    help="e*_xx of each panel (default 0.3 0.7)")
     p.add_argument("--eyy", type=float, nargs="+", action="extend", metavar="E",
                    help="e*_yy of each panel (default -0.7 -0.3)")
     p.add_argument("-o", "--out", metavar="OUT.png")
-    p.set_defaults(func=cmd_theory)
+    p.set_defaults(func=lambda a: plot_theory(a.exx, a.eyy, a.out))
     args = ap.parse_args(argv)
     for path in args.func(args):
         print(path)

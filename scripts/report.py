@@ -18,10 +18,11 @@ import json
 import os
 import sys
 import time
-from types import SimpleNamespace
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plot_biaxial as pb  # noqa: E402
 import plot_inclusion as pi  # noqa: E402
+from eshelby_files import read_response  # noqa: E402
 from plot_inclusion import plt, np, DPI, fmt  # noqa: E402
 
 STATE_TITLES = {"beginning": "beginning", "max_density": "maximum density",
@@ -81,9 +82,7 @@ def load(out):
         for lab in study["labels"]:
             with open(os.path.join(out, tag, "inc-%s.json" % lab)) as f:
                 inc[lab] = json.load(f)
-        with pi.open_h5(os.path.join(out, tag, "biaxial.h5")) as f:
-            o = f["observables"]
-            series = {k: np.asarray(o[k]["value"][()]) for k in ("eps_yy", "eps_v", "sigma_yy")}
+        series, _ = pb.read_run(os.path.join(out, tag, "biaxial.h5"))
         run = {"mu": mu, "tag": tag, "states": states, "inc": inc, "series": series}
         run["static"] = static_rows(out, study, run)
         runs.append(run)
@@ -147,23 +146,20 @@ def colours(n):
     return [cm(0.15 + 0.7 * k / max(1, n - 1)) for k in range(n)]
 
 
-def fig_loading(runs, key, ylabel, title, path):
+def fig_loading(runs, key, title, path):
+    """plot_biaxial's curves of key (sigma_yy or eps_v), one per friction, with
+    the three states marked."""
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     marks = {"beginning": "o", "max_density": "s", "max_stress": "^"}
-    for run, c in zip(runs, colours(len(runs))):
-        s = run["series"]
-        y = s[key] * (100 if key == "eps_v" else 1)
-        ax.plot(100 * s["eps_yy"], y, "-", color=c, lw=1.2, label=r"$\mu_m$ = %g" % run["mu"])
+    cs = colours(len(runs))
+    scale = pb.draw_curves(ax, [(r"$\mu_m$ = %g" % run["mu"], run["series"]) for run in runs], key, cs)
+    for run, c in zip(runs, cs):
         for lab in STATES:
             p = run["states"]["picks"][lab]
-            v = p[key] * (100 if key == "eps_v" else 1)
-            ax.plot(100 * p["snapshot_eps_yy"], v, marks[lab], color=c, mfc="white", ms=6)
+            ax.plot(100 * p["snapshot_eps_yy"], scale * p[key], marks[lab], color=c, mfc="white", ms=6)
     for lab in STATES:
         ax.plot([], [], marks[lab], color="0.3", mfc="white", label=STATE_TITLES[lab])
-    ax.set_xlabel(r"$\varepsilon_{yy}$ [%] (compression positive)")
-    ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
@@ -176,7 +172,7 @@ def fig_maps(out, runs, study, path):
     for i, run in enumerate(rows):
         for j, lab in enumerate(STATES):
             ax = axes[i, j]
-            d, at = pi.read_response(os.path.join(out, run["tag"], "inc-%s.h5" % lab))
+            d, at = read_response(os.path.join(out, run["tag"], "inc-%s.h5" % lab))
             _, lim = pi.draw_map(ax, d, at)
             ax.set_xticks([])
             ax.set_yticks([])
@@ -358,32 +354,28 @@ def figures(out, study, runs):
         figs.append((os.path.join("figures", name), caption))
         return os.path.join(fd, name)
 
-    fig_loading(runs, "sigma_yy", r"$\sigma_{yy} / p_0$", "stress-strain (Fig. 2)",
+    fig_loading(runs, "sigma_yy", "stress-strain (Fig. 2)",
                 add("fig2-stress.png", "Fig. 2: the axial stress (top wall) against eps_yy, "
                     "with the three states marked."))
-    fig_loading(runs, "eps_v", r"$\varepsilon_v = \varepsilon_{xx} + \varepsilon_{yy}$ [%]",
-                "volumetric strain (Fig. 3; compaction positive)",
+    fig_loading(runs, "eps_v", "volumetric strain (Fig. 3; compaction positive)",
                 add("fig3-volume.png", "Fig. 3: the volumetric strain (compaction positive; "
                     "the maximum density is its maximum)."))
-    pi.cmd_theory(SimpleNamespace(exx=None, eyy=None, out=add(
-        "fig5-theory.png", "Fig. 5: the theory's f(theta) for a compressive and a dilating "
-        "eigenstrain.")))
+    pi.plot_theory(out=add("fig5-theory.png", "Fig. 5: the theory's f(theta) for a compressive "
+                           "and a dilating eigenstrain."))
     fig_maps(out, runs, study, add("fig6-maps.png", "Fig. 6: the response "
              "dsigma_yy - dsigma_xx at the three states, one row per friction."
              + flag_note(runs, STATES)))
     mid = runs[len(runs) // 2]
-    pi.cmd_collapse(SimpleNamespace(
-        summary=os.path.join(out, mid["tag"], "inc-beginning.json"),
-        out=add("fig7-collapse.png", "Fig. 7: the 1/r^2 collapse at the beginning, mu = %g."
-                % mid["mu"] + flag_note([mid], ("beginning",)))))
+    pi.plot_collapse(os.path.join(out, mid["tag"], "inc-beginning.json"),
+                     add("fig7-collapse.png", "Fig. 7: the 1/r^2 collapse at the beginning, mu = %g."
+                         % mid["mu"] + flag_note([mid], ("beginning",))))
     fig_angles(runs, add("fig8-angles.png", "Fig. 8: the band angle against eps_yy, one curve "
                          "per friction; the dashed line is 45 degrees."
                          + flag_note(runs, study["labels"])))
-    pi.cmd_harmonics(SimpleNamespace(
-        summaries=[os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
-        label=[r"$\mu_m$ = %g" % r["mu"] for r in runs], signed=False,
-        out=add("fig9-harmonics.png", "Fig. 9: the harmonic amplitudes c_k at the beginning, "
-                "per friction." + flag_note(runs, ("beginning",)))))
+    pi.plot_harmonics([os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
+                      add("fig9-harmonics.png", "Fig. 9: the harmonic amplitudes c_k at the "
+                          "beginning, per friction." + flag_note(runs, ("beginning",))),
+                      labels=[r"$\mu_m$ = %g" % r["mu"] for r in runs])
     for run in runs:
         if not run["static"] or all(r["moduli"] is None for r in run["static"]):
             continue  # a study made before the static stages
