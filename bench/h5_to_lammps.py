@@ -2,7 +2,7 @@
 """Exports the last snapshot of an eshelby HDF5 packing to a LAMMPS data file.
 
     /usr/bin/python3 bench/h5_to_lammps.py PACKING.h5 OUT.data [--json OUT.json]
-        [--skin S] [--mu MU] [--margin M] [--zero-velocities]
+        [--skin S] [--mu MU] [--margin M] [--zero-velocities] [--eshelby PATH]
 
 Writes OUT.data for `atom_style sphere` (Atoms: atom-ID type diameter density
 x y z; Velocities: atom-ID vx vy vz wx wy wz), one atom per grain, atom-ID =
@@ -13,9 +13,11 @@ as a length, the wall planes, and the number of contacts per grain in the
 snapshot (the check that both codes start from the same packing).
 
 The constants mirror sim_derive() in src/sim.c with the defaults of
-src/params.c, because `eshelby bench` uses the defaults whatever the file's
-own configuration says (only --mu and --skin are its options); a file made
-with other contact constants is reported on stderr.
+src/params.c, as `eshelby config --defaults` prints them (of the eshelby
+beside this script, build/eshelby, or --eshelby), because `eshelby bench`
+uses the defaults whatever the file's own configuration says (only --mu and
+--skin are its options); a file made with other contact constants is
+reported on stderr.
 
 Reads what src/h5in.c reads: /grains/radius [N], and the last frame of
 /particles/grains/position/value [F, N, 2], /particles/grains/velocity/value,
@@ -29,29 +31,42 @@ Exit status: 0, or 2 with a message for a missing or malformed file.
 import argparse
 import json
 import math
+import os
+import subprocess
 import sys
 
 import numpy as np
 
-# Defaults of src/params.c (SPEC 2-4): the values `eshelby bench` runs with.
-DEFAULTS = {
-    "kn": 2000.0,      # normal stiffness [p0]
-    "kt_ratio": 0.5,   # kT / kN
-    "e_n": 0.9,        # restitution of a head-on collision of two mean-mass grains
-    "gt_ratio": 0.5,   # gamma_t / gamma_n
-    "c_roll": 0.1,     # rolling damping factor (no counterpart in gran/hooke/history)
-    "gravity": 1e-3,   # [p0 L0 / M0] along -y
-    "wall_zeta": 1.0,  # damping ratio of the soft walls with the grain's mass
-    "c_dt": 1.0 / 50.0,
-}
-# Keys of the file's [contact] / [walls] / [numerics] sections compared with DEFAULTS.
-CONFIG_KEYS = {"kn": "kn", "kt_ratio": "kt_ratio", "e_n": "e_n", "gt_ratio": "gt_ratio",
-               "c_roll": "c_roll", "gravity": "gravity", "zeta": "wall_zeta", "c_dt": "c_dt"}
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
+from eshelby_files import IniError, ini_values, open_h5, stored_config  # noqa: E402
+
+# The settings the constants are made of (SPEC 2-4), by the names this script
+# gives them: kN [p0], kT / kN, the restitution of a head-on collision of two
+# mean-mass grains, gamma_t / gamma_n, the rolling damping factor (no
+# counterpart in gran/hooke/history), gravity [p0 L0 / M0] along -y, the soft
+# walls' damping ratio with the grain's mass, and the time step factor.
+SETTINGS = {"kn": ("contact", "kn"), "kt_ratio": ("contact", "kt_ratio"), "e_n": ("contact", "e_n"),
+            "gt_ratio": ("contact", "gt_ratio"), "c_roll": ("contact", "c_roll"),
+            "gravity": ("contact", "gravity"), "wall_zeta": ("walls", "zeta"),
+            "c_dt": ("numerics", "c_dt")}
 
 
 def fail(msg):
     print(f"h5_to_lammps: {msg}", file=sys.stderr)
     sys.exit(2)
+
+
+def bench_defaults(eshelby):
+    """The configuration `eshelby bench` runs with, {section: {key: text}}: the
+    defaults, from `eshelby config --defaults`."""
+    try:
+        p = subprocess.run([eshelby, "config", "--defaults"], capture_output=True, text=True)
+    except OSError as e:
+        fail(f"cannot run '{eshelby}' ({e}): build it, or name it with --eshelby")
+    if p.returncode:
+        fail(f"'{eshelby} config --defaults' failed: {p.stderr.strip()}")
+    return ini_values(p.stdout, "eshelby config --defaults")
 
 
 def gamma_from_restitution(e, k, m_eff):
@@ -72,7 +87,7 @@ def read_packing(path):
     except ImportError:
         fail("needs h5py: apt-get install python3-h5py")
     try:
-        f = h5py.File(path, "r")
+        f = open_h5(path)
     except (OSError, ValueError) as e:
         fail(f"'{path}' cannot be opened as an HDF5 file ({e})")
     with f:
@@ -113,11 +128,7 @@ def read_packing(path):
                        ("time", "/particles/grains/position/time")):
             if p in f and f[p].shape[0] == frames:
                 info[key] = f[p][last].item()
-        config = None
-        if "/parameters" in f and "config" in f["/parameters"].attrs:
-            config = f["/parameters"].attrs["config"]
-            if isinstance(config, bytes):
-                config = config.decode("utf-8", "replace")
+        config = stored_config(f)
     problems = []
     for name, a in (("radius", r), ("position", pos), ("velocity", vel), ("omega", omega),
                     ("walls", walls)):
@@ -140,23 +151,26 @@ def read_packing(path):
     return r, pos, vel, omega, walls, info, config
 
 
-def config_differences(config):
-    """Contact, wall and numerics keys of the file's configuration that differ from
-    the defaults `eshelby bench` uses."""
+def config_differences(config, defaults):
+    """The SETTINGS of the file's configuration (INI text) that differ from
+    those `eshelby bench` uses (defaults, by name), in the file's order."""
     diffs = []
     if not config:
         return diffs
-    for line in config.splitlines():
-        line = line.split(";", 1)[0].strip()
-        if "=" not in line:
-            continue
-        k, v = (s.strip() for s in line.split("=", 1))
-        if k in CONFIG_KEYS:
+    try:
+        sections = ini_values(config, "/parameters config")
+    except IniError:
+        return diffs
+    names = {place: name for name, place in SETTINGS.items()}
+    for sec, keys in sections.items():
+        for k, v in keys.items():
+            if (sec, k) not in names:
+                continue
             try:
                 val = float(v)
             except ValueError:
                 continue
-            ref = DEFAULTS[CONFIG_KEYS[k]]
+            ref = defaults[names[(sec, k)]]
             if not math.isclose(val, ref, rel_tol=1e-12):
                 diffs.append(f"{k} = {v} (bench uses {ref:g})")
     return diffs
@@ -201,19 +215,27 @@ def main():
     ap.add_argument("packing", help="eshelby HDF5 packing or run (its last snapshot is used)")
     ap.add_argument("out", help="LAMMPS data file to write")
     ap.add_argument("--json", help="write the LAMMPS constants and checks here")
-    ap.add_argument("--skin", type=float, default=0.3, help="Verlet skin [mean radii] (default 0.3)")
-    ap.add_argument("--mu", type=float, default=0.6, help="Coulomb friction (default 0.6)")
+    ap.add_argument("--skin", type=float, help="Verlet skin [mean radii] (default: numerics.skin's)")
+    ap.add_argument("--mu", type=float, help="Coulomb friction (default: contact.mu's)")
     ap.add_argument("--margin", type=float, default=2.0,
                     help="empty space between the walls and the LAMMPS box [largest diameters] (default 2)")
     ap.add_argument("--zero-velocities", action="store_true",
                     help="start at rest instead of the file's velocities and spins")
+    ap.add_argument("--eshelby", default=os.path.join(HERE, "..", "build", "eshelby"),
+                    help="the eshelby whose defaults `eshelby bench` runs with (default: build/eshelby)")
     a = ap.parse_args()
+    config = bench_defaults(a.eshelby)
+    p = {name: float(config[sec][key]) for name, (sec, key) in SETTINGS.items()}
+    if a.skin is None:
+        a.skin = float(config["numerics"]["skin"])
+    if a.mu is None:
+        a.mu = float(config["contact"]["mu"])
     if not (a.skin > 0.0 and a.mu >= 0.0 and a.margin >= 0.5):
         fail("needs --skin > 0, --mu >= 0 and --margin >= 0.5")
 
-    r, pos, vel, omega, walls, info, config = read_packing(a.packing)
+    r, pos, vel, omega, walls, info, stored = read_packing(a.packing)
     n = r.shape[0]
-    diffs = config_differences(config)
+    diffs = config_differences(stored, p)
     if diffs:
         print("h5_to_lammps: warning: the file was made with " + ", ".join(diffs) +
               "; eshelby bench and these constants use the defaults", file=sys.stderr)
@@ -223,7 +245,6 @@ def main():
 
     # sim_derive(): masses pi r^2 (rho0 = 1), dt from the two smallest grains,
     # gamma_n from e_n for two grains of the mean mass M0 / N.
-    p = DEFAULTS
     m = math.pi * r * r
     m1, m2 = np.partition(m, 1)[:2]
     r_mean = float(np.sum(r)) / n
