@@ -1,19 +1,26 @@
 """What the Python tests share: a list of named checks, command runners (one
-that keeps stdout and stderr together, one that keeps them apart), short
-forms of messages, and the small packing and biaxial run that the end-to-end
-tests of one command start from."""
+that keeps stdout and stderr together, one that keeps them apart, one for the
+steps a test cannot go on without, and one that makes a file unless it
+exists), short forms of messages, and the small packing and biaxial run that
+the end-to-end tests of one command start from."""
 import os
 import subprocess
 import time
 
 FAILS = []
+# A test run for its measurements (--report) sets this: a failed check is
+# printed as "--" and not remembered.
+REPORT = False
 
 
 def check(ok, what):
-    """Prints one check's outcome; a failed one is remembered in FAILS."""
-    print("%s  %s" % ("ok  " if ok else "FAIL", what), flush=True)
-    if not ok:
+    """Prints one check's outcome; a failed one is remembered in FAILS (unless
+    REPORT). Returns whether it held."""
+    ok = bool(ok)
+    print("%s  %s" % ("ok  " if ok else "--  " if REPORT else "FAIL", what), flush=True)
+    if not ok and not REPORT:
         FAILS.append(what)
+    return ok
 
 
 def run(cmd, **kw):
@@ -23,13 +30,46 @@ def run(cmd, **kw):
     return p.returncode, p.stdout, time.time() - t
 
 
-def eshelby(esh, args, env=None):
-    """(exit status, stdout, stderr, seconds) of `eshelby ARGS`; env: variables
+def command(cmd, env=None):
+    """(exit status, stdout, stderr, seconds) of a command; env: variables
     set on top of this process's environment."""
     t = time.time()
-    p = subprocess.run([esh] + args, capture_output=True, text=True,
+    p = subprocess.run(cmd, capture_output=True, text=True,
                        env=dict(os.environ, **env) if env else None)
     return p.returncode, p.stdout, p.stderr, time.time() - t
+
+
+def eshelby(esh, args, env=None):
+    """command() of `eshelby ARGS`."""
+    return command([esh] + args, env)
+
+
+def expect(cmd, status=0):
+    """The stdout of a command, its exit status checked."""
+    rc, out, err, _ = command(cmd)
+    check(rc == status, "%s: status %d == %d\n%s%s" % (" ".join(cmd), rc, status, out[-2000:], err[-2000:]))
+    return out
+
+
+def must(esh, args, env=None, exit_1_ok=False):
+    """Seconds `eshelby ARGS` took, a step the test cannot go on without: when
+    it fails, its output is printed and the test stops. exit_1_ok: exit status
+    1 (a static solve's numerical failure) is reported and tolerated."""
+    rc, out, err, dt = eshelby(esh, args, env)
+    if rc == 1 and exit_1_ok:
+        last = (err.strip().splitlines() or ["(no message)"])[-1]
+        print("  (no static response: %s)" % last[:300], flush=True)
+    elif rc != 0:
+        print(out, err)
+        raise SystemExit("eshelby %s failed (%d)" % (args[0], rc))
+    return dt
+
+
+def make(esh, path, args, env=None, exit_1_ok=False):
+    """must(ARGS -o PATH) unless PATH exists (a reused work folder); seconds."""
+    if os.path.exists(path):
+        return 0.0
+    return must(esh, args + ["-o", path], env, exit_1_ok)
 
 
 def tail(s):

@@ -39,22 +39,14 @@ import xml.etree.ElementTree as ET
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checklist import FAILS, check, eshelby, run  # noqa: E402
+
 ESHELBY, SOURCE = sys.argv[1], sys.argv[2]
-FAILURES = []
 N = 1024
 BASE = ["--set", "grains.n=%d" % N]
 FAST = BASE + ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100",
                "--set", "biaxial.snapshot_strain=1e-3"]
-
-
-def check(cond, what):
-    print(("  ok   " if cond else "  FAIL ") + what)
-    if not cond:
-        FAILURES.append(what)
-
-
-def run(args, **kw):
-    return subprocess.run([ESHELBY] + args, capture_output=True, text=True, **kw)
 
 
 def datasets(path):
@@ -81,9 +73,9 @@ def obs(f, name):
 def test_prepare(d):
     pk = os.path.join(d, "pack.h5")
     t0 = time.time()
-    r = run(["prepare", "-q", "-o", pk] + BASE)
-    check(r.returncode == 0, "prepare exits 0 (%.1f s): %s" % (time.time() - t0, r.stderr.strip()[-300:]))
-    print(r.stdout)
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["prepare", "-q", "-o", pk] + BASE)
+    check(rc == 0, "prepare exits 0 (%.1f s): %s" % (time.time() - t0, stderr.strip()[-300:]))
+    print(stdout)
     with h5py.File(pk, "r") as f:
         sxx, syy = obs(f, "sigma_xx")[-1], obs(f, "sigma_yy")[-1]
         check(abs(sxx - 1) < 1e-3 and abs(syy - 1) < 1e-3, "prepared wall stresses %.5f %.5f = p0 within 1e-3" % (sxx, syy))
@@ -104,8 +96,8 @@ def test_prepare(d):
 def test_biaxial(d, pk):
     out = os.path.join(d, "run.h5")
     t0 = time.time()
-    r = run(["biaxial", "-q", "--from", pk, "-o", out, "--set", "biaxial.target_strain=0.03"] + FAST)
-    check(r.returncode == 0, "biaxial exits 0 (%.1f s): %s" % (time.time() - t0, r.stderr.strip()[-300:]))
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["biaxial", "-q", "--from", pk, "-o", out, "--set", "biaxial.target_strain=0.03"] + FAST)
+    check(rc == 0, "biaxial exits 0 (%.1f s): %s" % (time.time() - t0, stderr.strip()[-300:]))
     with h5py.File(out, "r") as f:
         eyy, ev, syy, sxx = obs(f, "eps_yy"), obs(f, "eps_v"), obs(f, "sigma_yy"), obs(f, "sigma_xx")
         early = eyy < 0.005
@@ -145,22 +137,21 @@ def test_biaxial(d, pk):
     root = ET.parse(out[:-3] + ".xdmf").getroot()
     check(len(root.findall(".//Grid[@GridType='Uniform']")) == nf, "XDMF sidecar lists every snapshot")
     prefix = os.path.join(d, "fig")
-    r = subprocess.run([sys.executable, os.path.join(SOURCE, "scripts", "plot_biaxial.py"), out, "-o", prefix],
-                       capture_output=True, text=True)
+    rc, _, _ = run([sys.executable, os.path.join(SOURCE, "scripts", "plot_biaxial.py"), out, "-o", prefix])
     for s in ("-stress.png", "-volume.png"):
         ok = os.path.exists(prefix + s) and open(prefix + s, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
-        check(r.returncode == 0 and ok, "figure %s drawn" % (prefix + s))
+        check(rc == 0 and ok, "figure %s drawn" % (prefix + s))
 
 
 def test_output_invariance(d, pk):
     every = os.path.join(d, "every.h5")
     rare = os.path.join(d, "rare.h5")
     common = ["biaxial", "-q", "--from", pk] + BASE + ["--set", "biaxial.rate=1e-2"]
-    r1 = run(common + ["-o", every, "--set", "biaxial.record_every=1", "--set", "biaxial.snapshot_strain=0",
+    rc1, _, _, _ = eshelby(ESHELBY, common + ["-o", every, "--set", "biaxial.record_every=1", "--set", "biaxial.snapshot_strain=0",
                        "--set", "biaxial.target_strain=2e-4"])
-    r2 = run(common + ["-o", rare, "--set", "biaxial.record_every=200", "--set", "biaxial.snapshot_strain=5e-5",
+    rc2, _, _, _ = eshelby(ESHELBY, common + ["-o", rare, "--set", "biaxial.record_every=200", "--set", "biaxial.snapshot_strain=5e-5",
                        "--set", "biaxial.target_strain=1.5e-4"])
-    check(r1.returncode == 0 and r2.returncode == 0, "runs with snapshots at every step and without")
+    check(rc1 == 0 and rc2 == 0, "runs with snapshots at every step and without")
     with h5py.File(every, "r") as a, h5py.File(rare, "r") as b:
         fa, fb = a["particles/grains/position/step"][:], b["particles/grains/position/step"][:]
         check(len(fa) > 100, "%d snapshots in the run with a snapshot at every step" % len(fa))
@@ -205,7 +196,7 @@ def test_kill_resume(d, pk):
             "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST
     one, two = (dict(os.environ, OMP_NUM_THREADS=t) for t in ("1", "2"))
     ref = os.path.join(d, "ref.h5")
-    check(run(args + ["-q", "-o", ref], env=one).returncode == 0, "uninterrupted reference run, 1 thread")
+    check(eshelby(ESHELBY, args + ["-q", "-o", ref], one)[0] == 0, "uninterrupted reference run, 1 thread")
     with h5py.File(ref, "r") as f:
         ref_rows = f["observables/step"].shape[0]
     rng = random.Random(12345)
@@ -231,11 +222,11 @@ def test_kill_resume(d, pk):
               "signal %d: output readable, %d rows (fewer than the reference's %d), %d snapshots"
               % (sig, rows, ref_rows, frames))
         check(threads == 2, "signal %d: the interrupted run was started on %d threads == 2" % (sig, threads))
-        r = run(args + ["-q", "-o", out, "--resume"], env=one)
-        check(r.returncode == 0, "resume after signal %d exits 0: %s" % (sig, r.stderr.strip()[-300:]))
+        rc, stdout, stderr, _ = eshelby(ESHELBY, args + ["-q", "-o", out, "--resume"], one)
+        check(rc == 0, "resume after signal %d exits 0: %s" % (sig, stderr.strip()[-300:]))
         same_datasets(ref, out, "signal %d, started on 2 threads and resumed on 1, against the uninterrupted run on 1" % sig)
-        r = run(args + ["-q", "-o", out, "--resume"], env=one)
-        check(r.returncode == 0 and "already complete" in r.stdout, "resuming a finished run does nothing")
+        rc, stdout, stderr, _ = eshelby(ESHELBY, args + ["-q", "-o", out, "--resume"], one)
+        check(rc == 0 and "already complete" in stdout, "resuming a finished run does nothing")
 
 
 def test_bad_config(d, pk):
@@ -243,10 +234,10 @@ def test_bad_config(d, pk):
     with open(ini, "w") as f:
         f.write("[grains]\nn = 1024\nbogus = 1\n[contact]\nmu = abc\ne_n = 1.5\n[nosuch]\nx = 1\n")
     out = os.path.join(d, "never.h5")
-    r = run(["biaxial", "--from", pk, "-c", ini, "-o", out])
-    check(r.returncode == 2, "bad file: status %d == 2" % r.returncode)
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["biaxial", "--from", pk, "-c", ini, "-o", out])
+    check(rc == 2, "bad file: status %d == 2" % rc)
     for frag in ("bad.ini:3", "bogus", "bad.ini:5", "mu", "bad.ini:6", "e_n", "(0, 1]", "bad.ini:7", "nosuch"):
-        check(frag in r.stderr, "bad file: message names %r" % frag)
+        check(frag in stderr, "bad file: message names %r" % frag)
     check(not os.path.exists(out), "bad file: nothing written")
     cases = [
         (["--set", "numerics.c_dt=0.5"], "c_dt"),
@@ -257,14 +248,14 @@ def test_bad_config(d, pk):
         (["--bogus-option"], "bogus-option"),
     ]
     for extra, frag in cases:
-        r = run(["biaxial", "--from", pk, "-o", out] + BASE + extra)
-        check(r.returncode == 2 and frag in r.stderr and not os.path.exists(out),
-              "%s: status %d == 2, message names %r, nothing written" % (" ".join(extra), r.returncode, frag))
-    r = run(["biaxial", "-o", out, "--resume"] + BASE)
-    check(r.returncode == 2 and not os.path.exists(out), "--resume without a checkpoint: status 2")
+        rc, stdout, stderr, _ = eshelby(ESHELBY, ["biaxial", "--from", pk, "-o", out] + BASE + extra)
+        check(rc == 2 and frag in stderr and not os.path.exists(out),
+              "%s: status %d == 2, message names %r, nothing written" % (" ".join(extra), rc, frag))
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["biaxial", "-o", out, "--resume"] + BASE)
+    check(rc == 2 and not os.path.exists(out), "--resume without a checkpoint: status 2")
     before = open(pk, "rb").read()
-    r = run(["prepare", "-o", pk] + BASE)
-    check(r.returncode == 2 and "--force" in r.stderr and open(pk, "rb").read() == before,
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["prepare", "-o", pk] + BASE)
+    check(rc == 2 and "--force" in stderr and open(pk, "rb").read() == before,
           "an existing output is not overwritten without --force")
 
 
@@ -277,8 +268,8 @@ def main():
             test(d, pk)
             print("  (%s: %.1f s)" % (test.__name__, time.time() - t1))
         print("total %.1f s" % (time.time() - t))
-    if FAILURES:
-        print("test_biaxial: %d check(s) failed" % len(FAILURES))
+    if FAILS:
+        print("test_biaxial: %d check(s) failed" % len(FAILS))
         sys.exit(1)
     print("test_biaxial: all checks passed")
 

@@ -17,17 +17,13 @@ import time
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checklist import FAILS, check, eshelby  # noqa: E402
+
 ESHELBY, WORK = sys.argv[1], sys.argv[2]
 BASE = ["--set", "grains.n=256", "--set", "threads.adapt=0"]
 RUN = BASE + ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100",
               "--set", "biaxial.checkpoint_interval=0", "--set", "biaxial.snapshot_strain=5e-4"]
-FAILS = []
-
-
-def check(ok, what):
-    print("  %s: %s" % ("ok" if ok else "FAIL", what))
-    if not ok:
-        FAILS.append(what)
 
 
 def path(name):
@@ -50,7 +46,7 @@ def main():
     shutil.rmtree(WORK, ignore_errors=True)
     os.makedirs(WORK)
     pk = path("pk.h5")
-    check(subprocess.run([ESHELBY, "prepare", "-q", "-o", pk] + BASE).returncode == 0, "prepare")
+    check(eshelby(ESHELBY, ["prepare", "-q", "-o", pk] + BASE)[0] == 0, "prepare")
     shutil.copy(pk, path("pk_first.h5"))
     rc = stopped(["prepare", "-q", "--force", "-o", pk] + BASE, path("pk.partial.h5"))
     check(rc == 143, "prepare --force stopped by SIGTERM: exit %d (143)" % rc)
@@ -58,18 +54,18 @@ def main():
 
     run = path("run.h5")
     first = RUN + ["--set", "biaxial.target_strain=2e-3"]
-    check(subprocess.run([ESHELBY, "biaxial", "-q", "--from", pk, "-o", run] + first).returncode == 0,
+    check(eshelby(ESHELBY, ["biaxial", "-q", "--from", pk, "-o", run] + first)[0] == 0,
           "the earlier biaxial run")
     shutil.copy(run, path("run_first.h5"))
     longer = RUN + ["--set", "biaxial.target_strain=6e-3"]
     rc = stopped(["biaxial", "-q", "--force", "--from", pk, "-o", run] + longer, path("run.partial.ckpt"))
     check(rc == 143, "biaxial --force stopped by SIGTERM: exit %d (143)" % rc)
     check(filecmp.cmp(run, path("run_first.h5"), shallow=False), "the earlier run is untouched")
-    r = subprocess.run([ESHELBY, "biaxial", "-q", "-o", run, "--resume"] + longer, capture_output=True, text=True)
-    check(r.returncode == 0, "the staged run resumes and completes: exit %d %s" % (r.returncode, r.stderr))
+    rc, _, err, _ = eshelby(ESHELBY, ["biaxial", "-q", "-o", run, "--resume"] + longer)
+    check(rc == 0, "the staged run resumes and completes: exit %d %s" % (rc, err))
     check(not any(f.startswith("run.partial") for f in os.listdir(WORK)), "no staged file is left")
     straight = path("straight.h5")
-    subprocess.run([ESHELBY, "biaxial", "-q", "--from", pk, "-o", straight] + longer)
+    eshelby(ESHELBY, ["biaxial", "-q", "--from", pk, "-o", straight] + longer)
     with h5py.File(run, "r") as a, h5py.File(straight, "r") as b:
         for d in ("particles/grains/position/value", "observables/eps_yy/value"):
             check(np.array_equal(a[d][:], b[d][:]), "%s: the staged run equals a straight one" % d)

@@ -41,21 +41,12 @@ import xml.etree.ElementTree as ET
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checklist import FAILS, check, command, text  # noqa: E402
+
 N, ROWS_PER_FRAME, MAXC = 500, 3, 40
 HERE = os.path.dirname(os.path.abspath(__file__))
 PLOT = os.path.join(HERE, "..", "scripts", "plot_biaxial.py")
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL: " + msg)
-    return cond
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def expected_frame(k):
@@ -83,11 +74,11 @@ def check_frames(f, what, nframes, exact_count=False):
     g = f["particles/grains"]
     have = g["position/value"].shape[0]
     if exact_count:
-        check(have == nframes, "%s: %d frames, expected exactly %d" % (what, have, nframes))
+        check(have == nframes, "%s: %d frames, exactly the %d expected" % (what, have, nframes))
     else:
-        check(have >= nframes, "%s: only %d frames, %d were flushed" % (what, have, nframes))
+        check(have >= nframes, "%s: %d frames, at least the %d flushed" % (what, have, nframes))
     off = f["contacts/offset"][()]
-    check(off[0] == 0, "%s: contacts offset[0] = %d" % (what, off[0]))
+    check(off[0] == 0, "%s: contacts offset[0] = %d, 0" % (what, off[0]))
     bad = 0
     for k in range(min(have, nframes)):
         pos, vel, omega, stress, walls, con = expected_frame(k)
@@ -101,27 +92,27 @@ def check_frames(f, what, nframes, exact_count=False):
             a, b = off[k], off[k + 1]
             ok = b - a == len(con["i"]) and all(same(f["contacts"][n][a:b], con[n]) for n in con)
         bad += not ok
-    check(bad == 0, "%s: %d of %d flushed frames differ from what was written" % (what, bad, nframes))
+    check(bad == 0, "%s: %d of the %d flushed frames differ from what was written (none)" % (what, bad, nframes))
     nrows = ROWS_PER_FRAME * nframes
     rows = f["observables/step"].shape[0]
     if exact_count:
-        check(rows == nrows, "%s: %d rows, expected exactly %d" % (what, rows, nrows))
+        check(rows == nrows, "%s: %d rows, exactly the %d expected" % (what, rows, nrows))
     else:
-        check(rows >= nrows, "%s: only %d rows, %d were flushed" % (what, rows, nrows))
+        check(rows >= nrows, "%s: %d rows, at least the %d flushed" % (what, rows, nrows))
     r = np.arange(min(rows, nrows), dtype=float)
     obs = f["observables"]
     ok = (same(obs["step"][: len(r)], 5 * r.astype(np.int64)) and same(obs["time"][: len(r)], r / 16.0)
           and same(obs["eps_yy/value"][: len(r)], r / 2.0) and same(obs["eps_v/value"][: len(r)], (0.0 - r) / 4.0)
           and same(obs["sigma_yy/value"][: len(r)], r + 0.125)
           and same(obs["eps_v/time"][: len(r)], r / 16.0))
-    check(ok, "%s: the time-series rows differ from what was written" % what)  # -0.0 would differ too
+    check(ok, "%s: the time-series rows are those written" % what)  # -0.0 would differ too
     print("  %s: %d frames (%d flushed) and %d rows hold the values written" % (what, have, nframes, rows))
 
 
 def check_layout(f, what):
     """H5MD groups and attributes, provenance and units."""
     h = f.get("h5md")
-    if not check(h is not None, "%s: no /h5md" % what):
+    if not check(h is not None, "%s: /h5md" % what):
         return
     check(list(h.attrs.get("version", [])) == [1, 1], "%s: /h5md version %s" % (what, h.attrs.get("version")))
     check("creator" in h and text(h["creator"].attrs.get("name", "")) == "eshelby",
@@ -134,7 +125,7 @@ def check_layout(f, what):
     par = f["parameters"].attrs
     check("mu = 0.5" in text(par.get("config", "")), "%s: /parameters config text" % what)
     for key in ("version", "git", "compiler", "flags", "command", "threads", "seed"):
-        check(key in par, "%s: /parameters has no %s" % (what, key))
+        check(key in par, "%s: /parameters has %s" % (what, key))
     units = {"particles/grains/position/value": "L0", "particles/grains/velocity/value": "L0/T0",
              "grains/omega/value": "1/T0", "grains/stress/value": "p0", "grains/radius": "L0",
              "particles/grains/position/time": "T0", "particles/grains/box/walls/value": "L0",
@@ -148,18 +139,19 @@ def check_layout(f, what):
 def check_xdmf(f, h5path, what):
     """The sidecar parses and references only what the file holds."""
     xpath = h5path[:-3] + ".xdmf"
-    if not check(os.path.exists(xpath), "%s: no XDMF sidecar %s" % (what, xpath)):
+    if not check(os.path.exists(xpath), "%s: XDMF sidecar %s" % (what, xpath)):
         return
     root = ET.parse(xpath).getroot()
     check(root.tag == "Xdmf" and root.get("Version") == "2.0", "%s: XDMF root" % what)
     coll = root.find("Domain/Grid")
     check(coll is not None and coll.get("GridType") == "Collection"
-          and coll.get("CollectionType") == "Temporal", "%s: no temporal collection" % what)
+          and coll.get("CollectionType") == "Temporal", "%s: a temporal collection" % what)
     grids = coll.findall("Grid") if coll is not None else []
     bad = []
+    check(all(g.find("Time") is not None and g.find("Topology").get("TopologyType") == "Polyvertex"
+              and g.find("Topology").get("NumberOfElements") == str(N) for g in grids),
+          "%s: every grid's header" % what)
     for g in grids:
-        check(g.find("Time") is not None and g.find("Topology").get("TopologyType") == "Polyvertex"
-              and g.find("Topology").get("NumberOfElements") == str(N), "%s: grid header" % what)
         for slab in g.iter("DataItem"):
             if slab.get("ItemType") != "HyperSlab":
                 continue
@@ -168,7 +160,7 @@ def check_xdmf(f, h5path, what):
             name, dset = ref.text.strip().split(":")
             if name != os.path.basename(h5path) or dset not in f or frame >= f[dset].shape[0]:
                 bad.append((name, dset, frame))
-    check(not bad, "%s: XDMF references that the file lacks: %s" % (what, bad[:3]))
+    check(not bad, "%s: XDMF references that the file lacks (none): %s" % (what, bad[:3]))
     print("  %s: XDMF sidecar: %d frames, every reference in the file" % (what, len(grids)))
     return len(grids)
 
@@ -196,7 +188,7 @@ def killed_run(crash, path, sleep_s):
     p.wait()
     for line in rest.split():
         last = int(line)
-    check(p.returncode == -signal.SIGKILL, "writer exit %s, expected SIGKILL" % p.returncode)
+    check(p.returncode == -signal.SIGKILL, "writer exit %s: killed by SIGKILL" % p.returncode)
     return last
 
 
@@ -205,7 +197,7 @@ def crash_case(crash, tmp, name, sleep_s):
     k = killed_run(crash, path, sleep_s)
     print("%s: writer killed after %d flushed frames%s" % (
         name, k, "" if sleep_s is None else " (random sleep %.3f s)" % sleep_s))
-    check(k >= 1, "%s: the writer reported no flushed frame" % name)
+    check(k >= 1, "%s: the writer reported a flushed frame" % name)
     try:
         with h5py.File(path, "r"):
             pass
@@ -220,45 +212,45 @@ def crash_case(crash, tmp, name, sleep_s):
     if h5clear:
         copy = os.path.join(tmp, name + "-cleared.h5")
         shutil.copyfile(path, copy)
-        r = subprocess.run([h5clear, "-s", "--increment=0", copy], capture_output=True, text=True)
-        check(r.returncode == 0, "h5clear -s --increment=0 failed: %s" % r.stderr)
+        rc, _, err, _ = command([h5clear, "-s", "--increment=0", copy])
+        check(rc == 0, "h5clear -s --increment=0 works: %s" % err)
         with h5py.File(copy, "r") as f:
             check_frames(f, name + " (after h5clear -s --increment=0)", k)
     else:
         print("  h5clear not found: that check skipped")
-    r = subprocess.run([crash, path, "resume", str(k)], capture_output=True, text=True)
-    check(r.returncode == 0, "%s: resume failed: %s%s" % (name, r.stdout, r.stderr))
-    print("  resume at %d frames: %s" % (k, r.stdout.strip()))
+    rc, out, err, _ = command([crash, path, "resume", str(k)])
+    check(rc == 0, "%s: resume works: %s%s" % (name, out, err))
+    print("  resume at %d frames: %s" % (k, out.strip()))
     with h5py.File(path, "r") as f:
         check_frames(f, name + " (resumed)", k + 2, exact_count=True)
         check_layout(f, name + " (resumed)")
         grids = check_xdmf(f, path, name + " (resumed)")
-        check(grids == k + 2, "%s: XDMF has %s frames after resume, expected %d" % (name, grids, k + 2))
+        check(grids == k + 2, "%s: XDMF has %s frames after resume, %d expected" % (name, grids, k + 2))
 
 
 def plot_case(test_h5out, tmp):
     d = os.path.join(tmp, "synthetic")
     os.mkdir(d)
-    r = subprocess.run([test_h5out, d], capture_output=True, text=True)
-    check(r.returncode == 0, "test_h5out %s failed:\n%s%s" % (d, r.stdout, r.stderr))
+    rc, out, err, _ = command([test_h5out, d])
+    check(rc == 0, "test_h5out %s works:\n%s%s" % (d, out, err))
     h5 = os.path.join(d, "synthetic.h5")
     with h5py.File(h5, "r") as f:
-        check(isinstance(f["parameters"].attrs["config"], str), "config attribute is not read as str")
+        check(isinstance(f["parameters"].attrs["config"], str), "config attribute read as str")
         check(f["observables/eps_yy/value"].shape == (13,), "synthetic file: eps_yy rows")
     prefix = os.path.join(d, "plot")
-    r = subprocess.run([sys.executable, PLOT, h5, "-o", prefix], capture_output=True, text=True)
-    check(r.returncode == 0, "plot_biaxial.py failed:\n%s%s" % (r.stdout, r.stderr))
+    rc, out, err, _ = command([sys.executable, PLOT, h5, "-o", prefix])
+    check(rc == 0, "plot_biaxial.py works:\n%s%s" % (out, err))
     for suffix in ("-stress.png", "-volume.png"):
         p = prefix + suffix
         ok = os.path.exists(p) and os.path.getsize(p) > 0
         if ok:
             with open(p, "rb") as fh:
                 ok = fh.read(8) == b"\x89PNG\r\n\x1a\n"
-        check(ok and p in r.stdout, "%s: not a PNG, or not reported" % p)
+        check(ok and p in out, "%s: a PNG, reported" % p)
         if ok:
             print("plot: %s is a PNG of %d bytes" % (p, os.path.getsize(p)))
-    r = subprocess.run([sys.executable, PLOT, "--help"], capture_output=True, text=True)
-    check(r.returncode == 0 and "OUT_PREFIX" in r.stdout, "plot_biaxial.py --help")
+    rc, out, _, _ = command([sys.executable, PLOT, "--help"])
+    check(rc == 0 and "OUT_PREFIX" in out, "plot_biaxial.py --help")
 
 
 def main():
@@ -273,12 +265,12 @@ def main():
             crash_case(crash, tmp, "killedrandom%d" % run, rng.uniform(0.02, 0.4))
         plot_case(test_h5out, tmp)
     finally:
-        if not failures:
+        if not FAILS:
             shutil.rmtree(tmp, ignore_errors=True)
         else:
             print("files kept in " + tmp)
-    if failures:
-        print("test_h5out.py: %d check(s) failed" % len(failures))
+    if FAILS:
+        print("test_h5out.py: %d check(s) failed" % len(FAILS))
         return 1
     print("test_h5out.py: all checks passed")
     return 0

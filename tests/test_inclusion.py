@@ -32,12 +32,15 @@ Checks (issue 4, point 6), each with its tolerance:
 import json
 import os
 import shutil
-import subprocess
 import sys
 import time
 
 import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import checklist  # noqa: E402
+from checklist import FAILS, check  # noqa: E402
 
 ESHELBY, WORK = sys.argv[1], sys.argv[2]
 REPORT = "--report" in sys.argv[3:]
@@ -50,28 +53,12 @@ PREP = ["--set", "prepare.ke_tol=1e-10", "--set", "prepare.wall_speed_tol=1e-7"]
 LOAD = ["--set", "biaxial.target_strain=2.05e-5", "--set", "biaxial.snapshot_strain=5e-6"]
 STRAINS = [1e-5, 1.5e-5, 2e-5]
 REALISATIONS = [(seed, eps) for seed in SEEDS for eps in STRAINS]
-FAILURES = []
+checklist.REPORT = REPORT
 
 
 def measured(cond, what):
     """A target of the issue this code does not meet yet: printed, not asserted."""
     print(("  ok   " if cond else "  UNMET ") + what, flush=True)
-
-
-def check(cond, what):
-    ok = bool(cond) or REPORT
-    print(("  ok   " if cond else ("  --   " if REPORT else "  FAIL ")) + what, flush=True)
-    if not ok:
-        FAILURES.append(what)
-
-
-def run(args):
-    t = time.time()
-    r = subprocess.run([ESHELBY] + args, capture_output=True, text=True)
-    if r.returncode != 0:
-        print(r.stdout, r.stderr)
-        raise SystemExit("eshelby %s failed (%d)" % (args[0], r.returncode))
-    return time.time() - t
 
 
 def path(name):
@@ -80,9 +67,7 @@ def path(name):
 
 def make(name, args):
     """Runs the command that makes `name` unless it exists; returns seconds."""
-    if os.path.exists(path(name)):
-        return 0.0
-    return run(args + ["-o", path(name)])
+    return checklist.make(ESHELBY, path(name), args)
 
 
 def seeded(seed):
@@ -102,7 +87,7 @@ def response(real, alpha, times, unperturbed=None):
 
 def summary(files, name):
     out = path(name)
-    run(["analyze"] + [path(f) for f in files] + ["-o", out, "--force", "--quiet"])
+    checklist.must(ESHELBY, ["analyze"] + [path(f) for f in files] + ["-o", out, "--force", "--quiet"])
     with open(out) as f:
         return json.load(f)
 
@@ -188,8 +173,8 @@ def main():
         da, s["band_angle_mean_deg"], s2["band_angle_mean_deg"]))
     check(db < 0.10, "g. doubled ramp and hold: b4 moves %.1f%% < 10%% (%.3f -> %.3f)" % (100 * db, s["b4"], s2["b4"]))
     print("total %.0f s" % (time.time() - t0))
-    if FAILURES:
-        print("test_inclusion: %d check(s) failed" % len(FAILURES))
+    if FAILS:
+        print("test_inclusion: %d check(s) failed" % len(FAILS))
         sys.exit(1)
     print("test_inclusion: all checks passed" if not REPORT else "test_inclusion: report done")
 

@@ -19,37 +19,24 @@ scripts/plot_inclusion.py (Debian's /usr/bin/python3: h5py, numpy, matplotlib).
 """
 import json
 import os
-import subprocess
 import sys
 import tempfile
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checklist import FAILS, check, expect  # noqa: E402
+
 PNG = b"\x89PNG\r\n\x1a\n"
-failures = []
-
-
-def check(cond, msg):
-    if not cond:
-        failures.append(msg)
-        print("FAIL: " + msg)
-    return cond
-
-
-def run(cmd, expect=0):
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    check(p.returncode == expect, "%s: status %d, expected %d\n%s%s"
-          % (" ".join(cmd), p.returncode, expect, p.stdout[-2000:], p.stderr[-2000:]))
-    return p
 
 
 def check_png(path):
-    ok = check(os.path.isfile(path), "%s not written" % path)
+    ok = check(os.path.isfile(path), "%s written" % path)
     if ok:
         with open(path, "rb") as f:
             head = f.read(8)
-        check(head == PNG and os.path.getsize(path) > 5000, "%s is not a valid PNG" % path)
+        check(head == PNG and os.path.getsize(path) > 5000, "%s is a valid PNG" % path)
 
 
 def png_width(path):
@@ -72,20 +59,20 @@ def check_fields(s, path):
         "options": [], "eshelby_version": [], "git": [], "input": [], "centre": [2],
     }
     for k, shp in want.items():
-        if check(k in s, "%s: no field %s" % (path, k)) and shp:
-            check(shape(s[k]) == shp, "%s: %s has shape %s, not %s" % (path, k, shape(s[k]), shp))
+        if check(k in s, "%s: field %s" % (path, k)) and shp:
+            check(shape(s[k]) == shp, "%s: %s has shape %s == %s" % (path, k, shape(s[k]), shp))
     fo = s.get("fourier", {})
     check(set(fo) >= {"a0", "a", "b"} and len(fo["a"]) == 8 and len(fo["b"]) == 8,
-          "%s: fourier should hold a0, a[8], b[8]" % path)
+          "%s: fourier holds a0, a[8], b[8]" % path)
     c = s.get("collapse", {})
     for k, shp in {"class_edges": [9], "bin_centres_deg": [36], "profiles": [8, 36],
                    "counts": [8, 36], "b4_per_class": [8], "spread_per_class": [8]}.items():
-        if check(k in c, "%s: no collapse.%s" % (path, k)):
+        if check(k in c, "%s: collapse.%s" % (path, k)):
             check(shape(c[k]) == shp, "%s: collapse.%s has shape %s" % (path, k, shape(c[k])))
-    check("spread_max" in c, "%s: no collapse.spread_max" % path)
+    check("spread_max" in c, "%s: collapse.spread_max" % path)
     fp = s.get("fit_profile", {})
     check(all(len(fp.get(k, [])) == 72 for k in ("bin_centres_deg", "values", "counts")),
-          "%s: fit_profile should hold 72 bins" % path)
+          "%s: fit_profile holds 72 bins" % path)
 
 
 def numpy_analysis(path, s):
@@ -109,7 +96,7 @@ def numpy_analysis(path, s):
                 prof[k, j] = gv[m][b == j].mean()
     got = np.array([[np.nan if v is None else v for v in row] for row in s["collapse"]["profiles"]])
     check(np.allclose(prof, got, rtol=1e-12, atol=1e-12, equal_nan=True),
-          "%s: collapse profiles differ from numpy's bin means (max %g)"
+          "%s: collapse profiles equal numpy's bin means (largest difference %g)"
           % (path, np.nanmax(np.abs(prof - got))))
     # band fit
     m = keep & (r > 0.1) & (r < 0.3)
@@ -125,8 +112,8 @@ def numpy_analysis(path, s):
     fo = s["fourier"]
     mine = np.array([fo["a0"]] + [v for k in range(8) for v in (fo["a"][k], fo["b"][k])])
     check(np.allclose(coef, mine, rtol=0, atol=1e-9),
-          "%s: band fit differs from numpy's (max %g)" % (path, np.max(np.abs(coef - mine))))
-    check(s["n_grains_fit"] == int(m.sum()), "%s: n_grains_fit %d, numpy %d"
+          "%s: band fit equals numpy's (largest difference %g)" % (path, np.max(np.abs(coef - mine))))
+    check(s["n_grains_fit"] == int(m.sum()), "%s: n_grains_fit %d == numpy's %d"
           % (path, s["n_grains_fit"], int(m.sum())))
 
 
@@ -137,13 +124,13 @@ def main():
     test_analyze, eshelby, src = sys.argv[1:]
     plot = [sys.executable, os.path.join(src, "scripts", "plot_inclusion.py")]
     with tempfile.TemporaryDirectory(prefix="eshelby-analyze-") as d:
-        run([test_analyze, d])
+        expect([test_analyze, d])
         exact, noisy = os.path.join(d, "synthetic_response.h5"), os.path.join(d, "synthetic_noisy.h5")
         sums = {}
         for name, h5 in (("exact", exact), ("noisy", noisy)):
             out = os.path.join(d, name + ".json")
-            p = run([eshelby, "analyze", h5, "-o", out])
-            check("band angles" in p.stdout, "analyze printed no summary")
+            printed = expect([eshelby, "analyze", h5, "-o", out])
+            check("band angles" in printed, "analyze printed its summary")
             try:
                 with open(out) as f:
                     sums[name] = json.load(f)
@@ -152,37 +139,37 @@ def main():
                 return 1
             check_fields(sums[name], out)
             numpy_analysis(h5, sums[name])
-            run([eshelby, "analyze", h5, "-o", out], expect=2)  # exists, no --force
-            run([eshelby, "analyze", h5, "-o", out, "--force", "--quiet"])
+            expect([eshelby, "analyze", h5, "-o", out], 2)  # exists, no --force
+            expect([eshelby, "analyze", h5, "-o", out, "--force", "--quiet"])
         s = sums["exact"]
         check(all(abs(a - 45.0) < 1e-3 for a in s["band_angles_deg"]), "exact: band angles %s"
               % s["band_angles_deg"])
         check(abs(s["b4"] + 1.0) < 1e-3, "exact: b4 %g" % s["b4"])
         check(s["collapse"]["spread_per_class"][6] is None and s["collapse"]["spread_per_class"][0]
-              is not None, "spread should be null beyond 0.35 L0 only: %s"
+              is not None, "spread null beyond 0.35 L0 only: %s"
               % s["collapse"]["spread_per_class"])
         n = sums["noisy"]
         check(abs(n["band_angle_mean_deg"] - 45.0) < 2.0, "noisy: mean angle %g" % n["band_angle_mean_deg"])
-        run([eshelby, "analyze", os.path.join(d, "missing.h5")], expect=2)
-        run([eshelby, "analyze", exact, "--rmin"], expect=2)
-        run([eshelby, "analyze", "--help"])
+        expect([eshelby, "analyze", os.path.join(d, "missing.h5")], 2)
+        expect([eshelby, "analyze", exact, "--rmin"], 2)
+        expect([eshelby, "analyze", "--help"])
 
         # theory
         table = os.path.join(d, "f.csv")
-        p = run([eshelby, "theory", "--exx", "0.3", "--eyy", "-0.7", "--table", table])
-        check("42.13" in p.stdout, "theory: theta_E 42.13 not printed")
+        printed = expect([eshelby, "theory", "--exx", "0.3", "--eyy", "-0.7", "--table", table])
+        check("42.13" in printed, "theory: theta_E 42.13 printed")
         data = np.loadtxt(table, delimiter=",", skiprows=1)
         t = np.radians(data[:, 0])
         f = -(0.3 - 0.7) * np.cos(2 * t) - (0.3 + 0.7) * np.cos(4 * t)
         check(data.shape == (361, 2) and np.allclose(data[:, 1], f, atol=1e-12, rtol=0),
-              "theory table differs from f(theta)")
-        p = run([eshelby, "theory", "--lambda", "1", "--mu", "1", "--eps", "0.2", "--dn", "0.3",
-                 "--phi", "0.84"])
-        check("b4 -0.47619" in p.stdout, "theory: b4 = -2 beta dn / phi = -0.47619 not printed")
-        run([eshelby, "theory", "--exx", "0.3"], expect=2)
+              "theory table equals f(theta)")
+        printed = expect([eshelby, "theory", "--lambda", "1", "--mu", "1", "--eps", "0.2", "--dn", "0.3",
+                          "--phi", "0.84"])
+        check("b4 -0.47619" in printed, "theory: b4 = -2 beta dn / phi = -0.47619 printed")
+        expect([eshelby, "theory", "--exx", "0.3"], 2)
 
         # plots
-        run(plot + ["--help"])
+        expect(plot + ["--help"])
         jobs = [
             (["map", exact, "-o", os.path.join(d, "map.png")], "map.png"),
             (["map", noisy, "--cmap", "diverging", "-o", os.path.join(d, "map_div.png")], "map_div.png"),
@@ -196,20 +183,20 @@ def main():
              "theory1.png"),
         ]
         for args, name in jobs:
-            p = run(plot + args)
+            printed = expect(plot + args)
             path = os.path.join(d, name)
-            check(path in p.stdout.split(), "%s: path %s not printed" % (args[0], path))
+            check(path in printed.split(), "%s: path %s printed" % (args[0], path))
             check_png(path)
-        run(plot + ["collapse", os.path.join(d, "missing.json")], expect=1)
+        expect(plot + ["collapse", os.path.join(d, "missing.json")], 1)
         # two responses side by side on one scale: twice the width of one panel
-        run(plot + ["map", exact, noisy, "--label", "static", "twins", "-o", os.path.join(d, "pair.png")])
+        expect(plot + ["map", exact, noisy, "--label", "static", "twins", "-o", os.path.join(d, "pair.png")])
         check_png(os.path.join(d, "pair.png"))
         widths = [png_width(os.path.join(d, n)) for n in ("map.png", "pair.png")]
         check(1.8 * widths[0] <= widths[1] <= 2.2 * widths[0],
               "map of two responses: width %d, one response %d" % (widths[1], widths[0]))
-        run(plot + ["map", exact, noisy, "--label", "static"], expect=1)
-    if failures:
-        print("test_plot_inclusion: %d check(s) failed" % len(failures))
+        expect(plot + ["map", exact, noisy, "--label", "static"], 1)
+    if FAILS:
+        print("test_plot_inclusion: %d check(s) failed" % len(FAILS))
         return 1
     print("test_plot_inclusion: all checks passed")
     return 0

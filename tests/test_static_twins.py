@@ -41,13 +41,16 @@ import concurrent.futures
 import json
 import os
 import shutil
-import subprocess
 import sys
 import threading
 import time
 
 import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import checklist  # noqa: E402
+from checklist import FAILS, check  # noqa: E402
 
 ESHELBY, WORK = sys.argv[1], sys.argv[2]
 ARGS = sys.argv[3:]
@@ -69,14 +72,7 @@ FRICTIONS = [float(m) for m in opt("--frictions", "2,0.6,0.2").split(",")]
 ASSERTED = 2.0
 N = 4096
 EPS = 1e-5
-FAILURES = []
-
-
-def check(cond, what):
-    ok = bool(cond) or REPORT
-    print(("  ok   " if cond else ("  --   " if REPORT else "  FAIL ")) + what, flush=True)
-    if not ok:
-        FAILURES.append(what)
+checklist.REPORT = REPORT
 
 
 def path(name):
@@ -84,23 +80,13 @@ def path(name):
 
 
 def run(args, numerics_ok=False):
-    """Runs eshelby; a numerical failure (exit 1) of a static solve is
-    reported and tolerated when numerics_ok."""
-    t = time.time()
-    r = subprocess.run([ESHELBY] + args, capture_output=True, text=True, env=ENV)
-    if r.returncode == 1 and numerics_ok:
-        last = (r.stderr.strip().splitlines() or ["(no message)"])[-1]
-        print("  (no static response: %s)" % last[:300], flush=True)
-    elif r.returncode != 0:
-        print(r.stdout, r.stderr)
-        raise SystemExit("eshelby %s failed (%d)" % (args[0], r.returncode))
-    return time.time() - t
+    """Seconds of eshelby ARGS on one thread; a numerical failure (exit 1) of
+    a static solve is reported and tolerated when numerics_ok."""
+    return checklist.must(ESHELBY, args, ENV, numerics_ok)
 
 
 def make(name, args, numerics_ok=False):
-    if os.path.exists(path(name)):
-        return 0.0
-    return run(args + ["-o", path(name)], numerics_ok)
+    return checklist.make(ESHELBY, path(name), args, ENV, numerics_ok)
 
 
 def base(seed, mu):
@@ -264,8 +250,8 @@ def main():
     if FIGURE:
         draw(drawn, FIGURE)
     print("test_static_twins: %.0f s" % (time.time() - t0))
-    if FAILURES:
-        print("%d check(s) failed" % len(FAILURES))
+    if FAILS:
+        print("%d check(s) failed" % len(FAILS))
         return 1
     print("all checks passed")
     return 0
