@@ -63,6 +63,9 @@ class IniError(Exception):
     """Every malformed line of an INI text, one "NAME:LINE: what" per line."""
 
 
+OUTSIDE = "\0outside"  # no section of a file can have this name
+
+
 def parse_ini(lines, name):
     """{section: {key: (value, line)}} of INI text (an iterable of lines; name
     for messages), read as src/config.c reads it with inih: `;` and `#` start a
@@ -73,10 +76,13 @@ def parse_ini(lines, name):
 
     configparser does the parsing; it knows no line numbers, so the key it
     hands to optionxform carries the line it came from (configparser reads
-    lazily, one line at a time), and the reader counts the lines it gives."""
+    lazily, one line at a time), and the reader counts the lines it gives.
+    Keys before the first section land in a section of their own, named
+    OUTSIDE, the first line configparser reads."""
     at = [0]
 
     def numbered():
+        yield "[%s]" % OUTSIDE
         for no, line in enumerate(lines, 1):
             at[0] = no
             yield line.lstrip()
@@ -89,12 +95,10 @@ def parse_ini(lines, name):
     problems = []
     try:
         p.read_file(numbered(), name)
-    except configparser.MissingSectionHeaderError as e:
-        problems.append((e.lineno, "expected 'key = value' inside a [section]"))
     except configparser.ParsingError as e:
         for no, line in e.errors:
             header = line.strip("'\"").startswith("[")  # line: the repr of the line
-            problems.append((no, "a section header ends with ]" if header
+            problems.append((no - 1, "a section header ends with ]" if header
                              else "expected 'key = value' inside a [section]"))
     sections = {}
     for raw in p.sections():
@@ -102,12 +106,15 @@ def parse_ini(lines, name):
         for tagged, value in p.items(raw, raw=True):
             key, no = tagged.rsplit("\0", 1)
             no = int(no)
-            if key.startswith("["):  # "[name = x": a header without its ]
+            if raw == OUTSIDE:
+                problems.append((no, "key outside any section"))
+            elif key.startswith("["):  # "[name = x": a header without its ]
                 problems.append((no, "a section header ends with ]"))
             elif key in sec:
                 problems.append((no, "duplicate key, first set on line %d" % sec[key][1]))
             else:
                 sec[key] = (value, no)
+    sections.pop(OUTSIDE, None)
     if problems:
         raise IniError("\n".join("%s:%d: %s" % (name, no, why) for no, why in sorted(problems)))
     return sections

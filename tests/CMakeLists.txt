@@ -60,6 +60,12 @@ add_test(NAME test_static_twins_all_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static_twins.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/static_twins_all --frictions 2,0.6,0.2)
 set_tests_properties(test_static_twins_all_py PROPERTIES LABELS long TIMEOUT 3600)
+# The scripts' INI reader against eshelby's (config.c): the same values, the
+# same refused lines; about a second.
+add_test(NAME test_ini_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_ini.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_ini.work)
+set_tests_properties(test_ini_py PROPERTIES LABELS fast TIMEOUT 120)
 add_test(NAME test_run_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
           ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
