@@ -24,7 +24,7 @@ Reads what src/h5in.c reads: /grains/radius [N], and the last frame of
 /grains/omega/value [F, N] and /particles/grains/box/walls/value [F, 4]
 (left, bottom, right, top: the walls.h order).
 
-Units: M0 = rho0 = p0 = 1 (SPEC 1): a grain's mass is pi r^2 (2-D density 1),
+Units: M0 = rho0 = p0 = 1 (PHYSICS 1): a grain's mass is pi r^2 (2-D density 1),
 lengths in L0, times in T0; LAMMPS runs in `units lj` with the same numbers.
 Exit status: 0, or 2 with a message for a missing or malformed file.
 """
@@ -41,7 +41,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
 from eshelby_files import IniError, ini_values, open_h5, stored_config  # noqa: E402
 
-# The settings the constants are made of (SPEC 2-4), by the names this script
+# The settings the constants are made of (PHYSICS 2-4), by the names this script
 # gives them: kN [p0], kT / kN, the restitution of a head-on collision of two
 # mean-mass grains, gamma_t / gamma_n, the rolling damping factor (no
 # counterpart in gran/hooke/history), gravity [p0 L0 / M0] along -y, the soft

@@ -596,8 +596,11 @@ def bench_probe(study, n):
     """The speeds of up to PROBE_TRIES bench runs of n grains, and the last
     run's JSON line."""
     packing = study.path("packing.h5")
+    # Until the study's packing exists, a FIRE one: made in seconds, where
+    # prepare's recipe would take as long as the study's preparation.
     src = ["--from", packing] if n == study.n and os.path.exists(packing) else \
-        ["--n", str(n), "--cache", study.path(".stamps", "probe-%d.bin" % n)]
+        ["--n", str(n), "--packing", "fire", "--cache",
+         study.path(".stamps", "probe-%d.bin" % n)]
     cmd = [study.eshelby, "bench", "--steps", str(max(300, int(PROBE_WORK / n)))] + src
     speeds, r = [], None
     for _ in range(PROBE_TRIES):
@@ -961,7 +964,7 @@ def find_states(run, beginning, series, out, every=0.0):
         z = obs["coordination/value"][:]
         steps = obs["eps_yy/step"][:]
         snap_steps = f["particles/grains/position/step"][:]
-    # eps_v is positive in compaction (SPEC 5): the densest state is its maximum.
+    # eps_v is positive in compaction (PHYSICS 5): the densest state is its maximum.
     # sigma_yy is smoothed over 11 rows; the state of maximum stress is the
     # first row within 1% of the smoothed peak, so that a plateau (small
     # friction) gives its start, not the largest of its fluctuations.

@@ -1,5 +1,5 @@
 /* analyze.c: the angular analysis of an inclusion's response held in memory
- * (SPEC 8; analyze.h): binning g, the band fit and its residual, the radial
+ * (PHYSICS 8; analyze.h): binning g, the band fit and its residual, the radial
  * collapse, and the outliers among pooled files. Sums run over grains in
  * file order, so the result is a pure function of the file. */
 #include "analyze.h"

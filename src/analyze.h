@@ -1,4 +1,4 @@
-/* analyze.h: the angular analysis of an inclusion's response (SPEC 8): the
+/* analyze.h: the angular analysis of an inclusion's response (PHYSICS 8): the
  * band fit and its harmonics, the radial collapse, and the flagging of
  * outliers among pooled files. Its pieces: the series and band angles in
  * fourier.h, reading and pooling response files in analyze_read.h, the JSON
@@ -8,9 +8,9 @@
  * Conventions. Angles are in degrees, theta = atan2(y, x) in [0, 360) about the
  * inclusion centre. The analysed quantity of grain k is
  *   g_k = (dsigma_yy - dsigma_xx)_k r_k^2 / (R^2 alpha* p0),
- * with the per-grain Love stresses compression positive (SPEC 7), so g equals
+ * with the per-grain Love stresses compression positive (PHYSICS 7), so g equals
  * the theory's tension-positive (dsigma_xx - dsigma_yy) r^2 / (S sigma* / pi):
- * positive on the diagonals, b_4 < 0 (SPEC 7, 9). Grains whose centre lies
+ * positive on the diagonals, b_4 < 0 (PHYSICS 7, 9). Grains whose centre lies
  * inside V are left out of everything. Series are stored as in fourier.h. */
 #ifndef ESH_ANALYZE_H
 #define ESH_ANALYZE_H
@@ -18,7 +18,7 @@
 #include "analyze_read.h"
 #include "fourier.h"
 
-#define ANALYZE_KMAX 8 /* harmonics of every fit (SPEC 8), at most FOURIER_KMAX */
+#define ANALYZE_KMAX 8 /* harmonics of every fit (PHYSICS 8), at most FOURIER_KMAX */
 #define ANALYZE_NCOL (2 * ANALYZE_KMAX + 1) /* columns of a fit's basis */
 
 typedef struct {
@@ -39,7 +39,7 @@ analyze_opts analyze_opts_default(void);
 
 typedef struct {
     analyze_opts o;
-    /* band fit (SPEC 8) */
+    /* band fit (PHYSICS 8) */
     int n_fit;  /* grains in the band fit */
     int fit_ok; /* 0: too few filled bins, everything below NaN */
     double a0, a[ANALYZE_KMAX], b[ANALYZE_KMAX];
@@ -69,7 +69,7 @@ typedef struct {
     double spread_max;
 } analyze_result;
 
-/* The whole SPEC 8 analysis. Returns 0, or -1 with a message for options
+/* The whole PHYSICS 8 analysis. Returns 0, or -1 with a message for options
  * that make no classes or bins (the band fit failing is fit_ok = 0, not an
  * error). */
 int analyze_run(const analyze_response *r, const analyze_opts *o, analyze_result *res, char *err,

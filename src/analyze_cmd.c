@@ -29,7 +29,7 @@ static const char ANALYZE_USAGE[] =
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
     "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
     "         [--bootstrap 1000] [--bootstrap-seed 1]\n"
-    "The angular analysis of an inclusion's response (SPEC 8): band angles and harmonics of\n"
+    "The angular analysis of an inclusion's response (PHYSICS 8): band angles and harmonics of\n"
     "the 8-harmonic fit over rmin < r < rmax [L0], and the radial collapse. Writes the JSON\n"
     "summary (default: RESPONSE with .h5 replaced by .json; --force replaces an existing one)\n"
     "and prints a short one. --fit-at-centres fits the series at the bin centres (the paper's\n"

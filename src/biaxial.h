@@ -1,4 +1,4 @@
-/* biaxial.h: `eshelby biaxial`, the command that loads a packing (SPEC 5). */
+/* biaxial.h: `eshelby biaxial`, the command that loads a packing (PHYSICS 5). */
 #ifndef ESH_BIAXIAL_H
 #define ESH_BIAXIAL_H
 

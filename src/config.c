@@ -100,7 +100,7 @@ static const cfg_key cfg_keys[] = {
     {"biaxial", "target_strain", CFG_REAL, C(biaxial.target_strain), "", 0.05, 0, 0.5, 1, 0,
      "stop when eps_yy reaches this"},
     {"biaxial", "ref_increment", CFG_REAL, C(biaxial.ref_increment), "", 1e-5, 1e-9, 1e-2, 0, 0,
-     "strain increment that renews the reference state (SPEC 5)"},
+     "strain increment that renews the reference state (PHYSICS 5)"},
     {"biaxial", "record_every", CFG_LONG, C(biaxial.record_every), "steps", 500, 1, 1e9, 0, 0,
      "steps between time-series rows"},
     {"biaxial", "snapshot_strain", CFG_REAL, C(biaxial.snapshot_strain), "", 1e-4, 0, 1, 0, 0,

@@ -32,7 +32,7 @@ typedef struct {
     struct {
         double rate;             /* top-wall speed, downward [H0/T0]; default 2e-5, range (0, 1] */
         double target_strain;    /* stop when eps_yy reaches this; default 0.05, range (0, 0.5] */
-        double ref_increment;    /* strain increment that renews the reference state (SPEC 5);
+        double ref_increment;    /* strain increment that renews the reference state (PHYSICS 5);
                                     default 1e-5, range [1e-9, 1e-2] */
         long record_every;       /* steps between time-series rows; default 500, range [1, 1e9] */
         double snapshot_strain;  /* d eps_yy between full snapshots; default 1e-4, range [0, 1],

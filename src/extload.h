@@ -1,5 +1,5 @@
 /* extload.h: the ramp that brings in the grains' external forces g.ex, g.ey
- * (inclusion.c puts the inclusion's +-F* there, SPEC 6). */
+ * (inclusion.c puts the inclusion's +-F* there, PHYSICS 6). */
 #ifndef ESH_EXTLOAD_H
 #define ESH_EXTLOAD_H
 
@@ -13,7 +13,7 @@ typedef struct {
 } extload;
 
 /* Scale of the external forces at time t: 0 before t0, then the ramp
- * (1 - cos(pi (t - t0) / ramp)) / 2, then 1 (SPEC 6). */
+ * (1 - cos(pi (t - t0) / ramp)) / 2, then 1 (PHYSICS 6). */
 static inline double extload_scale(const extload *e, double t)
 {
     double u = t - e->t0;

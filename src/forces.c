@@ -255,7 +255,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
                     }
                 }
             }
-            if (ex) /* an inclusion's forces, ramped (SPEC 6) */
+            if (ex) /* an inclusion's forces, ramped (PHYSICS 6) */
                 for (int k = 0; k < nb; k++) {
                     sfx[k] += ext * ex[i0 + k];
                     sfy[k] += ext * ey[i0 + k];

@@ -1,4 +1,4 @@
-/* forces.h: grain-grain contacts (SPEC 2), grain-wall contacts (SPEC 3),
+/* forces.h: grain-grain contacts (PHYSICS 2), grain-wall contacts (PHYSICS 3),
  * gravity and rolling resistance. */
 #ifndef ESH_FORCES_H
 #define ESH_FORCES_H

@@ -1,5 +1,5 @@
 /* fourier.h: Fourier series in the polar angle, their least-squares fit and
- * their band angles (SPEC 8): for the analysis of a response (analyze.h), the
+ * their band angles (PHYSICS 8): for the analysis of a response (analyze.h), the
  * theory it is compared with (theory.h) and the far field moduli predict
  * (moduli.h). Pure functions.
  *

@@ -21,7 +21,7 @@ typedef struct {
     double *ii;       /* inverse moment of inertia 2/(m r^2) [1/(M0 L0^2)] */
     double *x0, *y0;  /* position at the last neighbour-list build [L0] */
     int *id;          /* permanent identity */
-    double *ex, *ey;  /* external force at full strength (inclusion, SPEC 6) [p0 L0];
+    double *ex, *ey;  /* external force at full strength (inclusion, PHYSICS 6) [p0 L0];
                          NULL unless grains_set_external allocated them */
 } grains;
 

@@ -14,7 +14,8 @@ typedef struct {
     double *radius;     /* n */
     double *pos, *vel;  /* 2n */
     double *omega;      /* n */
-    double *stress;     /* 3n: sxx syy sxy per grain [p0] (SPEC 7); NULL where the file has none */
+    double *stress;     /* 3n: sxx syy sxy per grain [p0] (PHYSICS 7); NULL where the file
+                           has none */
     char *config;       /* the /parameters config text */
 } h5in_state;
 

@@ -50,7 +50,7 @@ const h5out_field h5out_frame_fields[H5OUT_FRAME_FIELDS] = {
     [H5OUT_OMEGA] = {"/grains/omega/value", H5IO_DOUBLE, 1, 0, "1/T0", {"omega"},
                      "angular velocity"},
     [H5OUT_STRESS] = {"/grains/stress/value", H5IO_DOUBLE, 1, 3, "p0", {"sxx", "syy", "sxy"},
-                      "Love stress sxx, syy, sxy, compression positive (SPEC 7)"},
+                      "Love stress sxx, syy, sxy, compression positive (PHYSICS 7)"},
     [H5OUT_WALLS] = {"/particles/grains/box/walls/value", H5IO_DOUBLE, 0, 4, "L0", {NULL},
                      "left, bottom, right, top wall positions"},
     [H5OUT_EDGES] = {"/particles/grains/box/edges/value", H5IO_DOUBLE, 0, 2, "L0", {NULL},

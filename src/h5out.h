@@ -67,7 +67,7 @@ enum {
     H5OUT_POSITION, /* position/value[F, N, 2] [L0] */
     H5OUT_VELOCITY, /* velocity/value[F, N, 2] [L0/T0] */
     H5OUT_OMEGA,    /* /grains/omega/value[F, N] [1/T0] */
-    H5OUT_STRESS,   /* /grains/stress/value[F, N, 3] sxx, syy, sxy [p0] (SPEC 7) */
+    H5OUT_STRESS,   /* /grains/stress/value[F, N, 3] sxx, syy, sxy [p0] (PHYSICS 7) */
     H5OUT_WALLS,    /* box/walls/value[F, 4] left, bottom, right, top [L0] (custom) */
     H5OUT_EDGES,    /* box/edges/value[F, 2] width, height [L0] */
     H5OUT_FRAME_FIELDS

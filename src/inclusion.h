@@ -1,4 +1,4 @@
-/* inclusion.h: the active Eshelby inclusion (SPEC 6) and its twin runs.
+/* inclusion.h: the active Eshelby inclusion (PHYSICS 6) and its twin runs.
  *
  * Region V: the circle of radius R about the centre of the packing. Set C:
  * the pairs (i inside V, j outside), touching or not, whose surface gap is
@@ -45,7 +45,7 @@ void inclusion_destroy(inclusion *inc);
 void inclusion_apply(const inclusion *inc, sim *s, double t0, double ramp);
 
 /* `eshelby inclusion`: twin runs from a snapshot of a biaxial run and the
- * per-grain stress response (SPEC 7), written as HDF5. Exit status as the
+ * per-grain stress response (PHYSICS 7), written as HDF5. Exit status as the
  * other commands (biaxial.h). */
 int inclusion_main(int argc, char **argv);
 

@@ -254,7 +254,7 @@ int moduli_read(const char *path, double C[3][3], double D[3], double *R, double
 static const char MODULI_USAGE[] =
     "usage: eshelby moduli [-c FILE.ini] [--set section.key=value ...] --from RUN.h5\n"
     "                      (--strain EPS [--quiet-time] | --frame K) [-o MODULI.json] [--force] [-q]\n"
-    "The 2-D stiffness C of a snapshot's contact network (SPEC 10): the three homogeneous\n"
+    "The 2-D stiffness C of a snapshot's contact network (PHYSICS 10): the three homogeneous\n"
     "strains imposed on a frame of grains within static.frame_width of the walls, the\n"
     "interior solved with the static solver (rule static.sliding), the stress read in the\n"
     "core; its isotropic part, anisotropy, and the far field it predicts for the dipole of\n"

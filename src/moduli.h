@@ -1,4 +1,4 @@
-/* moduli.h: the elastic moduli of a state (SPEC 10) and the far field of the
+/* moduli.h: the elastic moduli of a state (PHYSICS 10) and the far field of the
  * inclusion's dipole that they predict.
  *
  * Conventions. Strains are tension positive, e = (e_xx, e_yy, g_xy) with the
@@ -6,7 +6,7 @@
  * tension positive, s = (s_xx, s_yy, s_xy) = C e, C in p0 (forces per
  * length): C11 = ds_xx / de_xx, C12 = ds_xx / de_yy, C66 = ds_xy / dg_xy,
  * C16 = ds_xx / dg_xy, C26 = ds_yy / dg_xy. The grains' Love stresses of
- * SPEC 7 are compression positive: s = -(Love stress). An isotropic medium has
+ * PHYSICS 7 are compression positive: s = -(Love stress). An isotropic medium has
  * C11 = C22 = lambda + 2 mu, C12 = lambda, C66 = mu, C16 = C26 = 0.
  *
  * Measurement. Each of the three unit strains is imposed on the kept grains
@@ -15,7 +15,7 @@
  * solver of the static response; the right wall, which touches only frame
  * grains, drops out. The stress of the core, the rectangle 2 w inside the
  * walls, is the sum of its grains' Love stress changes times their areas over
- * the rectangle's area (SPEC 7's per-grain stresses average to the continuum
+ * the rectangle's area (PHYSICS 7's per-grain stresses average to the continuum
  * stress over the area they tile).
  *
  * Prediction. In an infinite medium of stiffness C the force dipole D (force
@@ -38,7 +38,7 @@
 typedef struct {
     double C[3][3];        /* Voigt stiffness, conventions above [p0] */
     double lambda, mu;     /* Lame constants of C's isotropic part [p0] */
-    double eps;            /* SPEC 8 anisotropy (C22 - C11) / 2 [p0] */
+    double eps;            /* PHYSICS 8 anisotropy (C22 - C11) / 2 [p0] */
     double eps_p;          /* eps / (lambda + 2 mu) */
     double beta;           /* (lambda + mu) / (lambda + 2 mu) */
     double width;          /* frame width w [L0] */

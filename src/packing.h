@@ -1,6 +1,6 @@
 /* packing.h: quick dense packings for benchmarks and tests.
  *
- * Not the paper's preparation protocol (a gas compressed slowly, SPEC 5):
+ * Not the paper's preparation protocol (a gas compressed slowly, PHYSICS 5):
  * grains are placed at random, overlapping, in a square box at packing
  * fraction 0.845; heavily damped (overdamped) frictionless dynamics between
  * fixed walls removes the large overlaps; FIRE energy minimisation with

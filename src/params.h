@@ -1,6 +1,6 @@
 /* params.h: the physical and numerical parameters of a simulation.
  *
- * Units (SPEC 1): total grain mass M0 = 2-D density rho0 = confining pressure
+ * Units (PHYSICS 1): total grain mass M0 = 2-D density rho0 = confining pressure
  * p0 = 1, so lengths are in L0 = sqrt(M0/rho0), times in T0 = sqrt(M0/p0).
  * Stiffnesses and p0 are forces per length. Compression is positive for the
  * stresses reported. Every field but top_speed, top_mode and damp_global
@@ -20,7 +20,7 @@ typedef struct {
     int n;             /* number of grains; default 65536, range [2, 2^26] */
     uint64_t seed;     /* seed of every random draw; default 1 */
     double r_ratio;    /* r_max / r_min, radii uniform in between; default 1.5, range [1, 3] */
-    /* grain-grain contact (SPEC 2) */
+    /* grain-grain contact (PHYSICS 2) */
     double kn;         /* normal stiffness [p0]; default 2000 */
     double kt_ratio;   /* kT / kN; default 0.5 */
     double e_n;        /* restitution of a head-on collision of two grains of mean mass,
@@ -31,13 +31,13 @@ typedef struct {
     double c_roll;     /* rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2;
                           default 0.1 */
     double gravity;    /* gravitational acceleration along -y [p0 L0 / M0]; default 1e-3 */
-    /* walls (SPEC 3) */
+    /* walls (PHYSICS 3) */
     double wall_zeta;  /* damping ratio of the soft walls with the grain's mass; default 1 */
     double wall_mass;  /* mass of a pressure-controlled wall [M0]; default 0.01 */
     double pressure;   /* pressure on pressure-controlled walls [p0]; default 1 */
     double top_speed;  /* speed of the top wall, downward positive [L0/T0]; default 0 */
     int top_mode;      /* WALL_FIXED, WALL_VELOCITY or WALL_PRESSURE; default WALL_VELOCITY */
-    /* numerics (SPEC 4) */
+    /* numerics (PHYSICS 4) */
     double c_dt;       /* dt / t_c for the two smallest grains; default 1/50, range (0, 0.1] */
     double skin;       /* Verlet skin in mean radii; default 0.3, range (0, 10] */
     int reorder;       /* 1: Morton-reorder grains at every neighbour rebuild; default 1 */

@@ -1,4 +1,4 @@
-/* prepare.h: the preparation protocol (SPEC 5, "prepare").
+/* prepare.h: the preparation protocol (PHYSICS 5, "prepare").
  *
  * 1. gas: grains on a square lattice, sites shuffled and positions jittered
  *    from the seed, none overlapping another or a wall, at packing fraction

@@ -1,5 +1,5 @@
 /* prepare_cmd.h: `eshelby prepare`, the command that makes a packing
- * (SPEC 5; the protocol itself is prepare.h). */
+ * (PHYSICS 5; the protocol itself is prepare.h). */
 #ifndef ESH_PREPARE_CMD_H
 #define ESH_PREPARE_CMD_H
 

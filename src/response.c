@@ -45,9 +45,13 @@ static const response_field fields[RESPONSE_FIELDS] = {
     [RESPONSE_RADIUS] = {"/response/radius", H5IO_DOUBLE, 1, ROWS_GRAINS, 0, "L0", AT(radius),
                          "radius"},
     [RESPONSE_POSITION] = {"/response/position", H5IO_DOUBLE, 2, ROWS_GRAINS, 0, "L0",
-                           AT(position), "position of the unperturbed state (twin 0 at its end; static: the snapshot)"},
+                           AT(position),
+                           "position of the unperturbed state (twin 0 at its end; static: the "
+                           "snapshot)"},
     [RESPONSE_STRESS0] = {"/response/stress0", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",
-                          AT(stress0), "sxx, syy, sxy of the unperturbed state, compression positive (SPEC 7)"},
+                          AT(stress0),
+                          "sxx, syy, sxy of the unperturbed state, compression positive "
+                          "(PHYSICS 7)"},
     [RESPONSE_STRESS1] = {"/response/stress1", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",
                           AT(stress1), "the same with the inclusion"},
     [RESPONSE_DSTRESS] = {"/response/dstress", H5IO_DOUBLE, 3, ROWS_GRAINS, 0, "p0",

@@ -89,7 +89,7 @@ enum {
     RESPONSE_Y,         /* y[n] [L0] */
     RESPONSE_RADIUS,    /* radius[n] [L0] */
     RESPONSE_POSITION,  /* position[n,2] [L0] */
-    RESPONSE_STRESS0,   /* stress0[n,3] sxx, syy, sxy, compression positive [p0] (SPEC 7) */
+    RESPONSE_STRESS0,   /* stress0[n,3] sxx, syy, sxy, compression positive [p0] (PHYSICS 7) */
     RESPONSE_STRESS1,   /* stress1[n,3] [p0] */
     RESPONSE_DSTRESS,   /* dstress[n,3] = stress1 - stress0 [p0] */
     RESPONSE_INSIDE,    /* inside[n] uint8: 1 when the centre lies inside V */

@@ -1,5 +1,5 @@
 /* static.c: `eshelby static`, the linear (static) response of a snapshot's
- * contact network to the active inclusion (SPEC 10).
+ * contact network to the active inclusion (PHYSICS 10).
  *
  * The snapshot is restored as for the twin runs; the same code builds V, C
  * and F* (inclusion_configure), with C restricted to the force-bearing

@@ -1,5 +1,5 @@
 /* static.h: `eshelby static`, the static response to the active inclusion
- * (SPEC 10; stiffness.h, solve.h). */
+ * (PHYSICS 10; stiffness.h, solve.h). */
 #ifndef ESH_STATIC_H
 #define ESH_STATIC_H
 

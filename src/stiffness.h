@@ -1,5 +1,5 @@
 /* stiffness.h: the contact network's stiffness matrix K and the static
- * (linear) response to an active inclusion (SPEC 10).
+ * (linear) response to an active inclusion (PHYSICS 10).
  *
  * Everything here is in id space: grains, contacts and unknowns are ordered
  * by grain ids, so that K, its solution and every derived number are the same
@@ -161,7 +161,7 @@ void stiff_unknown(const stiff_system *S, int k, int *id, int *comp);
  * displacement, the first-order change of every contact's force (dfn, dft on
  * j along the snapshot's n and t, nc each; zero for contacts that are not
  * live), and of each grain's Love stress (dstress[3 id + c], sxx, syy, sxy,
- * compression positive, SPEC 7: dF (x) n and F (x) dn both). */
+ * compression positive, PHYSICS 7: dF (x) n and F (x) dn both). */
 void stiff_response(const stiff_system *S, const double *u, double *disp, double *rot,
                     double *wall_dx, double *dfn, double *dft, double *dstress);
 

@@ -1,4 +1,4 @@
-/* strain.h: macroscopic strain by linear regression with reference updates (SPEC 5).
+/* strain.h: macroscopic strain by linear regression with reference updates (PHYSICS 5).
  *
  * u = x - x_ref for every grain; the strain increment eps_yy is minus the
  * slope of the least-squares line of u_y against y_ref over all grains (eps_xx

@@ -1,4 +1,4 @@
-/* stress.h: per-grain Love stress and the contact list by ids (SPEC 7).
+/* stress.h: per-grain Love stress and the contact list by ids (PHYSICS 7).
  *
  * For a contact (i, j) with F the force on j by i and branch b = x_j - x_i,
  * grain k of the pair gets F (x) b (r_k / |b|) / (pi r_k^2): both grains a

@@ -30,8 +30,8 @@ double theory_theta_e(double exx, double eyy)
     return 0.5 * acos(c) / DEG;
 }
 
-/* SPEC 8 and the paper's appendix B. The paper's Eq. (aniso) is the strain
- * deviator in Fourier space; its bracket (right to first order in eps, SPEC 9;
+/* PHYSICS 8 and the paper's appendix B. The paper's Eq. (aniso) is the strain
+ * deviator in Fourier space; its bracket (right to first order in eps, PHYSICS 9;
  * tests/test_analyze.c checks it against the exact Green function) holds
  * cos 2phi, cos^2 2phi and cos^3 2phi. A homogeneous angular factor cos n phi
  * transforms to (-1)^(n/2) n cos n theta / (2 pi r^2), and the stress deviator
@@ -40,13 +40,13 @@ double theory_theta_e(double exx, double eyy)
  * solution (appendix A, Eq. dev_2D):
  *   (sigma_xx - sigma_yy) pi r^2 / (S sigma*) =
  *       -2 beta cos 4theta + (3 beta/2 - 1) eps' cos 2theta + (3 beta/2) eps' cos 6theta,
- * which are SPEC's amplitudes, q4, q2 and q6: the first-order ones are in the
- * same unit as the quadrupole, not divided by it. Assumed here, as SPEC 8 does
+ * which are PHYSICS.md's amplitudes, q4, q2 and q6: the first-order ones are in the
+ * same unit as the quadrupole, not divided by it. Assumed here, as PHYSICS 8 does
  * for b_4: the measured far field is set by the physical dipole instead of
  * S sigma* (dn = D_dev / (pi R^2 alpha* p0)), and per-grain stresses average
  * to the continuum stress / phi, so every q_k is multiplied by dn / phi. The
  * theory's tension-positive sigma_xx - sigma_yy is the compression-positive
- * dsigma_yy - dsigma_xx that g is made of (SPEC 9). */
+ * dsigma_yy - dsigma_xx that g is made of (PHYSICS 9). */
 int theory_harmonics(double lambda, double mu, double eps, double dn, double phi,
                      theory_aniso *out)
 {
@@ -70,14 +70,15 @@ int theory_harmonics(double lambda, double mu, double eps, double dn, double phi
 static const char THEORY_USAGE[] =
     "usage: eshelby theory [--exx E --eyy E] [--lambda L --mu M [--eps E] [--dn DN] [--phi PHI]]\n"
     "                      [--moduli MODULI.json] [--table FILE.csv]\n"
-    "The 2-D Eshelby far field (SPEC 8). f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos "
+    "The 2-D Eshelby far field (PHYSICS 8). f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos "
     "4theta\n"
     "for the eigenstrain e* = diag(exx, eyy) (default 0.5, -0.5): theta_E and the extrema.\n"
     "With the Lame moduli: the harmonics of an orthorhombic matrix (lambda_xxxx = L + 2M - E,\n"
     "lambda_yyyy = L + 2M + E), for a dipole DN = D_dev / (pi R^2 alpha* p0) (default 1) and\n"
     "packing fraction PHI (default 1), and their band angles. --moduli prints the exact far\n"
     "field that the moduli measured by `eshelby moduli` predict for their state's dipole, beside\n"
-    "SPEC 8's first order. --table writes theta_deg,f for theta = 0..360 step 1 (replacing FILE).\n";
+    "the first order of docs/PHYSICS.md, 8. --table writes theta_deg,f for theta = 0..360 step 1\n"
+    "(replacing FILE).\n";
 
 int theory_main(int argc, char **argv)
 {
@@ -149,7 +150,7 @@ int theory_main(int argc, char **argv)
         fourier_band_angles(0.0, za, ab, ANALYZE_KMAX, &ba);
         printf("anisotropic matrix: lambda %g, mu %g, eps %g; beta %.6g, eps' %.6g\n", lambda, mu,
                eps, an.beta, an.eps_p);
-        printf("  SPEC 8 amplitudes per S sigma* / (pi r^2): cos4 %.6g, cos2 %.6g, cos6 %.6g\n",
+        printf("  PHYSICS 8 amplitudes per S sigma* / (pi r^2): cos4 %.6g, cos2 %.6g, cos6 %.6g\n",
                an.q4, an.q2, an.q6);
         printf("  expected fit (times dn / phi = %g / %g): b4 %.6g, b2 %.6g, b6 %.6g\n", dn, phi,
                an.b4, an.b2, an.b6);
@@ -180,7 +181,8 @@ int theory_main(int argc, char **argv)
         printf(")\n  band angles [deg]: %.4f %.4f %.4f %.4f, mean %.4f\n", pr.bands.angle_deg[0],
                pr.bands.angle_deg[1], pr.bands.angle_deg[2], pr.bands.angle_deg[3],
                pr.bands.mean_deg);
-        printf("  SPEC 8 to first order in eps': b2 %.6g b4 %.6g b6 %.6g\n", fo.b2, fo.b4, fo.b6);
+        printf("  PHYSICS 8 to first order in eps': b2 %.6g b4 %.6g b6 %.6g\n", fo.b2, fo.b4,
+               fo.b6);
     }
     if (table) {
         FILE *f = fopen(table, "w");

@@ -1,14 +1,14 @@
 /* theory.h: the 2-D Eshelby far field that the analysis of a response is
- * compared with (the paper's Eq. f_2D and appendix B, SPEC 8), and the
+ * compared with (the paper's Eq. f_2D and appendix B, PHYSICS 8), and the
  * `eshelby theory` subcommand that prints it.
  *
  * Angles are in degrees. The theory's deviator is tension positive,
  * (sigma_xx - sigma_yy) r^2 / (S sigma* / pi), which is the analysed g of
- * analyze.h (compression positive dsigma_yy - dsigma_xx, SPEC 9). */
+ * analyze.h (compression positive dsigma_yy - dsigma_xx, PHYSICS 9). */
 #ifndef ESH_THEORY_H
 #define ESH_THEORY_H
 
-/* f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos 4theta (SPEC 8; eigenstrain
+/* f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos 4theta (PHYSICS 8; eigenstrain
  * e*, tension positive, in any unit). */
 double theory_f(double theta_deg, double exx, double eyy);
 
@@ -17,12 +17,12 @@ double theory_f(double theta_deg, double exx, double eyy);
 double theory_theta_e(double exx, double eyy);
 
 /* Far-field harmonics of the deviator g in an orthorhombic matrix with
- * lambda_xxxx = lambda + 2mu - eps, lambda_yyyy = lambda + 2mu + eps (SPEC 8,
+ * lambda_xxxx = lambda + 2mu - eps, lambda_yyyy = lambda + 2mu + eps (PHYSICS 8,
  * paper appendix B, first order in eps). */
 typedef struct {
     double beta;       /* (lambda + mu) / (lambda + 2 mu) */
     double eps_p;      /* eps' = eps / (lambda + 2 mu) */
-    double q4, q2, q6; /* SPEC's coefficients, relative to S sigma* / (pi r^2): cos 4theta
+    double q4, q2, q6; /* PHYSICS.md's coefficients, relative to S sigma* / (pi r^2): cos 4theta
                           -2 beta, cos 2theta (3 beta/2 - 1) eps', cos 6theta (3 beta/2) eps' */
     double b4, b2, b6; /* the same times dn / phi: the fitted b_k to expect */
     double dn, phi;    /* D_dev / (pi R^2 alpha* p0); packing fraction */

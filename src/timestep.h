@@ -1,4 +1,4 @@
-/* timestep.h: velocity-Verlet integration of grains and walls (SPEC 4). */
+/* timestep.h: velocity-Verlet integration of grains and walls (PHYSICS 4). */
 #ifndef ESH_TIMESTEP_H
 #define ESH_TIMESTEP_H
 

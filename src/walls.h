@@ -1,4 +1,4 @@
-/* walls.h: the four frictionless walls of the biaxial cell (SPEC 3).
+/* walls.h: the four frictionless walls of the biaxial cell (PHYSICS 3).
  *
  * Left (x = pos) and bottom (y = pos) walls push grains towards +x, +y; right
  * and top walls towards -x, -y. A grain overlapping a wall by delta feels the

@@ -74,13 +74,13 @@ add_test(NAME test_run_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_run.py $<TARGET_FILE:eshelby>
           ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_run.work)
 set_tests_properties(test_run_py PROPERTIES LABELS fast TIMEOUT 600)
-# eshelby static end to end (SPEC 10): one small biaxial run, its responses,
+# eshelby static end to end (PHYSICS 10): one small biaxial run, its responses,
 # bad input and overwrites; about a minute on two cores.
 add_test(NAME test_static_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_static.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_static.work)
 set_tests_properties(test_static_py PROPERTIES LABELS fast TIMEOUT 1200)
-# eshelby inclusion end to end (SPEC 6, 7) at N = 512: the response file, its
+# eshelby inclusion end to end (PHYSICS 6, 7) at N = 512: the response file, its
 # oddness in sigma*, alpha* = 0, the static response of the same snapshot, and
 # a bad call; about 10 s on two cores.
 add_test(NAME test_inclusion_fast_py

@@ -1,8 +1,8 @@
-/* Analysis (SPEC 8): (a) the least-squares fit recovers an exact 8-harmonic
+/* Analysis (PHYSICS 8): (a) the least-squares fit recovers an exact 8-harmonic
  * series sampled at 72 bins to 1e-12, with empty bins too; (b) band angles of
  * known series equal their analytic maxima to 1e-6 degree; (c) theta_E gives
- * SPEC's 42.13 and 47.87 degrees and the range [37.76, 52.24], and is the
- * maximum of f; (e) the anisotropic amplitudes of SPEC 8 agree with the exact
+ * PHYSICS.md's 42.13 and 47.87 degrees and the range [37.76, 52.24], and is the
+ * maximum of f; (e) the anisotropic amplitudes of PHYSICS 8 agree with the exact
  * Green function of the orthorhombic matrix to first order in eps (1e-6);
  * (d) synthetic response files with g = -cos 4theta exactly (dstress deviator
  * alpha p0 (R/r)^2 (-cos 4theta)): band angles 45 within 1e-3 degree, b_4 = -1
@@ -217,7 +217,7 @@ static void aniso(void)
         CHECK_REL(an.q4, -2.0 * (lam + mu) / (lam + 2 * mu), 1e-14, "q4 = -2 beta");
         CHECK_REL(an.b4, an.q4 * 0.8 / 0.85, 1e-14, "b4 = q4 dn / phi");
     }
-    /* SPEC 8: stiffening along y (eps > 0) moves the bands above 45 degrees. */
+    /* PHYSICS 8: stiffening along y (eps > 0) moves the bands above 45 degrees. */
     theory_aniso an;
     theory_harmonics(1.0, 1.0, 0.2, 1.0, 0.85, &an);
     double a[8] = {0}, b[8] = {0};
@@ -263,7 +263,7 @@ static void h5_data(hid_t file, const char *path, hid_t type, int rank, hsize_t 
     H5Sclose(s);
 }
 
-/* A response file as `eshelby inclusion` writes it, n grains of the SPEC 1
+/* A response file as `eshelby inclusion` writes it, n grains of the PHYSICS 1
  * radii (total area 1), positions relative to the centre (0.55, 0.55):
  *   SYN_UNIFORM: uniform in the 1.1 x 1.1 box;
  *   SYN_PAIRED:  in pairs at one random radius (0.01 to 0.5) and the two

@@ -1,4 +1,4 @@
-"""The prepare and biaxial commands end to end (SPEC 3, 5), on N = 1024 grains.
+"""The prepare and biaxial commands end to end (PHYSICS 3, 5), on N = 1024 grains.
 
 Run by ctest as: test_biaxial.py ESHELBY_BINARY SOURCE_DIR. Each check states
 its tolerance; a failed check is printed and the script exits 1 at the end.

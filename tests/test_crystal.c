@@ -29,7 +29,7 @@
  *   sigma_ij = -(1 / (2 pi r^2)) [ (mu / (lambda + 2mu)) (F_i x_j + F_j x_i
  *              - delta_ij F.x) + 2 ((lambda + mu) / (lambda + 2mu)) (F.x) x_i x_j / r^2 ];
  * the per-grain Love stress, compression positive, is -sigma / phi. Both
- * fields go through the same analysis (SPEC 8) on the same grains:
+ * fields go through the same analysis (PHYSICS 8) on the same grains:
  * b_4 within 5%, b_4 of each radial class inside the fit annulus within 5%
  * (the r^-2 amplitude), and the band angles of both within 45 +- 0.5 degrees.
  * The annulus, 0.1 < r < 0.25 L0, keeps twice R from the inclusion and

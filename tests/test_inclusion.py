@@ -1,4 +1,4 @@
-"""Validation of the active inclusion (SPEC 6-8) on two fixed-seed packings of
+"""Validation of the active inclusion (PHYSICS 6-8) on two fixed-seed packings of
 N = 16384 grains, mu 0.6, at the beginning of loading (eps_yy about 1e-5).
 
 Run by ctest as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--reuse] [--report].

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""eshelby inclusion end to end (SPEC 6, 7), on one small biaxial run of N = 512 grains.
+"""eshelby inclusion end to end (PHYSICS 6, 7), on one small biaxial run of N = 512 grains.
 
   /usr/bin/python3 tests/test_inclusion_fast.py ESHELBY WORKDIR
 

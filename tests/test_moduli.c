@@ -1,5 +1,5 @@
 /* The moduli of a state (moduli.h) against lattices whose moduli are known,
- * and the predicted far field against SPEC 8.
+ * and the predicted far field against PHYSICS 8.
  *
  * a. The triangular crystal (test_crystal.c derives its moduli): C11 = C22 =
  *    lambda + 2 mu, C12 = lambda, C66 = mu with lambda = (sqrt 3 / 4)(kN - kT),
@@ -19,7 +19,7 @@
  *    (the rotation takes up the shear's slip). Within 2%, the pre-stress
  *    (terms of order p0 / kN) and the frame's boundary layer aside.
  * c. The prediction: for an isotropic C, b_4 = -2 beta dn / phi within 1e-6
- *    (SPEC 8) and b_2, b_6 below 1e-6 of it; for the orthorhombic C of SPEC 8
+ *    (PHYSICS 8) and b_2, b_6 below 1e-6 of it; for the orthorhombic C of PHYSICS 8
  *    with eps' = +-0.01, b_2 and b_6 within 5% of the first-order terms
  *    (3 beta / 2 - 1) eps' and (3 beta / 2) eps' times dn / phi, which also
  *    place the bands above 45 degrees for eps > 0. */
@@ -85,7 +85,7 @@ static void rhombic(void)
     printf("  rhombic eps' %.3f (stiffer along y)\n", m.eps_p);
 }
 
-/* SPEC 8's orthorhombic matrix as a Voigt C. */
+/* PHYSICS 8's orthorhombic matrix as a Voigt C. */
 static void orthorhombic(double lam, double mu, double eps, double C[3][3])
 {
     memset(C, 0, 9 * sizeof(double));

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""eshelby static end to end (SPEC 10), on one small biaxial run of N = 1024 grains.
+"""eshelby static end to end (PHYSICS 10), on one small biaxial run of N = 1024 grains.
 
   /usr/bin/python3 tests/test_static.py ESHELBY WORKDIR
 

@@ -1,4 +1,4 @@
-/* Strain regression (SPEC 5): (1) an imposed affine stretch u = (a x + c,
+/* Strain regression (PHYSICS 5): (1) an imposed affine stretch u = (a x + c,
  * b y + d) is recovered exactly (1e-12 relative), whatever the translation
  * and the storage order; (2) the running total with reference renewals is
  * the sum, over renewal segments, of each segment's stretch measured from its
