@@ -7,6 +7,10 @@
 #   bench/ab.sh N STEPS RUNS BIN_A BIN_B [BIN ...]
 #   THREADS=2 bench/ab.sh 65536 400 7 /tmp/eshelby-before build/eshelby
 #
+# With PACKING=FILE.h5 (a packing from `eshelby prepare`), every build times
+# that packing (`bench --from`, N unused): the way to compare builds whose
+# bench caches differ (the cache format and recipe changed on 2026-12-18).
+#
 # Prints, per build, the median and the best M particle-steps/s and every run;
 # the bench lines go to bench/results/ab-<host>-<N>-t<THREADS>.jsonl (not kept in
 # git: the builds compared are usually scratch ones), each with its binary as "bin".
@@ -24,11 +28,16 @@ mkdir -p "$out"
 cache=$out/.packing-$n.bin
 jsonl=$out/ab-$(hostname -s)-$n-t$threads.jsonl
 : > "$jsonl"
-# The packing is prepared once, untimed, by the first build.
-OMP_NUM_THREADS=$(nproc) "$1" bench --n "$n" --steps 1 --cache "$cache" > /dev/null 2>&1
+if [ -n "${PACKING:-}" ]; then
+  src=(--from "$PACKING")
+else
+  # The packing is prepared once, untimed, by the first build.
+  src=(--n "$n" --cache "$cache")
+  OMP_NUM_THREADS=$(nproc) "$1" bench "${src[@]}" --steps 1 > /dev/null 2>&1
+fi
 for r in $(seq "$runs"); do
   for b in "$@"; do
-    line=$(OMP_NUM_THREADS=$threads "$b" bench --n "$n" --steps "$steps" --cache "$cache" 2> /dev/null)
+    line=$(OMP_NUM_THREADS=$threads "$b" bench "${src[@]}" --steps "$steps" 2> /dev/null)
     echo "${line%\}}, \"bin\": \"$b\"}" >> "$jsonl"
   done
 done

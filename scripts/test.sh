@@ -16,8 +16,9 @@
 #                               run and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in
 #                               build-sanitize/, the fast tests (but the
-#                               biaxial and static end-to-end ones and the
-#                               bootstrap's coverage) and the
+#                               biaxial and static end-to-end ones, the
+#                               bootstrap's coverage, test_threads and
+#                               test_plot_inclusion_py) and the
 #                               first 60 fuzz cases of the configuration
 #                               (label "fuzz")
 set -euo pipefail
@@ -48,8 +49,12 @@ if [ "$mode" = sanitize ]; then
   # The two slowest end-to-end tests (biaxial and static, 7 and 5 minutes on a
   # slow host in Release) run in the Release pass only; the fuzz test drives
   # the same commands, checkpoints and signals under the sanitizers. So does
-  # the bootstrap's coverage: test_ensemble runs the same code.
-  sanitize -L "^(fast|fuzz)$" -E "test_biaxial_py|test_static_py|test_ensemble_coverage"
+  # the bootstrap's coverage: test_ensemble runs the same code. And two whose
+  # subject the sanitizers do not see: test_threads (the same bits on 1 to 8
+  # threads; 80 s here under them) and test_plot_inclusion_py (the figures of
+  # a response; 69 s), whose commands the other end-to-end tests run.
+  sanitize -L "^(fast|fuzz)$" \
+    -E "test_biaxial_py|test_static_py|test_ensemble_coverage|^test_threads$|test_plot_inclusion_py"
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
