@@ -40,6 +40,11 @@ _EPS = 1e-15
 _TINY = 1e-300
 
 
+def _nonzero(v):
+    """v, or a tiny number in its place: the modified Lentz method's guard."""
+    return _TINY if abs(v) < _TINY else v
+
+
 def _gamma_series(a, x):
     """P(a, x) by its series (x < a + 1)."""
     term = total = 1.0 / a
@@ -62,11 +67,8 @@ def _gamma_fraction(a, x):
     for i in range(1, 10000):
         an = -i * (i - a)
         b += 2.0
-        d = an * d + b
-        d = _TINY if abs(d) < _TINY else d
-        c = b + an / c
-        c = _TINY if abs(c) < _TINY else c
-        d = 1.0 / d
+        d = 1.0 / _nonzero(an * d + b)
+        c = _nonzero(b + an / c)
         delta = d * c
         h *= delta
         if abs(delta - 1.0) < _EPS:
@@ -87,25 +89,17 @@ def chi2_sf(x, dof):
 def _beta_fraction(a, b, x):
     """The continued fraction of the incomplete beta function, modified Lentz."""
     qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c, d = 1.0, 1.0 - qab * x / qap
-    d = _TINY if abs(d) < _TINY else d
-    d = 1.0 / d
+    c, d = 1.0, 1.0 / _nonzero(1.0 - qab * x / qap)
     h = d
     for m in range(1, 10000):
         m2 = 2 * m
         aa = m * (b - m) * x / ((qam + m2) * (a + m2))
-        d = 1.0 + aa * d
-        d = _TINY if abs(d) < _TINY else d
-        c = 1.0 + aa / c
-        c = _TINY if abs(c) < _TINY else c
-        d = 1.0 / d
+        d = 1.0 / _nonzero(1.0 + aa * d)
+        c = _nonzero(1.0 + aa / c)
         h *= d * c
         aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
-        d = 1.0 + aa * d
-        d = _TINY if abs(d) < _TINY else d
-        c = 1.0 + aa / c
-        c = _TINY if abs(c) < _TINY else c
-        d = 1.0 / d
+        d = 1.0 / _nonzero(1.0 + aa * d)
+        c = _nonzero(1.0 + aa / c)
         delta = d * c
         h *= delta
         if abs(delta - 1.0) < _EPS:
