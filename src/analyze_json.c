@@ -185,19 +185,9 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     json_key(f, "    ", "bin_centres_deg");
     json_arr(f, res->bin_centres, cb);
     json_key(f, "    ", "profiles");
-    fputc('[', f);
-    for (int k = 0; k < res->nclass; k++) {
-        fputs(k ? ",\n      " : "\n      ", f);
-        json_arr(f, res->profiles + (size_t)k * cb, cb);
-    }
-    fputs("]", f);
+    write_rows(f, res->profiles, NULL, res->nclass, cb);
     json_key(f, "    ", "counts");
-    fputc('[', f);
-    for (int k = 0; k < res->nclass; k++) {
-        fputs(k ? ",\n      " : "\n      ", f);
-        json_iarr(f, res->counts + (size_t)k * cb, cb);
-    }
-    fputs("]", f);
+    write_rows(f, NULL, res->counts, res->nclass, cb);
     json_key(f, "    ", "b4_per_class");
     json_arr(f, res->b4_class, res->nclass);
     json_key(f, "    ", "spread_per_class");
