@@ -44,10 +44,10 @@ static const char *const BX_OBS[] = {
     "eps_xx",      "eps_yy",     "eps_v",     "sigma_xx",    "sigma_yy",
     "wall_left",   "wall_bottom", "wall_right", "wall_top",   "v_right",
     "ke_trans",    "ke_rot",     "coordination", "sliding_fraction", "max_overlap",
-    "contacts",    "p_love"};
+    "contacts",    "p_love",     "rolling_fraction"};
 static const char *const BX_UNITS[] = {
     "1",  "1",  "1",  "p0", "p0", "L0", "L0", "L0", "L0", "L0/T0", "M0 L0^2/T0^2",
-    "M0 L0^2/T0^2", "1", "1", "mean radius", "1", "p0"};
+    "M0 L0^2/T0^2", "1", "1", "mean radius", "1", "p0", "1"};
 enum { BX_NOBS = sizeof BX_OBS / sizeof BX_OBS[0] };
 
 /* The driver's own part of a checkpoint. */
@@ -81,7 +81,8 @@ static void record_row(h5out *o, const sim *s, const strain *e, double *eps_yy, 
                          d.contacts ? (double)d.sliding / d.contacts : 0.0,
                          d.max_overlap,
                          d.contacts,
-                         d.pressure};
+                         d.pressure,
+                         d.contacts ? (double)d.rolling / d.contacts : 0.0};
     h5out_row(o, s->step, s->t, v);
     *eps_yy = eyy;
     *syy = v[4];

@@ -12,10 +12,12 @@
 #include "util.h"
 
 /* Format: MAGIC, n, step, t, the four wall structs, grain arrays, springs
- * (h_start[n + 1] by owner id, then partner ids and both components),
+ * (h_start[n + 1] by owner id, then partner ids, both tangential components
+ * and the rolling spring),
  * strain, extra block, configuration text, END. Native byte order: a
  * checkpoint continues a run on the machine (type) that wrote it. */
-static const char MAGIC[8] = "ESHCKP1";
+static const char MAGIC[8] = "ESHCKP2";
+static const char MAGIC_OLD[8] = "ESHCKP1"; /* before the rolling spring */
 static const char END[8] = "ESHEND1";
 
 typedef struct {
@@ -60,6 +62,7 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     put(&o, nl->h_partner, sizeof(int), (size_t)nh);
     put(&o, nl->h_xix, sizeof(double), (size_t)nh);
     put(&o, nl->h_xiy, sizeof(double), (size_t)nh);
+    put(&o, nl->h_rol, sizeof(double), (size_t)nh);
     put(&o, e->xr, sizeof(double), (size_t)n);
     put(&o, e->yr, sizeof(double), (size_t)n);
     double es[4] = {e->sum_xx, e->sum_yy, e->inc_xx, e->inc_yy};
@@ -94,6 +97,12 @@ static int open_checked(const char *path, io *o, int *n, char *err, int errlen)
     char magic[8];
     get(o, magic, 1, 8);
     get(o, n, sizeof *n, 1);
+    if (o->ok && !memcmp(magic, MAGIC_OLD, 8)) {
+        snprintf(err, (size_t)errlen, "checkpoint '%s' was written by an older build (without "
+                 "rolling springs); rerun the stage from its start", path);
+        fclose(o->f);
+        return -1;
+    }
     if (!o->ok || memcmp(magic, MAGIC, 8) || *n < 2) {
         snprintf(err, (size_t)errlen, "'%s' is not an eshelby checkpoint", path);
         fclose(o->f);
@@ -143,6 +152,7 @@ int checkpoint_read(const char *path, sim *s, strain *e, void *extra, size_t ext
     get(&o, nl->h_partner, sizeof(int), (size_t)nh);
     get(&o, nl->h_xix, sizeof(double), (size_t)nh);
     get(&o, nl->h_xiy, sizeof(double), (size_t)nh);
+    get(&o, nl->h_rol, sizeof(double), (size_t)nh);
     get(&o, e->xr, sizeof(double), (size_t)n);
     get(&o, e->yr, sizeof(double), (size_t)n);
     double es[4];

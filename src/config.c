@@ -61,6 +61,9 @@ static const cfg_key cfg_keys[] = {
     {"contact", "mu", CFG_REAL, P(mu), "", 0.6, 0, 100, 0, 0, "Coulomb friction coefficient"},
     {"contact", "c_roll", CFG_REAL, P(c_roll), "", 0.1, 0, 10, 0, 0,
      "rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2"},
+    {"contact", "mu_r", CFG_REAL, P(mu_r), "", 0, 0, 1, 0, 0,
+     "rolling friction: an elastic-plastic rolling spring of stiffness 2.25 kn mu_r^2 r_eff^2 "
+     "whose torque is at most mu_r r_eff F_n (PHYSICS 2); 0: none"},
     {"contact", "gravity", CFG_REAL, P(gravity), "p0 L0/M0", 1e-3, 0, 1, 0, 0,
      "gravitational acceleration along -y"},
     {"walls", "zeta", CFG_REAL, P(wall_zeta), "", 1, 0, 100, 0, 0,

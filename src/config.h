@@ -14,7 +14,7 @@
 
 typedef struct {
     /* [grains] n, seed, r_ratio; [contact] kn, kt_ratio, e_n, gt_ratio, mu,
-     * c_roll, gravity; [walls] zeta, mass, pressure; [numerics] c_dt, skin,
+     * c_roll, mu_r, gravity; [walls] zeta, mass, pressure; [numerics] c_dt, skin,
      * reorder. The protocol fields (top_mode, top_speed, damp_global) are set
      * by the commands, not configured. */
     params p;

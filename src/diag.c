@@ -2,6 +2,7 @@
 
 #include <math.h>
 
+#include "forces.h"
 #include "rsum.h"
 
 diag diag_measure(const sim *s)
@@ -15,9 +16,10 @@ diag diag_measure(const sim *s)
     rsum_zero(&kr);
     rsum_zero(&pc);
     rsum_zero(&pw);
-    int contacts = 0, sliding = 0, wc = 0;
+    int contacts = 0, sliding = 0, rolling = 0, wc = 0;
     double max_ov = 0.0;
-    const double mu = s->proto.mu, kn = s->m.kn, kt_s = s->m.kt;
+    const double mu = s->proto.mu, kn = s->m.kn, kt_s = s->m.kt, mur = s->proto.mu_r;
+    const double kroll = FORCES_KR * kn * mur * mur; /* over r_eff^2 */
 #pragma omp parallel
     {
         rsum a, b, c, e, l;
@@ -26,7 +28,7 @@ diag diag_measure(const sim *s)
         rsum_zero(&b);
         rsum_zero(&c);
         rsum_zero(&e);
-#pragma omp for schedule(static) reduction(+ : contacts, sliding, wc) reduction(max : max_ov)
+#pragma omp for schedule(static) reduction(+ : contacts, sliding, rolling, wc) reduction(max : max_ov)
         for (int i = 0; i < g->n; i++) {
             double m = 1.0 / g->im[i];
             rsum_add(&a, 0.5 * m * (g->vx[i] * g->vx[i] + g->vy[i] * g->vy[i]));
@@ -40,7 +42,8 @@ diag diag_measure(const sim *s)
                 contacts++;
                 max_ov = fmax(max_ov, ov);
                 double xi2 = nl->xix[sl] * nl->xix[sl] + nl->xiy[sl] * nl->xiy[sl];
-                rsum_add(&c, 0.5 * kn * ov * ov + 0.5 * kt_s * xi2);
+                const double reff = nl->reff[sl], th = nl->rol[sl];
+                rsum_add(&c, 0.5 * kn * ov * ov + 0.5 * kt_s * xi2 + 0.5 * kroll * reff * reff * th * th);
                 /* Normal force magnitude along the normal, tangential force as stored. */
                 double inv = 1.0 / sqrt(dx * dx + dy * dy);
                 double fn = nl->pfx[sl] * dx * inv + nl->pfy[sl] * dy * inv;
@@ -48,6 +51,8 @@ diag diag_measure(const sim *s)
                 rsum_add(&l, nl->pfx[sl] * dx + nl->pfy[sl] * dy);
                 if (mu > 0.0 && fn > 0.0 && fabs(ft) >= mu * fn * (1.0 - 1e-9))
                     sliding++;
+                if (mur > 0.0 && fn > 0.0 && kroll * reff * fabs(th) >= mur * fn * (1.0 - 1e-9))
+                    rolling++;
             }
             double q[2] = {g->x[i], g->y[i]};
             for (int k = 0; k < WALL_COUNT; k++) {
@@ -78,6 +83,7 @@ diag diag_measure(const sim *s)
             d.ke_walls += 0.5 * s->walls[k].mass * s->walls[k].vel * s->walls[k].vel;
     d.contacts = contacts;
     d.sliding = sliding;
+    d.rolling = rolling;
     d.wall_contacts = wc;
     d.coordination = 2.0 * contacts / g->n;
     d.max_overlap = max_ov / s->m.r_mean;

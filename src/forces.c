@@ -56,31 +56,31 @@ static inline double wall_push(const wall *wl, int w, double q, double v, double
     return f > 0.0 ? f : 0.0;
 }
 
-/* Constants of the contact law, shared by every pair. */
+/* Constants of the contact law, shared by every pair; kr the rolling
+ * stiffness over r_eff^2, 2.25 kN mu_r^2 (PHYSICS 2). */
 typedef struct {
-    double kn, kt, gn, gt, mu, dt, croll;
+    double kn, kt, gn, gt, mu, dt, croll, mur, kr;
 } contact_law;
 
 /* Pass 1, over list slots s0..s1-1: each pair's force on its partner (pfx,
- * pfy), torques on owner (pto) and partner (ptp), and the advanced spring.
+ * pfy), torques on owner (pto) and partner (ptp), and the advanced springs;
+ * with `rolling` (a constant in each caller) the rolling spring too.
  * Written without branches so that the compiler can vectorise it (gathers of
  * the grains' data, masks for separated pairs); clones for AVX-512 and AVX2
  * are chosen at run time. Each lane performs the same IEEE operations as the
  * scalar code, and contraction into FMA is off, so every clone gives the same
  * bits. */
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-static void pairs_kernel(const double *restrict x, const double *restrict y,
-                         const double *restrict vx, const double *restrict vy,
-                         const double *restrict w, const double *restrict r,
-                         const double *restrict meffs, const double *restrict reffs,
-                         const int *restrict own,
-                         const int *restrict nb,
-                         double *restrict xix, double *restrict xiy, double *restrict pfx,
-                         double *restrict pfy, double *restrict pto, double *restrict ptp,
-                         contact_law law, int s0, int s1)
+static inline __attribute__((always_inline)) void
+pairs_body(const double *restrict x, const double *restrict y, const double *restrict vx,
+           const double *restrict vy, const double *restrict w, const double *restrict r,
+           const double *restrict meffs, const double *restrict reffs, const int *restrict own,
+           const int *restrict nb, double *restrict xix, double *restrict xiy,
+           double *restrict rol, double *restrict pfx, double *restrict pfy,
+           double *restrict pto, double *restrict ptp, contact_law law, int s0, int s1,
+           const int rolling)
 {
     const double kn = law.kn, kt = law.kt, gn = law.gn, gt = law.gt;
-    const double mu = law.mu, dt = law.dt, croll = law.croll;
+    const double mu = law.mu, dt = law.dt, croll = law.croll, mur = law.mur, kr = law.kr;
     for (int sl = s0; sl < s1; sl++) {
         const int i = own[sl], j = nb[sl];
         const double ri = r[i], rj = r[j];
@@ -112,10 +112,23 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
         ft = touching ? ft : 0.0;
         xix[sl] = -xi_t * ny;
         xiy[sl] = xi_t * nx;
-        /* Force on j; rolling resistance on the relative rotation. */
+        /* Force on j; rolling damping on the relative rotation. */
         const double reff = reffs[sl];
-        const double roll = croll * meff * reff * reff * (w[i] - w[j]);
-        const double troll = touching ? roll : 0.0;
+        double troll = croll * meff * reff * reff * (w[i] - w[j]);
+        if (rolling) {
+            /* The rolling spring: torque -kr theta on i, at most mu_r r_eff F_n;
+             * beyond, it rolls and the spring alone sits at the limit. */
+            const double kr_pair = kr * reff * reff;
+            double th = rol[sl] + (w[i] - w[j]) * dt;
+            double mr = kr_pair * th;
+            const double mlim = mur * reff * fn;
+            const int rolls = fabs(mr) > mlim;
+            mr = rolls ? copysign(mlim, mr) : mr;
+            th = rolls ? mr / kr_pair : th;
+            rol[sl] = touching ? th : 0.0;
+            troll = troll + mr;
+        }
+        troll = touching ? troll : 0.0;
         pfx[sl] = fn * nx - ft * ny;
         pfy[sl] = fn * ny + ft * nx;
         pto[sl] = -ri * ft - troll;
@@ -123,12 +136,46 @@ static void pairs_kernel(const double *restrict x, const double *restrict y,
     }
 }
 
+/* The law without the rolling spring (mu_r = 0), and with it. */
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void pairs_kernel(const double *restrict x, const double *restrict y,
+                         const double *restrict vx, const double *restrict vy,
+                         const double *restrict w, const double *restrict r,
+                         const double *restrict meffs, const double *restrict reffs,
+                         const int *restrict own, const int *restrict nb, double *restrict xix,
+                         double *restrict xiy, double *restrict pfx, double *restrict pfy,
+                         double *restrict pto, double *restrict ptp, contact_law law, int s0,
+                         int s1)
+{
+    pairs_body(x, y, vx, vy, w, r, meffs, reffs, own, nb, xix, xiy, NULL, pfx, pfy, pto, ptp, law,
+               s0, s1, 0);
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void pairs_kernel_rolling(const double *restrict x, const double *restrict y,
+                                 const double *restrict vx, const double *restrict vy,
+                                 const double *restrict w, const double *restrict r,
+                                 const double *restrict meffs, const double *restrict reffs,
+                                 const int *restrict own, const int *restrict nb,
+                                 double *restrict xix, double *restrict xiy, double *restrict rol,
+                                 double *restrict pfx, double *restrict pfy, double *restrict pto,
+                                 double *restrict ptp, contact_law law, int s0, int s1)
+{
+    pairs_body(x, y, vx, vy, w, r, meffs, reffs, own, nb, xix, xiy, rol, pfx, pfy, pto, ptp, law,
+               s0, s1, 1);
+}
+
 static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int s0, int s1)
 {
     if (s1 <= s0)
         return;
-    pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own, nl->nb,
-                 nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
+    if (law->mur > 0.0)
+        pairs_kernel_rolling(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own,
+                             nl->nb, nl->xix, nl->xiy, nl->rol, nl->pfx, nl->pfy, nl->pto, nl->ptp,
+                             *law, s0, s1);
+    else
+        pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own, nl->nb,
+                     nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
 }
 
 /* Pass 2a, over grains i0..i1-1: adds to sfx, sfy, stq each grain's first
@@ -296,8 +343,10 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
 
 static contact_law law_of(const sim *s)
 {
-    const double mu = s->proto.mu; /* the friction in force, not p.mu */
-    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, mu, s->m.dt, s->p.c_roll * s->m.gn};
+    /* the frictions in force, not p.mu and p.mu_r */
+    const double mu = s->proto.mu, mur = s->proto.mu_r;
+    return (contact_law){s->m.kn, s->m.kt, s->m.gn, s->m.gt, mu, s->m.dt, s->p.c_roll * s->m.gn,
+                         mur, FORCES_KR * s->m.kn * mur * mur};
 }
 
 void forces_pairs(sim *s, int s0, int s1)
@@ -389,7 +438,7 @@ static double v2_cross(v2 a, v2 b) { return a.x * b.y - a.y * b.x; }
 static v2 v2_perp(v2 a) { return (v2){-a.y, a.x}; } /* omega e_z x a, per unit omega */
 
 int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *xix, double *xiy,
-                     double wall_force[4])
+                     double *rol, double wall_force[4])
 {
     const grains *g = &s->g;
     const neigh *nl = &s->nl;
@@ -403,7 +452,7 @@ int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *x
     for (int k = 0; k < 4; k++)
         wall_force[k] = 0.0;
     for (int sl = 0; sl < nl->npairs; sl++)
-        xix[sl] = xiy[sl] = 0.0;
+        xix[sl] = xiy[sl] = rol[sl] = 0.0;
 
     for (int a = 0; a < n; a++) {
         for (int b = 0; b < n; b++) {
@@ -455,6 +504,19 @@ int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *x
             double gr = s->p.c_roll * s->m.gn * meff * reff * reff;
             tq[a] -= gr * (g->w[a] - g->w[b]);
             tq[b] += gr * (g->w[a] - g->w[b]);
+            /* The rolling spring: a's rotation relative to b, its torque at
+             * most mu_r r_eff F_n. */
+            double mur = s->proto.mu_r;
+            if (mur > 0.0) {
+                double kr = FORCES_KR * s->m.kn * mur * mur * reff * reff;
+                double theta = nl->rol[sl] + (g->w[a] - g->w[b]) * s->m.dt;
+                double lim = mur * reff * fn;
+                if (kr * fabs(theta) > lim)
+                    theta = copysign(lim / kr, theta);
+                rol[sl] = theta;
+                tq[a] -= kr * theta;
+                tq[b] += kr * theta;
+            }
         }
     }
     for (int i = 0; i < n; i++) {

@@ -11,6 +11,12 @@
  * several chunks, which is what test_threads checks that its run exercises. */
 #define FORCES_GRAIN_CHUNK 1024
 
+/* The rolling spring's stiffness is FORCES_KR kN mu_r^2 r_eff^2, the choice of
+ * Ai, Chen, Rotter and Ooi, Powder Technology 206 (2011) 269 (their model C).
+ * Its elastic range, the angle at which the torque reaches mu_r r_eff F_n, is
+ * then delta / (2.25 mu_r r_eff) for F_n = kN delta (PHYSICS 2). */
+#define FORCES_KR 2.25
+
 /* Computes g.fx, g.fy, g.tq for every grain, advances every spring xi in the
  * list by one step (so call it once per step, not to merely look), and sets
  * each wall's force and contact count. Deterministic: the bits do not depend
@@ -46,10 +52,10 @@ double forces_wall_push(const sim *s, int w, int i);
 /* Naive serial reference: every pair of grains tested directly (O(N^2)), the
  * contact law written in plain vector form. Reads springs from the list (it
  * must be called before forces_compute advances them) and writes the forces,
- * torques and wall forces it finds, plus the advanced spring of each list slot
- * into xix/xiy (length nl.npairs). Returns the number of touching pairs missing
+ * torques and wall forces it finds, plus the advanced springs of each list slot
+ * into xix/xiy and rol (length nl.npairs). Returns the number of touching pairs missing
  * from the list (0 when the list is complete). */
 int forces_reference(const sim *s, double *fx, double *fy, double *tq, double *xix, double *xiy,
-                     double wall_force[4]);
+                     double *rol, double wall_force[4]);
 
 #endif

@@ -116,6 +116,17 @@ void h5in_free(h5in_state *st)
     memset(st, 0, sizeof *st);
 }
 
+int h5in_has(const char *path, const char *dset)
+{
+    h5io_quiet q = h5io_quiet_begin();
+    hid_t file = h5io_open_read(path);
+    int has = file >= 0 && H5Lexists(file, dset, H5P_DEFAULT) > 0;
+    if (file >= 0)
+        H5Fclose(file);
+    h5io_quiet_end(q);
+    return has;
+}
+
 void *h5in_read_range(const char *path, const char *dset, h5io_type type, long start, long count,
                       long *got, char *err, int errlen)
 {

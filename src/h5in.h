@@ -31,6 +31,10 @@ void h5in_free(h5in_state *st);
  * masses. */
 void h5in_to_grains(const h5in_state *st, grains *g);
 
+/* Whether the file at path opens and holds the dataset dset (whose groups
+ * must exist): for datasets that older files lack. */
+int h5in_has(const char *path, const char *dset);
+
 /* Reads elements [start, start + count) of the 1-D dataset dset (count < 0:
  * to the end) as type (not H5IO_TEXT); *got receives how many. Returns a
  * buffer the caller frees, or NULL with a message in err. */

@@ -65,6 +65,8 @@ const h5out_field h5out_contact_fields[H5OUT_CONTACT_FIELDS] = {
                   "tangential force on j by i, along t = (-n_y, n_x)"},
     [H5OUT_XI] = {"/contacts/xi", H5IO_DOUBLE, 0, 0, "L0", {NULL},
                   "tangential spring stretch along t"},
+    [H5OUT_THETA] = {"/contacts/theta_r", H5IO_DOUBLE, 0, 0, "1", {NULL},
+                     "rolling spring: rotation of i relative to j (contact.mu_r > 0)"},
 };
 /* Frame groups other than position that share its step and time. */
 static const char *const fr_linked[] = {
@@ -794,7 +796,7 @@ void h5out_frame_write(h5out *o, const h5out_frame *f)
 {
     long nc = f->ncontacts;
     if (!f->pos || !f->vel || !f->omega || !f->stress || nc < 0 ||
-        (nc > 0 && (!f->ci || !f->cj || !f->fn || !f->ft || !f->xi)))
+        (nc > 0 && (!f->ci || !f->cj || !f->fn || !f->ft || !f->xi || !f->theta)))
         util_die("%s: frame %ld: missing arrays", o->path, o->frames);
     const long at = o->frames;
     const double *w = f->walls;
@@ -806,7 +808,7 @@ void h5out_frame_write(h5out *o, const h5out_frame *f)
     };
     const void *contact[H5OUT_CONTACT_FIELDS] = {
         [H5OUT_CI] = f->ci, [H5OUT_CJ] = f->cj, [H5OUT_FN] = f->fn, [H5OUT_FT] = f->ft,
-        [H5OUT_XI] = f->xi,
+        [H5OUT_XI] = f->xi, [H5OUT_THETA] = f->theta,
     };
     herr_t r = 0;
     for (int k = 0; k < H5OUT_FRAME_FIELDS; k++)

@@ -18,7 +18,7 @@
  *   /grains/radius[N]          [L0], fixed (custom: what H5MD lacks)
  *   /contacts/offset[F+1]      int64: the contacts of frame f are rows
  *                              offset[f] .. offset[f+1]-1 of
- *   contact datasets [C]       h5out_contact_fields below: i, j, fn, ft, xi
+ *   contact datasets [C]       h5out_contact_fields below: i, j, fn, ft, xi, theta_r
  *   /observables/step[R]       int64, and time[R] [T0]
  *   /observables/<name>/{step, time, value[R]}, one per observable (diag.h
  *                              names them and gives their units); step and
@@ -76,8 +76,9 @@ extern const h5out_field h5out_frame_fields[H5OUT_FRAME_FIELDS];
 
 /* Per contact row: ids i < j (int32), and the force on j by i = fn n + ft t,
  * n the unit vector from i to j, t = (-n_y, n_x) [p0 L0]; xi the tangential
- * spring along t [L0]. */
-enum { H5OUT_CI, H5OUT_CJ, H5OUT_FN, H5OUT_FT, H5OUT_XI, H5OUT_CONTACT_FIELDS };
+ * spring along t [L0]; theta_r the rolling spring, i's rotation relative to j
+ * (0 without rolling friction) [1]. */
+enum { H5OUT_CI, H5OUT_CJ, H5OUT_FN, H5OUT_FT, H5OUT_XI, H5OUT_THETA, H5OUT_CONTACT_FIELDS };
 extern const h5out_field h5out_contact_fields[H5OUT_CONTACT_FIELDS];
 
 typedef struct h5out h5out;
@@ -105,6 +106,7 @@ typedef struct {
     const int *ci, *cj;       /* ids, ci < cj */
     const double *fn, *ft;    /* [p0 L0] */
     const double *xi;         /* [L0] */
+    const double *theta;      /* rolling spring [1] */
 } h5out_frame;
 
 /* Creates the file (which must not exist: the caller decides about --force),

@@ -22,6 +22,7 @@ void neigh_destroy(neigh *nl)
     util_free(nl->own);
     util_free(nl->xix);
     util_free(nl->xiy);
+    util_free(nl->rol);
     util_free(nl->meff);
     util_free(nl->reff);
     util_free(nl->pfx);
@@ -34,6 +35,7 @@ void neigh_destroy(neigh *nl)
     util_free(nl->h_partner);
     util_free(nl->h_xix);
     util_free(nl->h_xiy);
+    util_free(nl->h_rol);
     memset(nl, 0, sizeof *nl);
 }
 
@@ -51,6 +53,7 @@ static void reserve(neigh *nl, int need)
     nl->in_slot = util_realloc(nl->in_slot, 0, (size_t)cap, sizeof(int));
     nl->xix = util_realloc(nl->xix, old, (size_t)cap, sizeof(double));
     nl->xiy = util_realloc(nl->xiy, old, (size_t)cap, sizeof(double));
+    nl->rol = util_realloc(nl->rol, old, (size_t)cap, sizeof(double));
     nl->meff = util_realloc(nl->meff, 0, (size_t)cap, sizeof(double));
     nl->reff = util_realloc(nl->reff, 0, (size_t)cap, sizeof(double));
     nl->pfx = util_realloc(nl->pfx, 0, (size_t)cap, sizeof(double));
@@ -68,10 +71,18 @@ void neigh_reserve_history(neigh *nl, int count)
     util_free(nl->h_partner);
     util_free(nl->h_xix);
     util_free(nl->h_xiy);
+    util_free(nl->h_rol);
     nl->h_partner = util_alloc((size_t)cap, sizeof(int));
     nl->h_xix = util_alloc((size_t)cap, sizeof(double));
     nl->h_xiy = util_alloc((size_t)cap, sizeof(double));
+    nl->h_rol = util_alloc((size_t)cap, sizeof(double));
     nl->h_cap = cap;
+}
+
+/* Whether slot s holds a spring to keep: a touching pair's. */
+static int live(const neigh *nl, int s)
+{
+    return nl->xix[s] != 0.0 || nl->xiy[s] != 0.0 || nl->rol[s] != 0.0;
 }
 
 void neigh_save_history(neigh *nl, const grains *g)
@@ -86,7 +97,7 @@ void neigh_save_history(neigh *nl, const grains *g)
     for (int i = 0; i < n; i++) {
         int c = 0;
         for (int s = nl->start[i]; s < nl->start[i + 1]; s++)
-            c += (nl->xix[s] != 0.0 || nl->xiy[s] != 0.0);
+            c += live(nl, s);
         hs[g->id[i] + 1] = c;
     }
     util_scan(hs, n);
@@ -96,10 +107,11 @@ void neigh_save_history(neigh *nl, const grains *g)
     for (int i = 0; i < n; i++) {
         int h = hs[g->id[i]];
         for (int s = nl->start[i]; s < nl->start[i + 1]; s++) {
-            if (nl->xix[s] != 0.0 || nl->xiy[s] != 0.0) {
+            if (live(nl, s)) {
                 nl->h_partner[h] = g->id[nl->nb[s]];
                 nl->h_xix[h] = nl->xix[s];
                 nl->h_xiy[h] = nl->xiy[s];
+                nl->h_rol[h] = nl->rol[s];
                 h++;
             }
         }
@@ -208,9 +220,11 @@ void neigh_build(neigh *nl, const grains *g, const cells *c, double skin)
             if (h < h_end && nl->h_partner[h] == pid) {
                 nl->xix[s] = nl->h_xix[h];
                 nl->xiy[s] = nl->h_xiy[h];
+                nl->rol[s] = nl->h_rol[h];
             } else {
                 nl->xix[s] = 0.0;
                 nl->xiy[s] = 0.0;
+                nl->rol[s] = 0.0;
             }
             nl->pfx[s] = nl->pfy[s] = nl->pto[s] = nl->ptp[s] = 0.0;
             /* The pair's constants, computed here once instead of every step. */

@@ -6,8 +6,9 @@
  * independent of the array order. The list holds every pair closer than
  * r_a + r_b + skin and is rebuilt when some grain has moved more than skin/2.
  *
- * The spring xi of a pair lives in the pair's slot and is carried across
- * rebuilds and reorders by matching (owner id, partner id). */
+ * The springs of a pair (tangential xi, rolling theta) live in the pair's
+ * slot and are carried across rebuilds and reorders by matching (owner id,
+ * partner id). */
 #ifndef ESH_NEIGH_H
 #define ESH_NEIGH_H
 
@@ -22,6 +23,9 @@ typedef struct {
     int *nb;          /* partner storage index of each slot */
     int *own;         /* owner storage index of each slot */
     double *xix, *xiy;/* tangential spring of each slot [L0]; zero when not touching */
+    double *rol;      /* rolling spring of each slot: the owner's rotation relative to the
+                         partner's, theta [1]; zero when not touching or without rolling
+                         friction (PHYSICS 2) */
     double *meff;     /* effective mass m_a m_b / (m_a + m_b) of each slot's pair [M0] */
     double *reff;     /* its effective radius r_a r_b / (r_a + r_b) [L0] */
     double r_max;     /* largest radius at the build [L0] */
@@ -37,7 +41,7 @@ typedef struct {
     /* history saved across a rebuild, keyed by owner id */
     int *h_start;     /* n + 1 */
     int *h_partner;   /* partner id */
-    double *h_xix, *h_xiy;
+    double *h_xix, *h_xiy, *h_rol;
     int h_cap;
 } neigh;
 

@@ -34,6 +34,7 @@ void packing_relax(sim *s, long nsteps, double damp, int pressure_walls)
 {
     protocol keep = s->proto;
     s->proto.mu = 0.0;
+    s->proto.mu_r = 0.0;
     s->proto.damp_global = damp;
     s->proto.check_every = 0; /* the random placement's overlaps are what this removes */
     /* Walls as stiff as grains: soft walls would let grains squeeze through
@@ -61,6 +62,7 @@ long packing_fire(sim *s, double ftol, long maxit)
     protocol keep = s->proto;
     double dt0 = s->m.dt;
     s->proto.mu = 0.0;
+    s->proto.mu_r = 0.0;
     s->proto.damp_global = 0.0;
     s->proto.gravity = 0.0;
     s->proto.check_every = 0; /* FIRE's steps change dt: a minimiser, not a run */

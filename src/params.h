@@ -30,6 +30,9 @@ typedef struct {
     double mu;         /* Coulomb friction coefficient mu_m; default 0.6, range [0, 100] */
     double c_roll;     /* rolling damping factor: gamma_r = c_roll gamma_n m_eff r_eff^2;
                           default 0.1 */
+    double mu_r;       /* rolling friction coefficient of the elastic-plastic rolling
+                          spring (PHYSICS 2): |M_r| <= mu_r r_eff F_n; default 0 (off),
+                          range [0, 1] */
     double gravity;    /* gravitational acceleration along -y [p0 L0 / M0]; default 1e-3 */
     /* walls (PHYSICS 3) */
     double wall_zeta;  /* damping ratio of the soft walls with the grain's mass; default 1 */

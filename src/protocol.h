@@ -15,6 +15,7 @@
 typedef struct {
     double mu;          /* Coulomb coefficient in force; p.mu, 0 while packing.c and
                            prepare.c compress frictionless */
+    double mu_r;        /* rolling friction in force; p.mu_r, 0 with mu */
     double gravity;     /* gravitational acceleration in force along -y [p0 L0 / M0];
                            p.gravity, 0 in packing_fire */
     double damp_global; /* extra viscous damping rate of grains and pressure walls [1/T0];
@@ -30,6 +31,7 @@ typedef struct {
 static inline protocol protocol_from(const params *p)
 {
     return (protocol){.mu = p->mu,
+                      .mu_r = p->mu_r,
                       .gravity = p->gravity,
                       .damp_global = p->damp_global,
                       .check_every = p->check_every,

@@ -52,6 +52,7 @@ void record_frame(h5out *o, const sim *s, record_buf *b)
         .fn = b->ct.fn,
         .ft = b->ct.ft,
         .xi = b->ct.xi,
+        .theta = b->ct.theta,
     };
     h5out_frame_write(o, &f);
 }

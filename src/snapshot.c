@@ -17,6 +17,7 @@ void snapshot_free(snapshot *sv)
     util_free(sv->fn);
     util_free(sv->ft);
     util_free(sv->xi);
+    util_free(sv->theta);
     memset(sv, 0, sizeof *sv);
 }
 
@@ -108,7 +109,16 @@ static int read_contacts(snapshot *sv, const char *path, long frame, char *err, 
                     : NULL;
     sv->xi = sv->ft ? h5in_read_range(path, "/contacts/xi", H5IO_DOUBLE, at, m, &got, err, errlen)
                     : NULL;
-    return sv->xi ? 0 : -1;
+    if (!sv->xi)
+        return -1;
+    const char *th = h5out_contact_fields[H5OUT_THETA].path;
+    if (h5in_has(path, th))
+        sv->theta = h5in_read_range(path, th, H5IO_DOUBLE, at, m, &got, err, errlen);
+    else {
+        sv->theta = util_alloc((size_t)m + 1, sizeof(double));
+        memset(sv->theta, 0, ((size_t)m + 1) * sizeof(double));
+    }
+    return sv->theta ? 0 : -1;
 }
 
 int snapshot_load(snapshot *sv, const char *path, long frame, double eps, int quiet, int window,
@@ -278,6 +288,7 @@ static void springs_to_history(sim *s, const snapshot *sv)
         nl->h_partner[k] = j;
         nl->h_xix[k] = -sv->xi[k] * ny;
         nl->h_xiy[k] = sv->xi[k] * nx;
+        nl->h_rol[k] = sv->theta[k];
     }
     util_free(px);
     util_free(py);

@@ -20,6 +20,8 @@ typedef struct {
     int *ci, *cj;
     double *fn, *ft;     /* force on j by i along n and t, as the run computed it [p0 L0] */
     double *xi;          /* spring along t = (-n_y, n_x) [L0] */
+    double *theta;       /* rolling spring, i's rotation relative to j [1]; zeros for a file
+                            written before there was one */
 } snapshot;
 
 /* Loads snapshot `frame` of the biaxial run at path if frame >= 0, else the

@@ -112,6 +112,13 @@ int static_solve_snapshot(const char *cmd, const cli *c, const snapshot_pick *pk
     *nremoved = 0;
     const config *cf = &c->cfg;
     char err[1024];
+    if (cf->p.mu_r > 0.0) {
+        /* K (stiffness.h) has no rolling springs: its response would be another model's. */
+        fprintf(stderr, "eshelby %s: contact.mu_r = %g: the stiffness matrix has no rolling "
+                        "springs, so the static response and the moduli need contact.mu_r = 0\n",
+                cmd, cf->p.mu_r);
+        return 2;
+    }
     int rc = snapshot_load_for(sv, c, pk);
     if (rc)
         return rc;

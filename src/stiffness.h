@@ -7,7 +7,8 @@
  *
  * K is the Jacobian of the engine's spring forces (forces.c: normal spring
  * kN, tangential spring kT with its Coulomb limit; no dashpots, no gravity,
- * no rolling damping) with respect to the grains' displacements u and
+ * no rolling damping; no rolling springs either, so that static.c refuses
+ * contact.mu_r > 0) with respect to the grains' displacements u and
  * rotations theta and the right wall's position, at the snapshot, with the
  * sign of a stiffness: f = K du is the external load that balances the
  * change of the spring forces. Of one contact, with b = x_j - x_i, d = |b|,

@@ -87,6 +87,7 @@ void stress_contacts_destroy(stress_contacts *c)
     util_free(c->fn);
     util_free(c->ft);
     util_free(c->xi);
+    util_free(c->theta);
     memset(c, 0, sizeof *c);
 }
 
@@ -104,6 +105,7 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
         c->fn = util_alloc((size_t)cap, sizeof(double));
         c->ft = util_alloc((size_t)cap, sizeof(double));
         c->xi = util_alloc((size_t)cap, sizeof(double));
+        c->theta = util_alloc((size_t)cap, sizeof(double));
         c->cap = cap;
     }
     c->n = total;
@@ -117,6 +119,7 @@ void stress_contacts_collect(const sim *s, stress_contacts *c)
         c->fn[e] = nl->pfx[sl] * nx + nl->pfy[sl] * ny;
         c->ft[e] = -nl->pfx[sl] * ny + nl->pfy[sl] * nx;
         c->xi[e] = -nl->xix[sl] * ny + nl->xiy[sl] * nx;
+        c->theta[e] = nl->rol[sl];
     }
     util_free(owner);
     util_free(slot);

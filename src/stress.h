@@ -26,6 +26,7 @@ typedef struct {
     double *fn;  /* force on j by i along n = (x_j - x_i)/|x_j - x_i|, >= 0 [p0 L0] */
     double *ft;  /* ... along t = (-n_y, n_x) [p0 L0] */
     double *xi;  /* tangential spring along t [L0] */
+    double *theta; /* rolling spring, i's rotation relative to j [1] */
 } stress_contacts;
 
 void stress_contacts_init(stress_contacts *c);

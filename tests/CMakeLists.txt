@@ -4,6 +4,7 @@
 set(ESHELBY_TESTS
   test_collision
   test_friction
+  test_rolling
   test_energy
   test_neighbors
   test_reorder

@@ -12,7 +12,7 @@
  *   omega[i] = k + i / 16                      stress[i][c] = 4096 k + 4 i + c + 1/4
  *   walls = (-(k+1), -(k+2), k+1, k+2)         step = 10 k, time = k / 8
  *   contacts m < (13 k) % 40 + 1: i = m, j = m + 1 + k % 5, fn = k + m/2,
- *   ft = -(k + m/4), xi = m/8 - k
+ *   ft = -(k + m/4), xi = m/8 - k, theta_r = m/16 + k
  *   row r: step 5 r, time r / 16, eps_yy = r / 2, eps_v = -r / 4, sigma_yy = r + 1/8 */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -31,7 +31,7 @@ static const char *const units[NOBS] = {"1", "1", "p0"};
 typedef struct {
     double pos[2 * N], vel[2 * N], omega[N], stress[3 * N];
     int ci[MAXC], cj[MAXC];
-    double fn[MAXC], ft[MAXC], xi[MAXC];
+    double fn[MAXC], ft[MAXC], xi[MAXC], theta[MAXC];
 } frame_data;
 
 static void write_frame(h5out *o, frame_data *b, long k)
@@ -53,11 +53,13 @@ static void write_frame(h5out *o, frame_data *b, long k)
         b->fn[m] = kk + m / 2.0;
         b->ft[m] = -(kk + m / 4.0);
         b->xi[m] = m / 8.0 - kk;
+        b->theta[m] = m / 16.0 + kk;
     }
     h5out_frame f = {
         .step = 10 * k, .time = kk / 8.0, .walls = {-(kk + 1), -(kk + 2), kk + 1, kk + 2},
         .pos = b->pos, .vel = b->vel, .omega = b->omega, .stress = b->stress, .ncontacts = nc,
         .ci = b->ci, .cj = b->cj, .fn = b->fn, .ft = b->ft, .xi = b->xi,
+        .theta = b->theta,
     };
     for (long r = ROWS_PER_FRAME * k; r < ROWS_PER_FRAME * (k + 1); r++) {
         double v[NOBS] = {r / 2.0, -r / 4.0, (double)r + 0.125};

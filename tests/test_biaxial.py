@@ -23,7 +23,9 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      (status -9, or 143 after its checkpoint; fewer rows than the
      uninterrupted run), its file stays readable up to its last flush, and
      resumed on 1 thread it ends bitwise identical to the uninterrupted run on
-     1 (every dataset).
+     1 (every dataset). Again by SIGTERM with rolling friction (contact.mu_r
+     = 0.2), whose run has contacts at the rolling limit (rolling_fraction
+     above 1%) and rolling springs; without it, none.
   7. bad configurations: each class gets its message and status 2, and
      nothing is written or overwritten.
 """
@@ -185,23 +187,32 @@ def progress_until(p, fraction):
     return False
 
 
-def test_kill_resume(d, pk):
+def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), tag=""):
     """A run started on 2 threads, stopped at a random point between 15% and
     45% of its progress (the progress lines, every 0.1 s, say where it is; the
     run lasts seconds and writes a checkpoint every tenth of it), then resumed
     on 1 thread, must end bitwise identical to the uninterrupted run on 1.
     threads.adapt = 0 keeps each run on the threads it was given, even beside
-    busy tasks: the part run on 2 threads is kept short for that."""
+    busy tasks: the part run on 2 threads is kept short for that. extra: more
+    options for every run (tag names its files)."""
     args = ["biaxial", "--from", pk, "--set", "biaxial.target_strain=0.01", "--set", "biaxial.checkpoint_interval=0",
-            "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST
+            "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST + list(extra)
     one, two = (dict(os.environ, OMP_NUM_THREADS=t) for t in ("1", "2"))
-    ref = os.path.join(d, "ref.h5")
-    check(eshelby(ESHELBY, args + ["-q", "-o", ref], one)[0] == 0, "uninterrupted reference run, 1 thread")
+    ref = os.path.join(d, "ref%s.h5" % tag)
+    check(eshelby(ESHELBY, args + ["-q", "-o", ref], one)[0] == 0, "uninterrupted reference run%s, 1 thread" % tag)
     with h5py.File(ref, "r") as f:
         ref_rows = f["observables/step"].shape[0]
+        rolling = obs(f, "rolling_fraction")
+        theta = f["contacts/theta_r"][:]
+    if extra:
+        check(rolling.max() > 0.01 and np.abs(theta).max() > 0,
+              "%s: contacts at the rolling limit (up to %.3f) and rolling springs (up to %.3g) in the run"
+              % (tag, rolling.max(), np.abs(theta).max()))
+    else:
+        check(rolling.max() == 0 and not theta.any(), "without rolling friction: no rolling springs")
     rng = random.Random(12345)
-    for sig in (signal.SIGKILL, signal.SIGTERM):
-        out = os.path.join(d, "killed-%d.h5" % sig)
+    for sig in signals:
+        out = os.path.join(d, "killed%s-%d.h5" % (tag, sig))
         ckpt = out[:-3] + ".ckpt"
         at = rng.uniform(0.15, 0.45)
         p = subprocess.Popen([ESHELBY] + args + ["-o", out], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -229,6 +240,14 @@ def test_kill_resume(d, pk):
         check(rc == 0 and "already complete" in stdout, "resuming a finished run does nothing")
 
 
+def test_rolling_resume(d, pk):
+    """The rolling springs (contact.mu_r) go into the checkpoint: a run with
+    them, stopped by SIGTERM and resumed, is the uninterrupted run bit for bit
+    (to eps_yy = 0.4%, to keep it short)."""
+    test_kill_resume(d, pk, ["--set", "contact.mu_r=0.2", "--set", "biaxial.target_strain=0.004"],
+                     (signal.SIGTERM,), "-rolling")
+
+
 def test_bad_config(d, pk):
     ini = os.path.join(d, "bad.ini")
     with open(ini, "w") as f:
@@ -245,6 +264,7 @@ def test_bad_config(d, pk):
         (["--set", "biaxial.target_strain=-1"], "target_strain"),
         (["-c", os.path.join(d, "missing.ini")], "missing.ini"),
         (["--set", "grains.n=2048"], "grains.n"),
+        (["--set", "contact.mu_r=2"], "contact.mu_r"),
         (["--bogus-option"], "bogus-option"),
     ]
     for extra, frag in cases:
@@ -263,7 +283,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         t = time.time()
         pk = test_prepare(d)
-        for test in (test_biaxial, test_output_invariance, test_kill_resume, test_bad_config):
+        for test in (test_biaxial, test_output_invariance, test_kill_resume, test_rolling_resume, test_bad_config):
             t1 = time.time()
             test(d, pk)
             print("  (%s: %.1f s)" % (test.__name__, time.time() - t1))

@@ -35,7 +35,7 @@ static const char *const obs_units[NOBS] = {"1", "1", "p0"};
 typedef struct {
     double *pos, *vel, *omega, *stress;
     int *ci, *cj;
-    double *fn, *ft, *xi;
+    double *fn, *ft, *xi, *theta;
     h5out_frame f;
 } frame_buf;
 
@@ -59,6 +59,7 @@ static void frame_make(frame_buf *b, int n, long k, int junk)
     b->fn = util_alloc((size_t)nc, sizeof(double));
     b->ft = util_alloc((size_t)nc, sizeof(double));
     b->xi = util_alloc((size_t)nc, sizeof(double));
+    b->theta = util_alloc((size_t)nc, sizeof(double));
     for (long i = 0; i < n; i++) {
         for (int c = 0; c < 2; c++) {
             b->pos[2 * i + c] = 10.0 * gen(k, i, c, junk);
@@ -75,6 +76,7 @@ static void frame_make(frame_buf *b, int n, long k, int junk)
         b->fn[m] = gen(k, m, 8, junk);
         b->ft[m] = gen(k, m, 9, junk);
         b->xi[m] = 1e-3 * gen(k, m, 10, junk);
+        b->theta[m] = 1e-2 * gen(k, m, 11, junk);
     }
     h5out_frame f = {
         .step = 1000 * k + (junk ? 1 : 0),
@@ -82,6 +84,7 @@ static void frame_make(frame_buf *b, int n, long k, int junk)
         .walls = {-20.0 - 0.01 * (double)k, -20.0, 20.0, 20.0 - 0.1 * (double)k},
         .pos = b->pos, .vel = b->vel, .omega = b->omega, .stress = b->stress,
         .ncontacts = nc, .ci = b->ci, .cj = b->cj, .fn = b->fn, .ft = b->ft, .xi = b->xi,
+        .theta = b->theta,
     };
     if (junk)
         f.walls[0] = -99.0;
@@ -99,6 +102,7 @@ static void frame_free(frame_buf *b)
     util_free(b->fn);
     util_free(b->ft);
     util_free(b->xi);
+    util_free(b->theta);
 }
 
 /* Row r of the time series: a compaction-then-dilatancy curve for the plot
@@ -231,6 +235,7 @@ static void check_file(const char *path, int n, long nf, long kjunk, long nr, lo
     int *ci = util_alloc((size_t)nct, sizeof(int)), *cj = util_alloc((size_t)nct, sizeof(int));
     double *fn = util_alloc((size_t)nct, sizeof(double)), *ft = util_alloc((size_t)nct, sizeof(double));
     double *xi = util_alloc((size_t)nct, sizeof(double));
+    double *theta = util_alloc((size_t)nct, sizeof(double));
     for (long k = 0; k < nf; k++) {
         frame_buf b;
         frame_make(&b, n, k, k >= kjunk);
@@ -249,6 +254,7 @@ static void check_file(const char *path, int n, long nf, long kjunk, long nr, lo
         memcpy(fn + o0, b.fn, sizeof(double) * (size_t)nc);
         memcpy(ft + o0, b.ft, sizeof(double) * (size_t)nc);
         memcpy(xi + o0, b.xi, sizeof(double) * (size_t)nc);
+        memcpy(theta + o0, b.theta, sizeof(double) * (size_t)nc);
         offset[k + 1] = o0 + nc;
         frame_free(&b);
     }
@@ -273,6 +279,7 @@ static void check_file(const char *path, int n, long nf, long kjunk, long nr, lo
     check_dset(f, "/contacts/fn", H5T_NATIVE_DOUBLE, fn, nct, 1);
     check_dset(f, "/contacts/ft", H5T_NATIVE_DOUBLE, ft, nct, 1);
     check_dset(f, "/contacts/xi", H5T_NATIVE_DOUBLE, xi, nct, 1);
+    check_dset(f, "/contacts/theta_r", H5T_NATIVE_DOUBLE, theta, nct, 1);
     printf("  %s: %ld frames, %ld contact rows read back\n", path, nf, nct);
 
     double *radius = util_alloc((size_t)n, sizeof(double));
@@ -323,7 +330,7 @@ static void check_file(const char *path, int n, long nf, long kjunk, long nr, lo
         H5Aclose(a);
     H5Fclose(f);
 
-    void *bufs[] = {pos, vel, omega, stress, walls, edges, time, step, offset, ci, cj, fn, ft, xi,
+    void *bufs[] = {pos, vel, omega, stress, walls, edges, time, step, offset, ci, cj, fn, ft, xi, theta,
                     radius, rstep, rtime, val};
     for (size_t k = 0; k < sizeof bufs / sizeof bufs[0]; k++)
         util_free(bufs[k]);

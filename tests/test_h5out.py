@@ -58,7 +58,8 @@ def expected_frame(k):
     stress = 4096.0 * k + 4.0 * i + np.arange(3.0) + 0.25
     nc = (13 * k) % MAXC + 1
     m = np.arange(nc)
-    contacts = dict(i=m, j=m + 1 + k % 5, fn=k + m / 2.0, ft=-(k + m / 4.0), xi=m / 8.0 - k)
+    contacts = dict(i=m, j=m + 1 + k % 5, fn=k + m / 2.0, ft=-(k + m / 4.0), xi=m / 8.0 - k,
+                    theta_r=m / 16.0 + k)
     walls = np.array([-(k + 1.0), -(k + 2.0), k + 1.0, k + 2.0])
     return pos, vel, omega, stress, walls, contacts
 
@@ -130,8 +131,8 @@ def check_layout(f, what):
              "grains/omega/value": "1/T0", "grains/stress/value": "p0", "grains/radius": "L0",
              "particles/grains/position/time": "T0", "particles/grains/box/walls/value": "L0",
              "particles/grains/box/edges/value": "L0", "contacts/fn": "p0*L0", "contacts/ft": "p0*L0",
-             "contacts/xi": "L0", "observables/eps_yy/value": "1", "observables/sigma_yy/value": "p0",
-             "observables/time": "T0"}
+             "contacts/xi": "L0", "contacts/theta_r": "1", "observables/eps_yy/value": "1",
+             "observables/sigma_yy/value": "p0", "observables/time": "T0"}
     for path, unit in units.items():
         check(path in f and text(f[path].attrs.get("unit", "")) == unit, "%s: %s unit" % (what, path))
 
