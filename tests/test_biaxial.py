@@ -15,7 +15,9 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      sigma_yy before 80% of the run at least 5% above the mean of its last
      fifth; the right wall holds sigma_xx = p0 within 2%, time-averaged.
   4. output layout (H5MD groups, provenance, units, contacts with ids i < j,
-     XDMF sidecar) as read by h5py; figures drawn.
+     XDMF sidecar) as read by h5py; figures drawn; scripts/macro.py gives
+     the run's peak, state strains, sliding fraction and inertial number as
+     computed here (to 1e-12) and draws its figures.
   5. output never changes the trajectory: snapshots and rows at every step,
      or every 200 steps, give the same state at the same steps, bit for bit.
   6. a run killed by SIGKILL at a random point of its progress, and one
@@ -29,6 +31,7 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
   7. bad configurations: each class gets its message and status 2, and
      nothing is written or overwritten.
 """
+import json
 import os
 import random
 import signal
@@ -143,6 +146,31 @@ def test_biaxial(d, pk):
     for s in ("-stress.png", "-volume.png"):
         ok = os.path.exists(prefix + s) and open(prefix + s, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
         check(rc == 0 and ok, "figure %s drawn" % (prefix + s))
+    # scripts/macro.py: the run's numbers as this test computes them.
+    table, mprefix = os.path.join(d, "macro.json"), os.path.join(d, "macro")
+    rc, mout, _ = run([sys.executable, os.path.join(SOURCE, "scripts", "macro.py"), out, "-o", table,
+                       "--figure", mprefix])
+    check(rc == 0 and os.path.exists(table), "macro.py exits 0: %s" % mout.strip()[-300:])
+    if rc == 0:
+        m = json.load(open(table))[0]
+        smooth = np.convolve(syy, np.ones(11) / 11, mode="same")
+        ipk = int(np.argmax(smooth >= smooth.max() - 0.01 * abs(smooth.max())))
+        with h5py.File(out, "r") as f:
+            slide, rmean = obs(f, "sliding_fraction"), f["grains/radius"][:].mean()
+        check((m["n"], m["mu"], m["mu_r"], m["rate"]) == (N, 0.6, 0.0, 1e-2),
+              "macro.py: N, mu, mu_r and rate from the stored configuration: %s"
+              % [m["n"], m["mu"], m["mu_r"], m["rate"]])
+        check(abs(m["peak_sigma_yy"] - smooth.max()) < 1e-12
+              and abs(m["max_stress_percent"] - 100 * eyy[ipk]) < 1e-12
+              and abs(m["max_density_percent"] - 100 * eyy[int(np.argmax(ev))]) < 1e-12,
+              "macro.py: peak %.4f at %.4f%%, maximum density at %.4f%%, as computed here"
+              % (m["peak_sigma_yy"], m["max_stress_percent"], m["max_density_percent"]))
+        check(abs(m["max_sliding_before_peak"] - slide[:ipk + 1].max()) < 1e-15
+              and abs(m["inertial_number"] - 1e-2 * 2 * rmean) < 1e-15,
+              "macro.py: sliding fraction before the peak %.4f, I = %.3g"
+              % (m["max_sliding_before_peak"], m["inertial_number"]))
+        for s in ("-stress.png", "-volume.png"):
+            check(open(mprefix + s, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "macro.py figure %s" % s)
 
 
 def test_output_invariance(d, pk):

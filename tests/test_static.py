@@ -21,7 +21,8 @@ check is printed and the script exits 1 at the end.
 4. static.sliding = stuck: exit 0, attr sliding "stuck".
 5. Bad usage or input: exit 2, a message on stderr naming the problem, no
    output (nor OUTPUT.tmp) created; the same for moduli with -o in a missing
-   folder or inclusion.alpha = 0 (checked before any solve).
+   folder or inclusion.alpha = 0 (checked before any solve); both refuse
+   rolling friction (contact.mu_r > 0), which K does not model.
 6. Overwrites: without --force an existing output is refused and left byte for
    byte; the input as output is refused even with --force; with --force the
    output is replaced (a new file renamed over it).
@@ -220,6 +221,8 @@ def main():
         ("static.sliding=sideways", ["--from", w("run.h5"), "--set", "static.sliding=sideways"] + pick,
          ["static", "sliding"]),
         ("grains.n=2048", ["--from", w("run.h5"), "--set", "grains.n=2048"] + pick, ["grains.n"]),
+        ("contact.mu_r=0.1", ["--from", w("run.h5"), "--set", "contact.mu_r=0.1"] + pick,
+         ["contact.mu_r", "rolling"]),
     ]
     for what, args, frags in cases:
         rc, out, err, _ = run(esh, ["static"] + BASE + args + ["-o", never])
@@ -242,6 +245,11 @@ def main():
                         + ["--set", "inclusion.alpha=0", "-o", never])
     check(rc == 2 and "alpha" in err and not os.path.exists(never),
           "moduli with inclusion.alpha = 0: exit %d == 2, stderr names alpha, nothing written: %s"
+          % (rc, first(err)))
+    rc, _, err, _ = run(esh, ["moduli"] + BASE + ["--from", w("run.h5")] + pick
+                        + ["--set", "contact.mu_r=0.1", "-o", never])
+    check(rc == 2 and "contact.mu_r" in err and not os.path.exists(never),
+          "moduli with rolling friction: exit %d == 2, stderr names contact.mu_r, nothing written: %s"
           % (rc, first(err)))
     print("  (5: %.1f s)" % (time.time() - t5))
 
