@@ -40,8 +40,10 @@ RESPONSE_ATTRS = ("R", "alpha", "mu", "eps_yy", "p0")
 
 def read_response(path):
     """The /response group of `eshelby inclusion` or `eshelby static` (src/response.c):
-    ({x, y, radius, dstress [N, 3], inside} as arrays, {R, alpha, mu, eps_yy, p0} as
-    floats, None where absent). Exits with a message for a file without it."""
+    ({x, y, radius, dstress [N, 3], inside} as arrays, x and y relative to the centre
+    of V; {R, alpha, mu, eps_yy, p0} as floats and centre (that centre in the
+    packing, [2]) as an array, None where absent). Exits with a message for a file
+    without it."""
     import numpy as np
 
     with open_h5(path) as f:
@@ -54,6 +56,8 @@ def read_response(path):
         d = {k: np.asarray(g[k][()]) for k in RESPONSE_FIELDS}
         attrs = {k: float(np.asarray(g.attrs[k]).ravel()[0]) if k in g.attrs else None
                  for k in RESPONSE_ATTRS}
+        attrs["centre"] = np.asarray(g.attrs["centre"], dtype=float).ravel() \
+            if "centre" in g.attrs else None
     return d, attrs
 
 

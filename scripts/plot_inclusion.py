@@ -3,9 +3,11 @@
 
   /usr/bin/python3 scripts/plot_inclusion.py map RESPONSE.h5 [RESPONSE2.h5 ...] [-o OUT.png]
                                              [--label L ...] [--cmap grey|diverging] [--limit P0]
+                                             [--mean [--cell L0]]
   /usr/bin/python3 scripts/plot_inclusion.py collapse SUMMARY.json [-o OUT.png]
   /usr/bin/python3 scripts/plot_inclusion.py harmonics SUMMARY.json [SUMMARY2.json ...]
                                              [-o OUT.png] [--label L ...] [--signed]
+                                             [--interval 68|95]
   /usr/bin/python3 scripts/plot_inclusion.py theory [--exx E ...] [--eyy E ...] [-o OUT.png]
 
 map        every grain as a disk of its true radius about the inclusion centre,
@@ -16,13 +18,24 @@ map        every grain as a disk of its true radius about the inclusion centre,
            circle of radius R a thin red line. Several responses (a static
            response beside its twins) are drawn side by side on one scale:
            --limit, or the largest of their own limits. Default OUT:
-           RESPONSE-map.png (the first response).
+           RESPONSE-map.png (the first response). --mean: the responses are
+           realisations (other seeds or centres) and one map is drawn, their
+           ensemble mean: each file's dsigma_yy - dsigma_xx [p0] binned on
+           square cells of --cell L0 (default 4 mean grain radii of the first
+           file) about its own inclusion centre (the grains outside V, the
+           mean of a cell's grains), then per cell the mean over the files
+           with grains there; blank cells: inside V or no grain.
 collapse   f(theta) per radial class from the summary of `eshelby analyze`
-           (Fig. 7), with the fitted 8-harmonic series as a thick line.
-           Default OUT: SUMMARY-collapse.png.
+           (Fig. 7), with the fitted 8-harmonic series as a thick line. For a
+           summary of several pooled responses (its `ensemble`), each class is
+           the mean over the files of their bin means, shaded +-1 standard
+           error, and the line the pooled fit. Default OUT:
+           SUMMARY-collapse.png.
 harmonics  c_k = sqrt(a_k^2 + b_k^2), k = 1..8, of one or more summaries side by
-           side (Fig. 9); --signed draws a_k and b_k instead. Default OUT:
-           SUMMARY-harmonics.png (the first summary).
+           side (Fig. 9); --signed draws a_k and b_k instead, and with
+           --interval the error bars of pooled summaries: their bootstrap 68%
+           or 95% intervals of a_k and b_k (the bootstrap has none of c_k).
+           Default OUT: SUMMARY-harmonics.png (the first summary).
 theory     polar plot of f(theta) = -(exx + eyy) cos 2theta - (exx - eyy) cos 4theta
            (Fig. 5): |f| as radius, positive part solid red, negative part
            dashed blue; one panel per (exx, eyy) pair, default the paper's
@@ -60,11 +73,51 @@ def fmt(v, spec="%g"):
 
 
 def load_summary(path):
+    """A summary of `eshelby analyze`: the JSON file at path, or path itself
+    when it is already the loaded dict."""
+    if isinstance(path, dict):
+        return path
     try:
         with open(path) as f:
             return json.load(f)
     except (OSError, ValueError) as e:
         raise SystemExit("%s: %s" % (path, e))
+
+
+def default_out(summary, suffix):
+    """SUMMARY-suffix.png beside a summary file; a loaded summary needs -o."""
+    if isinstance(summary, dict):
+        raise SystemExit("a loaded summary has no file name: give the output's path")
+    return stem(summary, ".json") + suffix
+
+
+def ensemble_of(s):
+    """The `ensemble` block of a summary of two or more pooled responses
+    (src/analyze_json.c), or None for a single response."""
+    e = s.get("ensemble") if isinstance(s, dict) else None
+    return e if e and (e.get("realisations") or 0) >= 2 else None
+
+
+def bootstrap_ends(ci, level):
+    """(lo, hi) of a bootstrap interval {lo68, hi68, lo95, hi95, sd} at level 68 or 95."""
+    if level not in (68, 95):
+        raise SystemExit("bootstrap intervals are 68 or 95 (%%), not %s" % level)
+    lo, hi = ci.get("lo%d" % level), ci.get("hi%d" % level)
+    return (np.nan if lo is None else lo), (np.nan if hi is None else hi)
+
+
+def draw_intervals(ax, x, lo, hi, color, **style):
+    """Error bars from lo to hi at x: a bootstrap interval is no symmetric
+    error about the value it belongs to, and need not even hold it, so its
+    bars are drawn on their own (their segments end at lo and hi). Returns
+    the container, or None when no interval is finite."""
+    x, lo, hi = (np.asarray(v, dtype=float) for v in (x, lo, hi))
+    keep = np.isfinite(lo) & np.isfinite(hi)
+    if not keep.any():
+        return None
+    style = dict(dict(capsize=3), **style)
+    return ax.errorbar(x[keep], 0.5 * (lo[keep] + hi[keep]), yerr=0.5 * (hi[keep] - lo[keep]),
+                       fmt="none", ecolor=color, **style)
 
 
 def series(theta_deg, a0, a, b):
@@ -131,13 +184,7 @@ def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
     of the panels' own 98th-percentile limits."""
     if labels and len(labels) != len(responses):
         raise SystemExit("map: %d labels for %d responses" % (len(labels), len(responses)))
-    panels = []
-    for path in responses:
-        d, at = read_response(path)
-        ds = d["dstress"]
-        if ds.ndim != 2 or ds.shape[1] != 3:
-            raise SystemExit("%s: /response/dstress should be [N, 3]" % path)
-        panels.append((d, at))
+    panels = read_panels(responses)
     lim = limit
     if not lim and len(panels) > 1:
         lim = max(draw_limit(d) for d, _ in panels)
@@ -162,56 +209,183 @@ def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
     return [out]
 
 
-def plot_collapse(summary, out=None):
-    s = load_summary(summary)
+def read_panels(responses):
+    """read_response of every file, with dstress checked to be [N, 3]."""
+    panels = []
+    for path in responses:
+        d, at = read_response(path)
+        ds = d["dstress"]
+        if ds.ndim != 2 or ds.shape[1] != 3:
+            raise SystemExit("%s: /response/dstress should be [N, 3]" % path)
+        panels.append((d, at))
+    return panels
+
+
+def grid_edges(panels, cell=None):
+    """The square cells of an ensemble-mean map, the same for every file:
+    edges [L0] symmetric about the inclusion centre, a cell centred on it, of
+    side cell (default 4 mean grain radii of the first file), far enough to
+    hold every grain of every file."""
+    if cell is None:
+        cell = 4.0 * float(np.mean(panels[0][0]["radius"]))
+    if not cell > 0:
+        raise SystemExit("map --cell: the side of a cell must be positive (got %s)" % cell)
+    reach = max(float(max(np.abs(d["x"]).max(), np.abs(d["y"]).max())) for d, _ in panels)
+    m = int(np.ceil(reach / cell - 0.5)) + 1
+    return cell * (np.arange(-m, m + 2) - 0.5)
+
+
+def grid_response(d, edges):
+    """The mean of dsigma_yy - dsigma_xx [p0] over the grains outside V whose
+    centres lie in each cell (x, y: relative to the centre of V, which is
+    the response's own, wherever V was placed in the packing); [nx, ny], x
+    first; NaN: a cell without such a grain."""
+    keep = ~d["inside"].astype(bool)
+    value = (d["dstress"][:, 1] - d["dstress"][:, 0])[keep]
+    x, y = d["x"][keep], d["y"][keep]
+    total = np.histogram2d(x, y, bins=[edges, edges], weights=value)[0]
+    count = np.histogram2d(x, y, bins=[edges, edges])[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / count, np.nan)
+
+
+def ensemble_map(responses, cell=None):
+    """The ensemble-mean map of several responses (realisations: other seeds
+    or centres): each gridded about its own centre (grid_response), then per
+    cell the mean over the files with grains there. Returns {edges, mean [nx,
+    ny], n [nx, ny] (files per cell), R (the first file's), k (files)}."""
+    panels = read_panels(responses)
+    edges = grid_edges(panels, cell)
+    grids = np.array([grid_response(d, edges) for d, _ in panels])
+    n = np.isfinite(grids).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(n > 0, np.nansum(grids, axis=0) / np.maximum(n, 1), np.nan)
+    return {"edges": edges, "mean": mean, "n": n, "R": panels[0][1]["R"], "k": len(panels),
+            "at": panels[0][1]}
+
+
+def draw_grid_map(ax, m, diverging=False, limit=None):
+    """An ensemble_map on ax, shaded as draw_map shades grains (symmetric
+    limit: given, or the 98th percentile of |mean| over the cells); returns
+    the mesh and the limit."""
+    v = m["mean"][np.isfinite(m["mean"])]
+    lim = limit or (float(np.percentile(np.abs(v), 98)) if v.size else 1.0) or 1.0
+    e = m["edges"]
+    mesh = ax.pcolormesh(e, e, m["mean"].T, cmap=plt.get_cmap("RdBu_r" if diverging else "Greys"),
+                         norm=Normalize(vmin=-lim, vmax=lim))
+    if m["R"]:
+        ax.add_patch(Circle((0.0, 0.0), m["R"], fill=False, edgecolor="red", linewidth=0.8))
+    ax.set_xlim(e[0], e[-1])
+    ax.set_ylim(e[0], e[-1])
+    ax.set_aspect("equal")
+    return mesh, lim
+
+
+def plot_ensemble_map(responses, out=None, label=None, diverging=False, limit=None, cell=None):
+    """One panel: the ensemble-mean map of the responses (ensemble_map)."""
+    m = ensemble_map(responses, cell)
+    fig, ax = plt.subplots(figsize=(8, 7.2 if diverging else 8))
+    mesh, lim = draw_grid_map(ax, m, diverging, limit)
+    cell = m["edges"][1] - m["edges"][0]
+    ax.set_xlabel(r"$x - x_c$ [$L_0$]   (cells of %.3g $L_0$)" % cell + ("" if diverging else
+                  "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
+    ax.set_ylabel(r"$y - y_c$ [$L_0$]")
+    ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$, mean of %d:  " % m["k"]
+                 + map_title(m["at"], label))
+    if diverging:
+        cb = fig.colorbar(mesh, ax=ax, shrink=0.85)
+        cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
+    else:
+        fig.tight_layout()
+    out = out or stem(responses[0], ".h5") + "-mean-map.png"
+    fig.savefig(out, dpi=DPI)
+    plt.close(fig)
+    return [out]
+
+
+def draw_collapse(ax, s, name="summary"):
+    """f(theta) per radial class of a summary on ax, and the fit. A pooled
+    summary (ensemble_of) draws per class the mean over its files of their
+    bin means, shaded +-1 standard error, and the pooled fit. Returns per
+    class (bin centres, profile, half-width of the band; None for one response)."""
     try:
         col = s["collapse"]
         edges, centres = col["class_edges"], np.array(col["bin_centres_deg"], dtype=float)
         profiles = [nan_list(p) for p in col["profiles"]]
         fo = s["fourier"]
     except (KeyError, TypeError) as e:
-        raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (summary, e))
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+        raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (name, e))
+    ens = ensemble_of(s)
+    sems = [None] * len(profiles)
+    if ens:
+        profiles = [nan_list(p) for p in ens["collapse"]["mean"]]
+        sems = [nan_list(p) for p in ens["collapse"]["sem"]]
     cm = plt.get_cmap("viridis")
     n = len(profiles)
     for k, p in enumerate(profiles):
-        ax.plot(centres, p, "o-", ms=2.5, lw=0.9, color=cm(k / max(1, n - 1)),
+        c = cm(k / max(1, n - 1))
+        ax.plot(centres, p, "o-", ms=2.5, lw=0.9, color=c,
                 label=r"$%.2f \leq r < %.2f$" % (edges[k], edges[k + 1]))
+        if sems[k] is not None:
+            ax.fill_between(centres, p - sems[k], p + sems[k], color=c, alpha=0.25, lw=0)
+    if ens:
+        ax.fill_between([], [], [], color="0.6", alpha=0.5, lw=0,
+                        label=r"mean of %d realisations $\pm$ 1 s.e." % ens["realisations"])
     if s.get("fit_ok") and fo["a0"] is not None:
         t = np.linspace(0.0, 360.0, 721)
         opt = s.get("options", {})
         ax.plot(t, series(t, fo["a0"], nan_list(fo["a"]), nan_list(fo["b"])), "k-", lw=2.5,
-                label="fit, %s < r < %s" % (fmt(opt.get("rmin")), fmt(opt.get("rmax"))))
+                label="%sfit, %s < r < %s" % ("pooled " if ens else "", fmt(opt.get("rmin")),
+                                              fmt(opt.get("rmax"))))
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlim(0, 360)
     ax.set_xticks(np.arange(0, 361, 45))
     ax.set_xlabel(r"$\theta$ [deg]")
     ax.set_ylabel(r"$(\Delta\sigma_{yy} - \Delta\sigma_{xx})\, r^2 / (R^2 \alpha^* p_0)$")
-    ax.set_title(r"collapse ($r$ in $L_0$): $\mu_m$ = %s, $\varepsilon_{yy}$ = %s"
-                 % (fmt(s.get("mu")), fmt(s.get("eps_yy"))))
+    ax.set_title(r"collapse ($r$ in $L_0$): $\mu_m$ = %s, $\varepsilon_{yy}$ = %s%s"
+                 % (fmt(s.get("mu")), fmt(s.get("eps_yy")),
+                    ", %d realisations" % ens["realisations"] if ens else ""))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
+    return [(centres, p, h) for p, h in zip(profiles, sems)]
+
+
+def plot_collapse(summary, out=None):
+    """Fig. 7 of a summary (its path, or the loaded dict with out given)."""
+    s = load_summary(summary)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    draw_collapse(ax, s, summary if not isinstance(summary, dict) else "summary")
     fig.tight_layout()
-    out = out or stem(summary, ".json") + "-collapse.png"
+    out = out or default_out(summary, "-collapse.png")
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
 
 
-def plot_harmonics(summaries, out=None, labels=(), signed=False):
+def harmonics_figure(summaries, labels=(), signed=False, interval=None):
+    """The figure of plot_harmonics (summaries: paths or loaded dicts). With
+    signed and interval (68 or 95), each pooled summary's bars carry its
+    bootstrap interval of a_k and b_k at that level."""
     if labels and len(labels) != len(summaries):
         raise SystemExit("%d labels for %d summaries" % (len(labels), len(summaries)))
     runs = []
     for i, path in enumerate(summaries):
         s = load_summary(path)
+        name = "summary %d" % (i + 1) if isinstance(path, dict) else path
         try:
             fo, c = s["fourier"], nan_list(s["harmonics"])
         except (KeyError, TypeError) as e:
-            raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (path, e))
+            raise SystemExit("%s: not an 'eshelby analyze' summary (%s)" % (name, e))
         label = labels[i] if labels else (
             r"$\mu_m$ = %s, $\varepsilon_{yy}$ = %s" % (fmt(s.get("mu")), fmt(s.get("eps_yy")))
-            if s.get("mu") is not None else os.path.basename(stem(path, ".json")))
-        runs.append((label, c, nan_list(fo["a"]), nan_list(fo["b"])))
+            if s.get("mu") is not None else os.path.basename(stem(name, ".json")))
+        ens = ensemble_of(s) if signed and interval else None
+        cis = [None, None, None]
+        if ens:
+            for col, key in ((2, "a"), (3, "b")):
+                cis[col - 1] = np.array([bootstrap_ends(ci, interval)
+                                         for ci in ens["bootstrap"][key]], dtype=float)
+        runs.append((label, c, nan_list(fo["a"]), nan_list(fo["b"]), cis))
     k = np.arange(1, KMAX + 1)
     w = 0.8 / len(runs)
     panels = [("$c_k$", 1)] if not signed else [("$a_k$ (sin)", 2), ("$b_k$ (cos)", 3)]
@@ -219,15 +393,25 @@ def plot_harmonics(summaries, out=None, labels=(), signed=False):
     for ax, (name, col) in zip(axes[:, 0], panels):
         for i, run in enumerate(runs):
             ax.bar(k - 0.4 + w * (i + 0.5), run[col], width=w, label=run[0])
+            ci = run[4][col - 1]
+            if ci is not None:
+                draw_intervals(ax, k - 0.4 + w * (i + 0.5), ci[:, 0], ci[:, 1], "k")
         ax.axhline(0.0, color="0.4", lw=0.6)
         ax.set_xticks(k)
         ax.set_xlabel("harmonic $k$")
         ax.set_ylabel(name)
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0, 0].set_title("harmonics of the fit (per $\\alpha^* p_0$)")
+    bars = any(run[4][1] is not None for run in runs)
+    axes[0, 0].set_title("harmonics of the fit (per $\\alpha^* p_0$)" + (
+        "; pooled: bootstrap %d%% intervals" % interval if bars else ""))
     fig.tight_layout()
-    out = out or stem(summaries[0], ".json") + "-harmonics.png"
+    return fig
+
+
+def plot_harmonics(summaries, out=None, labels=(), signed=False, interval=None):
+    fig = harmonics_figure(summaries, labels, signed, interval)
+    out = out or default_out(summaries[0], "-harmonics.png")
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return [out]
@@ -265,6 +449,17 @@ def plot_theory(exx=None, eyy=None, out=None):
     return [out]
 
 
+def map_command(a):
+    if not a.mean:
+        if a.cell is not None:
+            raise SystemExit("map: --cell needs --mean")
+        return plot_map(a.responses, a.out, a.label, a.cmap == "diverging", a.limit)
+    if len(a.label) > 1:
+        raise SystemExit("map --mean: one label for its one panel (got %d)" % len(a.label))
+    return plot_ensemble_map(a.responses, a.out, a.label[0] if a.label else None,
+                             a.cmap == "diverging", a.limit, a.cell)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -280,8 +475,11 @@ def main(argv=None):
     p.add_argument("--limit", type=float, metavar="P0",
                    help="colour limit +-P0 [p0] (default: the 98th percentile of |value|), "
                    "to draw several maps on one scale")
-    p.set_defaults(func=lambda a: plot_map(a.responses, a.out, a.label, a.cmap == "diverging",
-                                           a.limit))
+    p.add_argument("--mean", action="store_true",
+                   help="one map, the ensemble mean of the responses (realisations)")
+    p.add_argument("--cell", type=float, metavar="L0",
+                   help="--mean: the side of a cell (default 4 mean grain radii)")
+    p.set_defaults(func=map_command)
     p = sub.add_parser("collapse", help="f(theta) per radial class and the fit (Fig. 7)")
     p.add_argument("summary", metavar="SUMMARY.json")
     p.add_argument("-o", "--out", metavar="OUT.png")
@@ -291,7 +489,10 @@ def main(argv=None):
     p.add_argument("-o", "--out", metavar="OUT.png")
     p.add_argument("--label", nargs="+", action="extend", default=[], metavar="L")
     p.add_argument("--signed", action="store_true", help="a_k and b_k instead of c_k")
-    p.set_defaults(func=lambda a: plot_harmonics(a.summaries, a.out, a.label, a.signed))
+    p.add_argument("--interval", type=int, choices=(68, 95),
+                   help="with --signed: the pooled summaries' bootstrap intervals as error bars")
+    p.set_defaults(func=lambda a: plot_harmonics(a.summaries, a.out, a.label, a.signed,
+                                                 a.interval))
     p = sub.add_parser("theory", help="polar plot of the theory's f(theta) (Fig. 5)")
     p.add_argument("--exx", type=float, nargs="+", action="extend", metavar="E",
                    help="e*_xx of each panel (default 0.3 0.7)")

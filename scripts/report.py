@@ -30,6 +30,12 @@ STATE_TITLES = {"beginning": "beginning", "max_density": "maximum density",
 STATES = ("beginning", "max_density", "max_stress")
 RULES = ("free", "stuck")
 NPD = "not positive definite"
+# The pooled summary of a friction and state: `eshelby analyze` of its
+# realisations (other seeds or inclusion centres) together, with the
+# `ensemble` block and `realisations` (src/analyze_json.c); absent where the
+# state has one realisation, and then every figure is that realisation's.
+POOLED = "pooled-%s.json"
+LEVEL = 95  # the bootstrap interval (%) drawn as the error bars of pooled values
 
 # A response whose largest harmonic c_k exceeds this (per alpha* p0) is
 # flagged: the inclusion has set off a rearrangement, and what the fit
@@ -83,22 +89,56 @@ def load(out):
             with open(os.path.join(out, tag, "inc-%s.json" % lab)) as f:
                 inc[lab] = json.load(f)
         series, _ = pb.read_run(os.path.join(out, tag, "biaxial.h5"))
-        run = {"mu": mu, "tag": tag, "states": states, "inc": inc, "series": series}
+        run = {"mu": mu, "tag": tag, "states": states, "inc": inc, "series": series,
+               "pooled": read_pooled(out, tag, study["labels"])}
         run["static"] = static_rows(out, study, run)
         runs.append(run)
     return study, runs
 
 
+def read_pooled(out, tag, labels):
+    """{label: pooled summary} of the labels of a friction that have one (POOLED)."""
+    found = {}
+    for lab in labels:
+        path = os.path.join(out, tag, POOLED % lab)
+        if os.path.exists(path):
+            with open(path) as f:
+                found[lab] = json.load(f)
+            found[lab]["path"] = os.path.relpath(path, out)
+    return found
+
+
+def shown(run, lab):
+    """The summary the figures show at a twin state: the pooled one where the
+    state has several realisations, else its one response's."""
+    return run["pooled"].get(lab) or run["inc"][lab]
+
+
 def measured(s):
-    """Band angles and the cos harmonics b2, b4, b6 of an analysis summary."""
+    """Band angles and the cos harmonics b2, b4, b6 of an analysis summary;
+    for a pooled one also the number of realisations and the bootstrap LEVEL%
+    intervals [lo, hi] of the mean band angle and of b2, b4, b6 (`bootstrap`)."""
     if s is None or "failed" in s:
         return s
     b = s["fourier"]["b"]
-    return {"eps_yy": s["eps_yy"], "band_angles_deg": s["band_angles_deg"],
-            "band_angle_mean_deg": s["band_angle_mean_deg"],
-            "band_angle_sem_deg": s["band_angle_sem_deg"], "harmonics": s["harmonics"],
-            "b2": b[1], "b4": b[3], "b6": b[5], "b6_over_b4": ratio(b[5], b[3]),
-            "flag": flag_of(s)}
+    res = {"eps_yy": s["eps_yy"], "band_angles_deg": s["band_angles_deg"],
+           "band_angle_mean_deg": s["band_angle_mean_deg"],
+           "band_angle_sem_deg": s["band_angle_sem_deg"], "harmonics": s["harmonics"],
+           "b2": b[1], "b4": b[3], "b6": b[5], "b6_over_b4": ratio(b[5], b[3]),
+           "flag": flag_of(s)}
+    ens = pi.ensemble_of(s)
+    if ens:
+        boot = ens["bootstrap"]
+        res["realisations"] = ens["realisations"]
+        res["bootstrap"] = dict([("band_angle_mean_deg", ends(boot["band_angle_mean_deg"]))]
+                                + [("b%d" % k, ends(boot["b"][k - 1])) for k in (2, 4, 6)],
+                                level=LEVEL)
+    return res
+
+
+def ends(ci):
+    """[lo, hi] of a bootstrap interval at LEVEL (None where not finite)."""
+    return [float(v) if np.isfinite(v) else None for v in pi.bootstrap_ends(ci, LEVEL)]
 
 
 def predicted(m):
@@ -129,7 +169,7 @@ def static_rows(out, study, run):
     for lab in sorted(labels, key=lambda l: picks[l]["strain"]):
         r = {"state": lab, "strain": picks[lab]["strain"], "twins": lab in study["labels"],
              "moduli": predicted(read_result(os.path.join(out, run["tag"], "moduli-%s" % lab))),
-             "dynamic": measured(run["inc"][lab]) if lab in run["inc"] else None}
+             "dynamic": measured(shown(run, lab)) if lab in run["inc"] else None}
         for rule in RULES:
             r["static_" + rule] = measured(read_result(os.path.join(
                 out, run["tag"], "static-%s-%s" % (rule, lab))))
@@ -192,25 +232,50 @@ def fig_maps(out, runs, study, path):
     plt.close(fig)
 
 
-def fig_angles(runs, path):
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+def draw_angles(ax, runs):
+    """Fig. 8 on ax: per friction the mean band angle against eps_yy, with the
+    standard error of the four as error bars; where a state has a pooled
+    summary, its pooled fit's mean angle with the bootstrap LEVEL% interval."""
     for run, c in zip(runs, colours(len(runs))):
+        shows = [shown(run, lab) for lab in run["inc"]]
         pts = sorted((s["eps_yy"], s["band_angle_mean_deg"], s["band_angle_sem_deg"])
-                     for s in run["inc"].values() if s.get("band_angle_mean_deg") is not None)
+                     + tuple(angle_interval(s)) for s in shows
+                     if s.get("band_angle_mean_deg") is not None)
         if pts:
-            e, m, err = (np.array(v, dtype=float) for v in zip(*pts))
+            e, m, err, lo, hi = (np.array(v, dtype=float) for v in zip(*pts))
+            pooled = np.isfinite(lo) & np.isfinite(hi)
+            if pooled.any():  # the bars drawn apart: intervals where pooled, else the s.e.
+                pi.draw_intervals(ax, 100 * e[pooled], lo[pooled], hi[pooled], c)
+                ax.errorbar(100 * e[~pooled], m[~pooled], yerr=err[~pooled], fmt="none",
+                            ecolor=c, capsize=3)
+                err = None
             ax.errorbar(100 * e, m, yerr=err, fmt="o-", color=c, ms=4, capsize=3,
                         label=r"$\mu_m$ = %g" % run["mu"])
-            bad = [(100 * x["eps_yy"], x["band_angle_mean_deg"]) for x in run["inc"].values()
+            bad = [(100 * x["eps_yy"], x["band_angle_mean_deg"]) for x in shows
                    if flag_of(x) and x.get("band_angle_mean_deg") is not None]
             ring(ax, bad)
     ax.axhline(45.0, color="0.3", lw=0.8, ls="--")
-    ring(ax, [], legend=any(flag_of(x) for run in runs for x in run["inc"].values()))
+    ring(ax, [], legend=any(flag_of(shown(run, lab)) for run in runs for lab in run["inc"]))
     ax.set_xlabel(r"$\varepsilon_{yy}$ [%]")
-    ax.set_ylabel("band angle [deg] (mean of four, standard error)")
+    ax.set_ylabel("band angle [deg] (mean of four, standard error%s)" % (
+        ";\npooled: the fit's, bootstrap %d%% interval" % LEVEL
+        if any(run["pooled"] for run in runs) else ""))
     ax.set_title("angle of the diagonal bands")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+
+
+def angle_interval(s):
+    """The bootstrap LEVEL% interval of a pooled summary's mean band angle;
+    NaN, NaN for one response."""
+    ens = pi.ensemble_of(s)
+    return pi.bootstrap_ends(ens["bootstrap"]["band_angle_mean_deg"], LEVEL) if ens \
+        else (np.nan, np.nan)
+
+
+def fig_angles(runs, path):
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    draw_angles(ax, runs)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
@@ -231,17 +296,40 @@ def value(entry, key):
     return np.nan if v is None else v
 
 
+def bootstrap_of(entry, key):
+    """The bootstrap interval (lo, hi) of a pooled entry's number (measured);
+    NaN, NaN where there is none."""
+    b = (entry or {}).get("bootstrap", {}).get(key) or (None, None)
+    return tuple(np.nan if v is None else v for v in b)
+
+
 def draw_series(ax, rows, key, err=None):
     """One curve per source against eps_yy [%]; a failed entry is a gap, with a
-    cross at the foot of the axes. Returns the failures as (source, why, label)."""
+    cross at the foot of the axes. Pooled twins (measured) carry their
+    bootstrap interval as error bars, the others the standard error err.
+    Returns the failures as (source, why, label)."""
     e = 100 * np.array([r["eps_yy"] for r in rows])
     fails = []
     for k, (src, name, style) in enumerate(SOURCES):
         y = np.array([value(r[src], key) for r in rows], dtype=float)
         keep = np.isfinite(y) if src == "dynamic" else np.ones(len(rows), bool)  # twins: points
         st = dict(style)
-        if src == "dynamic" and err:
-            st["yerr"] = np.array([value(r[src], err) for r in rows], dtype=float)[keep]
+        # pooled twins: their bootstrap interval instead of the standard error
+        lo, hi = np.array([bootstrap_of(r[src], key) for r in rows], dtype=float).T
+        pooled = keep & np.isfinite(lo) & np.isfinite(hi)
+        yerr = np.array([value(r[src], err) for r in rows], dtype=float) \
+            if src == "dynamic" and err else None
+        if pooled.any():  # the bars drawn apart: intervals where pooled, else the s.e.
+            z = {k: v for k, v in style.items() if k == "zorder"}
+            pi.draw_intervals(ax, e[pooled], lo[pooled], hi[pooled], style["color"], **z)
+            if yerr is not None:
+                one = keep & ~pooled
+                ax.errorbar(e[one], y[one], yerr=yerr[one], fmt="none", ecolor=style["color"],
+                            capsize=style.get("capsize"), **z)
+                yerr = None
+            name += ", pooled: bootstrap %d%%" % LEVEL
+        if yerr is not None:
+            st["yerr"] = yerr[keep]
         if np.isfinite(y).any():
             ax.errorbar(e[keep], y[keep], label=name, **st)
         ring(ax, [(e[i], y[i]) for i, r in enumerate(rows) if r[src] and r[src].get("flag")])
@@ -345,6 +433,62 @@ def fig_static_harmonics(run, path):
     return fails
 
 
+def pooled_note(runs, labels):
+    """Where realisations are pooled among these states, and how many: "mu =
+    0.6: beginning 3, maximum stress 3"."""
+    return "; ".join("mu = %g: %s" % (run["mu"], ", ".join(
+        "%s %d" % (STATE_TITLES.get(lab, lab), run["pooled"][lab]["ensemble"]["realisations"])
+        for lab in labels if lab in run["pooled"])) for run in runs
+        if any(lab in run["pooled"] for lab in labels))
+
+
+def response_files(out, run, s):
+    """The response files of a pooled summary's realisations, as written in it
+    or relative to the study's folder or the friction's; None if one is
+    missing."""
+    files = []
+    for r in s.get("realisations", []):
+        f = r["file"]
+        at = [p for p in (f, os.path.join(out, f), os.path.join(out, run["tag"], f),
+                          os.path.join(out, run["tag"], os.path.basename(f))) if os.path.exists(p)]
+        if not at:
+            return None
+        files.append(at[0])
+    return files
+
+
+def fig_mean_maps(out, runs, path):
+    """The ensemble-mean maps (plot_inclusion.ensemble_map) as Fig. 6 lays out
+    its maps: a row per friction with pooled realisations, a column per state."""
+    rows = sorted(runs, key=lambda r: -r["mu"])
+    fig, axes = plt.subplots(len(rows), 3, figsize=(10.5, 3.6 * len(rows)), squeeze=False)
+    for i, run in enumerate(rows):
+        for j, lab in enumerate(STATES):
+            ax = axes[i, j]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            s = run["pooled"].get(lab)
+            files = response_files(out, run, s) if s else None
+            if files:
+                m = pi.ensemble_map(files)
+                _, lim = pi.draw_grid_map(ax, m)
+                ax.set_xlabel(r"$\varepsilon_{yy}$ = %.3f%%, mean of %d   (limits $\pm$%.2g $p_0$)"
+                              % (100 * s["eps_yy"], m["k"], lim), fontsize=8)
+                warn(ax, flag_of(s))
+            else:
+                ax.text(0.5, 0.5, "one realisation (Fig. 6)" if s is None else
+                        "responses not found", transform=ax.transAxes, ha="center", fontsize=8)
+            if i == 0:
+                ax.set_title(STATE_TITLES[lab], fontsize=10)
+            if j == 0:
+                ax.set_ylabel(r"$\mu_m$ = %g" % run["mu"], fontsize=10)
+    fig.suptitle(r"ensemble mean of $\Delta\sigma_{yy} - \Delta\sigma_{xx}$ (dark: increase, "
+                 "white: decrease), on square cells about the inclusion centre", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
 def figures(out, study, runs):
     fd = os.path.join(out, "figures")
     os.makedirs(fd, exist_ok=True)
@@ -365,30 +509,61 @@ def figures(out, study, runs):
     fig_maps(out, runs, study, add("fig6-maps.png", "Fig. 6: the response "
              "dsigma_yy - dsigma_xx at the three states, one row per friction."
              + flag_note(runs, STATES)))
+    means = [run for run in runs if any(lab in run["pooled"] for lab in STATES)]
+    if means:
+        fig_mean_maps(out, means, add("fig6m-maps-mean.png", "Fig. 6, ensemble mean: "
+                      "dsigma_yy - dsigma_xx averaged over the realisations pooled at each state "
+                      "(%s); each response is binned on square cells about its own inclusion "
+                      "centre (the mean of the grains outside V in a cell), then each cell is "
+                      "the mean over the responses with grains there; blank: inside V or no "
+                      "grain, or a state with one realisation (its map is Fig. 6)."
+                      % pooled_note(means, STATES)))
     mid = runs[len(runs) // 2]
-    pi.plot_collapse(os.path.join(out, mid["tag"], "inc-beginning.json"),
+    ens = "beginning" in mid["pooled"]
+    pi.plot_collapse(shown(mid, "beginning") if ens else
+                     os.path.join(out, mid["tag"], "inc-beginning.json"),
                      add("fig7-collapse.png", "Fig. 7: the 1/r^2 collapse at the beginning, mu = %g."
-                         % mid["mu"] + flag_note([mid], ("beginning",))))
+                         % mid["mu"] + (" Each class is the mean over the %d realisations pooled "
+                                        "there of their bin means, shaded +-1 standard error; "
+                                        "the thick line is the pooled fit."
+                                        % mid["pooled"]["beginning"]["ensemble"]["realisations"]
+                                        if ens else "") + flag_note([mid], ("beginning",))))
     fig_angles(runs, add("fig8-angles.png", "Fig. 8: the band angle against eps_yy, one curve "
-                         "per friction; the dashed line is 45 degrees."
+                         "per friction; the dashed line is 45 degrees." + (
+                             " Error bars: the standard error of the four bands; where "
+                             "realisations are pooled (%s), the pooled fit's mean angle and "
+                             "its bootstrap %d%% interval (resampling the realisations)."
+                             % (pooled_note(runs, study["labels"]), LEVEL)
+                             if any(run["pooled"] for run in runs) else "")
                          + flag_note(runs, study["labels"])))
-    pi.plot_harmonics([os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
-                      add("fig9-harmonics.png", "Fig. 9: the harmonic amplitudes c_k at the "
-                          "beginning, per friction." + flag_note(runs, ("beginning",))),
-                      labels=[r"$\mu_m$ = %g" % r["mu"] for r in runs])
+    ens = [r for r in runs if "beginning" in r["pooled"]]
+    pi.plot_harmonics([shown(r, "beginning") if r in ens else
+                       os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
+                      add("fig9-harmonics.png", (
+                          "Fig. 9: the harmonics a_k (sin) and b_k (cos) at the beginning, per "
+                          "friction; where realisations are pooled (%s), those of the pooled "
+                          "fit with their bootstrap %d%% intervals as error bars."
+                          % (pooled_note(runs, ("beginning",)), LEVEL) if ens else
+                          "Fig. 9: the harmonic amplitudes c_k at the beginning, per friction.")
+                          + flag_note(runs, ("beginning",))),
+                      labels=[r"$\mu_m$ = %g" % r["mu"] for r in runs], signed=bool(ens),
+                      interval=LEVEL if ens else None)
     for run in runs:
         if not run["static"] or all(r["moduli"] is None for r in run["static"]):
             continue  # a study made before the static stages
         name = "fig8x-angles-%s.png" % run["tag"]
         note = fail_note(fig_static_angles(run, os.path.join(fd, name)))
+        pooled = (" Where the twins' realisations are pooled (%s), the pooled fit's value "
+                  "with its bootstrap %d%% interval as error bars."
+                  % (pooled_note([run], study["labels"]), LEVEL)) if run["pooled"] else ""
         add(name, "Fig. 8 extended, mu = %g: the band angle against eps_yy for the twins (error "
             "bars: standard error of the four), the static response with sliding contacts free "
-            "and stuck, and the angle the moduli predict." % run["mu"] + note)
+            "and stuck, and the angle the moduli predict." % run["mu"] + pooled + note)
         name = "fig9x-harmonics-%s.png" % run["tag"]
         note = fail_note(fig_static_harmonics(run, os.path.join(fd, name)))
         add(name, "Fig. 9 extended, mu = %g: the harmonics b2, b4, b6 against eps_yy, for the "
             "same four; a twins' value beyond the axes (noisy late in a fast test) is a "
-            "triangle at their edge." % run["mu"] + note)
+            "triangle at their edge." % run["mu"] + pooled + note)
     return figs
 
 
@@ -439,6 +614,52 @@ def flagged(res):
                         found.append({"mu": fr["mu"], "state": r["state"],
                                       "source": src.replace("_", " "), "why": r[src]["flag"]})
     return found, len(seen)
+
+
+def pooled_realisations(runs):
+    """Per friction and state with a pooled summary: its path, the number of
+    realisations, the median of their fit scatter (the RMS of each file's
+    bin means about its own fit) and the realisations `eshelby analyze`
+    flagged, their scatter above 3 times that median (kept in the pooling)."""
+    found = []
+    for run in runs:
+        for lab, s in sorted(run["pooled"].items(), key=lambda x: x[1]["eps_yy"]):
+            rs = s.get("realisations", [])
+            scatter = [r["fit_residual_rms"] for r in rs if r.get("fit_residual_rms") is not None]
+            found.append({"mu": run["mu"], "state": lab, "summary": s["path"],
+                          "realisations": len(rs),
+                          "median_fit_residual_rms": float(np.median(scatter)) if scatter else None,
+                          "outliers": [{"file": r["file"], "fit_residual_rms": r["fit_residual_rms"]}
+                                       for r in rs if r.get("outlier")]})
+    return found
+
+
+def pooled_lines(res):
+    """The report's list of pooled states and of their flagged realisations
+    (markdown; none for a study with one realisation per state)."""
+    pool = res.get("pooled_realisations") or []
+    if not pool:
+        return []
+    n = sum(len(p["outliers"]) for p in pool)
+    lines = ["## Realisations pooled", "",
+             "At these states several realisations (other seeds or inclusion centres) were "
+             "analysed together: the figures show their pooled fit, its bootstrap %d%% "
+             "intervals and the ensemble means. %s" % (LEVEL, (
+                 "%d realisation%s flagged: %s fit leaves more than 3 times the median fit "
+                 "scatter of its state (the RMS of the bin means about the file's own fit). "
+                 "Flagged realisations are listed here and kept in the pooling, not dropped."
+                 % (n, " is" if n == 1 else "s are", "its" if n == 1 else "each one's")) if n else
+                 "No realisation is flagged (none has a fit scatter above 3 times its state's "
+                 "median)."), "",
+             "| mu | state | realisations | median fit scatter | flagged (fit scatter) |",
+             "|---|---|---|---|---|"]
+    for p in pool:
+        lines.append("| %g | %s | %d | %s | %s |" % (
+            p["mu"], STATE_TITLES.get(p["state"], p["state"]), p["realisations"],
+            f(p["median_fit_residual_rms"]), "; ".join(
+                "%s%s (%s)" % (WARN, o["file"], f(o["fit_residual_rms"])) for o in p["outliers"])
+            or "none"))
+    return lines + [""]
 
 
 def f(v, spec="%.3g"):
@@ -548,6 +769,8 @@ def write(out, study, figs, res):
     md = ["# %s" % study["name"], "", intro, "", ("**%s**" % flag_line) if fl else flag_line, ""]
     if fl:
         md += flag_rows + [""]
+    pool = pooled_lines(res)
+    md += pool
     for title, t, *note in tables(res):
         md += ["## " + title, ""] + t + [""]
         for n in note[0] if note else []:
@@ -567,6 +790,9 @@ def write(out, study, figs, res):
                           html.escape(flag_line))]
     if fl:
         h.append(md_table_to_html(flag_rows))
+    if pool:
+        h += ["<h2>%s</h2>" % html.escape(pool[0][3:]), "<p>%s</p>" % html.escape(pool[2]),
+              md_table_to_html(pool[4:-1])]
     for title, t, *note in tables(res):
         h += ["<h2>%s</h2>" % html.escape(title), md_table_to_html(t)]
         h += ["<p>%s</p>" % html.escape(n).replace("`", "") for n in (note[0] if note else [])]
@@ -592,7 +818,11 @@ def main(argv=None):
     out = argv[0]
     study, runs = load(out)
     figs = figures(out, study, runs)
-    write(out, study, figs, numbers(out, study, runs))
+    res = numbers(out, study, runs)
+    pool = pooled_realisations(runs)
+    if pool:  # a study with one realisation per state keeps its summary.json as it was
+        res["pooled_realisations"] = pool
+    write(out, study, figs, res)
     print(os.path.join(out, "report.html"))
     return 0
 
