@@ -246,8 +246,9 @@ def draw_angles(ax, runs):
             pooled = np.isfinite(lo) & np.isfinite(hi)
             if pooled.any():  # the bars drawn apart: intervals where pooled, else the s.e.
                 pi.draw_intervals(ax, 100 * e[pooled], lo[pooled], hi[pooled], c)
-                ax.errorbar(100 * e[~pooled], m[~pooled], yerr=err[~pooled], fmt="none",
-                            ecolor=c, capsize=3)
+                if not pooled.all():
+                    ax.errorbar(100 * e[~pooled], m[~pooled], yerr=err[~pooled], fmt="none",
+                                ecolor=c, capsize=3)
                 err = None
             ax.errorbar(100 * e, m, yerr=err, fmt="o-", color=c, ms=4, capsize=3,
                         label=r"$\mu_m$ = %g" % run["mu"])
@@ -320,13 +321,13 @@ def draw_series(ax, rows, key, err=None):
         yerr = np.array([value(r[src], err) for r in rows], dtype=float) \
             if src == "dynamic" and err else None
         if pooled.any():  # the bars drawn apart: intervals where pooled, else the s.e.
-            z = {k: v for k, v in style.items() if k == "zorder"}
+            z = {"zorder": style["zorder"]} if "zorder" in style else {}
             pi.draw_intervals(ax, e[pooled], lo[pooled], hi[pooled], style["color"], **z)
-            if yerr is not None:
-                one = keep & ~pooled
+            one = keep & ~pooled
+            if yerr is not None and one.any():
                 ax.errorbar(e[one], y[one], yerr=yerr[one], fmt="none", ecolor=style["color"],
                             capsize=style.get("capsize"), **z)
-                yerr = None
+            yerr = None
             name += ", pooled: bootstrap %d%%" % LEVEL
         if yerr is not None:
             st["yerr"] = yerr[keep]

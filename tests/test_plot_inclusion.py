@@ -16,9 +16,24 @@ scripts/plot_inclusion.py (Debian's /usr/bin/python3: h5py, numpy, matplotlib).
 (3) `eshelby theory --table`: 361 rows equal to f(theta) (1e-12);
 (4) every subcommand of plot_inclusion.py writes a valid PNG and prints its
     path; --help works.
+(5) pooled responses (the exact file, a copy with noise 0.05 in g and the
+    noisy file, pooled by `eshelby analyze`: the noisy one is flagged): Fig. 7
+    draws per class the ensemble mean with a band whose half-width at a bin
+    is the ensemble's standard error there (read back from the shading,
+    1e-12); the error bars of Fig. 9 (b_k, a_k), of Fig. 8 (report.py's
+    draw_angles) and of Figs. 8x and 9x (draw_series) end at the bootstrap
+    interval's ends (1e-12), and a single state's bar at mean +- standard
+    error; the ensemble-mean map of K identical copies of one response equals
+    its gridded map, computed here cell by cell, and that of two responses
+    (other grains) the mean of theirs where both have grains, the one's where
+    only one has (1e-12); the report's list (report.md, report.html,
+    summary.json) names the flagged realisation with its fit scatter, and
+    keeps all three; the CLI draws the pooled collapse, the signed harmonics
+    with intervals and the mean map.
 """
 import json
 import os
+import shutil
 import sys
 import tempfile
 
@@ -117,6 +132,195 @@ def numpy_analysis(path, s):
           % (path, s["n_grains_fit"], int(m.sum())))
 
 
+def with_noise(src, dst, sigma, seed):
+    """A copy of a response with noise of sigma in g = (dsyy - dsxx) r^2 /
+    (R^2 alpha* p0) added to dsyy (seeded)."""
+    shutil.copy(src, dst)
+    with h5py.File(dst, "r+") as f:
+        g = f["response"]
+        x, y = g["x"][()], g["y"][()]
+        R, alpha, p0 = (float(g.attrs[k]) for k in ("R", "alpha", "p0"))
+        r2 = np.maximum(x * x + y * y, 1e-12)
+        ds = g["dstress"][()]
+        ds[:, 1] += sigma * np.random.default_rng(seed).standard_normal(len(x)) * R * R * alpha * p0 / r2
+        g["dstress"][...] = ds
+
+
+def brute_grid(path, edges):
+    """The mean of dsyy - dsxx over the grains outside V of each cell, grain by
+    grain (NaN: no grain)."""
+    with h5py.File(path, "r") as f:
+        g = f["response"]
+        x, y, ds, inside = g["x"][()], g["y"][()], g["dstress"][()], g["inside"][()].astype(bool)
+    n = len(edges) - 1
+    tot, cnt = np.zeros((n, n)), np.zeros((n, n))
+    h = edges[1] - edges[0]
+    for xi, yi, v, ins in zip(x, y, ds[:, 1] - ds[:, 0], inside):
+        if ins:
+            continue
+        i, j = int(np.floor((xi - edges[0]) / h)), int(np.floor((yi - edges[0]) / h))
+        tot[i, j] += v
+        cnt[i, j] += 1
+    with np.errstate(invalid="ignore"):
+        return np.where(cnt > 0, tot / cnt, np.nan)
+
+
+def same(a, b, tol=1e-12):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and bool(np.all(np.isnan(a) == np.isnan(b))) and \
+        bool(np.allclose(a[~np.isnan(a)], b[~np.isnan(b)], rtol=0, atol=tol))
+
+
+def bar_ends(container):
+    """(x, lo, hi) of an error-bar container's vertical segments."""
+    segs = container.lines[2][0].get_segments()
+    return (np.array([s_[0, 0] for s_ in segs]), np.array([min(s_[:, 1]) for s_ in segs]),
+            np.array([max(s_[:, 1]) for s_ in segs]))
+
+
+def pooled_checks(d, eshelby, src, plot, exact, noisy):
+    sys.path.insert(0, os.path.join(src, "scripts"))
+    import plot_inclusion as pi
+    import report as rp
+    quiet = os.path.join(d, "synthetic_quiet.h5")
+    with_noise(exact, quiet, 0.05, 7)
+    pooled = os.path.join(d, "pooled.json")
+    expect([eshelby, "analyze", exact, quiet, noisy, "-o", pooled, "--quiet"])
+    with open(pooled) as f:
+        s = json.load(f)
+    ens = s.get("ensemble")
+    if not check(ens is not None and ens["realisations"] == 3, "pooled: an ensemble of 3"):
+        return
+    flags = [r["outlier"] for r in s["realisations"]]
+    check(flags == [False, False, True], "pooled: the noisy file is flagged: %s" % flags)
+
+    # Fig. 7: ensemble means, +-1 standard error shaded
+    fig, ax = pi.plt.subplots()
+    drawn = pi.draw_collapse(ax, s)
+    k, j = 3, 5
+    mean, sem = ens["collapse"]["mean"][k][j], ens["collapse"]["sem"][k][j]
+    check(sem is not None and sem > 0 and abs(drawn[k][2][j] - sem) < 1e-12 and
+          abs(drawn[k][1][j] - mean) < 1e-12,
+          "collapse: class %d bin %d drawn %g +- %g, ensemble %s +- %s"
+          % (k, j, drawn[k][1][j], drawn[k][2][j], mean, sem))
+    x = s["collapse"]["bin_centres_deg"][j]
+    bands = [c for c in ax.collections if len(c.get_paths()) and len(c.get_paths()[0].vertices)]
+    ys = np.concatenate([p.vertices[np.abs(p.vertices[:, 0] - x) < 1e-9, 1]
+                         for p in bands[k].get_paths()]) if len(bands) > k else np.array([])
+    check(len(bands) == 8 and ys.size and abs(0.5 * (ys.max() - ys.min()) - sem) < 1e-12 and
+          abs(0.5 * (ys.max() + ys.min()) - mean) < 1e-12,
+          "collapse: the shading of class %d at %g deg spans %s, mean %s +- sem %s"
+          % (k, x, ys, mean, sem))
+    labels = ax.get_legend_handles_labels()[1]
+    check(any("mean of 3 realisations" in l for l in labels) and
+          any(l.startswith("pooled fit") for l in labels),
+          "collapse: the legend names the ensemble mean and the pooled fit: %s" % labels)
+    pi.plt.close(fig)
+
+    # Fig. 9: bootstrap intervals of b_k (95%) and a_k (68%)
+    for level, panel, key in ((95, 1, "b"), (68, 0, "a")):
+        fig = pi.harmonics_figure([s], signed=True, interval=level)
+        c = fig.axes[panel].containers
+        bars = [x for x in c if hasattr(x, "has_yerr") and x.has_yerr]
+        want = np.array([pi.bootstrap_ends(ci, level) for ci in ens["bootstrap"][key]])
+        got = bar_ends(bars[0]) if bars else None
+        check(got is not None and same(got[1], want[:, 0]) and same(got[2], want[:, 1]),
+              "harmonics: the %s_k error bars end at the bootstrap %d%% interval: %s, %s"
+              % (key, level, None if got is None else got[1:], want.T))
+        pi.plt.close(fig)
+
+    # Fig. 8: the pooled state's bar is its bootstrap interval, the other's mean +- s.e.
+    with open(os.path.join(d, "noisy.json")) as f:
+        single = dict(json.load(f), eps_yy=2e-3)
+    run = {"mu": 0.6, "inc": {"beginning": s, "max_density": single}, "pooled": {"beginning": s}}
+    fig, ax = pi.plt.subplots()
+    rp.draw_angles(ax, [run])
+    ends = {}
+    for c in ax.containers:
+        if c.has_yerr:
+            for xx, lo, hi in zip(*bar_ends(c)):
+                ends[round(xx, 9)] = (lo, hi)
+    lo95 = pi.bootstrap_ends(ens["bootstrap"]["band_angle_mean_deg"], 95)
+    at = ends.get(round(100 * s["eps_yy"], 9))
+    check(at is not None and abs(at[0] - lo95[0]) < 1e-12 and abs(at[1] - lo95[1]) < 1e-12,
+          "Fig. 8: the pooled state's error bar %s is the bootstrap 95%% interval %s" % (at, lo95))
+    at = ends.get(round(100 * 2e-3, 9))
+    m, e = single["band_angle_mean_deg"], single["band_angle_sem_deg"]
+    check(at is not None and abs(at[0] - (m - e)) < 1e-12 and abs(at[1] - (m + e)) < 1e-12,
+          "Fig. 8: the single state's error bar %s is mean +- s.e. %g +- %g" % (at, m, e))
+    pi.plt.close(fig)
+
+    # Figs. 8x and 9x: the twins' bars
+    row = {"state": "beginning", "eps_yy": s["eps_yy"], "dynamic": rp.measured(s),
+           "static_free": None, "static_stuck": None, "moduli": None}
+    for key, err, ci in (("band_angle_mean_deg", "band_angle_sem_deg",
+                          ens["bootstrap"]["band_angle_mean_deg"]), ("b4", None, ens["bootstrap"]["b"][3])):
+        fig, ax = pi.plt.subplots()
+        rp.draw_series(ax, [row], key, err=err)
+        got = [bar_ends(c) for c in ax.containers if c.has_yerr]
+        want = pi.bootstrap_ends(ci, rp.LEVEL)
+        check(len(got) == 1 and abs(got[0][1][0] - want[0]) < 1e-12 and
+              abs(got[0][2][0] - want[1]) < 1e-12,
+              "draw_series %s: the pooled twins' bar ends %s at the bootstrap %d%% interval %s"
+              % (key, got and (got[0][1], got[0][2]), rp.LEVEL, want))
+        pi.plt.close(fig)
+
+    # the ensemble-mean map
+    m3 = pi.ensemble_map([exact, exact, exact])
+    edges = m3["edges"]
+    h = edges[1] - edges[0]
+    check(abs(edges[0] + edges[-1]) < 1e-12 and abs(h - 4 * np.mean(pi.read_response(exact)[0]["radius"]))
+          < 1e-12 and np.sum(np.abs(0.5 * (edges[:-1] + edges[1:])) < 1e-12) == 1,
+          "map: cells of 4 mean radii, symmetric, one centred on the inclusion")
+    one = brute_grid(exact, edges)
+    check(np.isfinite(one).sum() > 100 and same(m3["mean"], one) and np.all(m3["n"][np.isfinite(one)] == 3),
+          "map: the mean of 3 copies equals the response's gridded map (%d cells)"
+          % np.isfinite(one).sum())
+    m2 = pi.ensemble_map([exact, noisy])
+    a, b = brute_grid(exact, m2["edges"]), brute_grid(noisy, m2["edges"])
+    both = np.isfinite(a) & np.isfinite(b)
+    want = np.where(both, 0.5 * (a + b), np.where(np.isfinite(a), a, b))
+    check(both.sum() > 100 and same(m2["mean"], want),
+          "map: the mean of two responses is their mean (%d cells with both, %d with one)"
+          % (both.sum(), np.sum(np.isfinite(want) & ~both)))
+
+    # the report's list of pooled realisations
+    study_dir = os.path.join(d, "study")
+    os.makedirs(os.path.join(study_dir, "mu0.6"))
+    shutil.copy(pooled, os.path.join(study_dir, "mu0.6", rp.POOLED % "beginning"))
+    run = {"mu": 0.6, "tag": "mu0.6", "pooled": rp.read_pooled(study_dir, "mu0.6", rp.STATES)}
+    study = {"name": "pooled", "n": s["n"], "frictions": [0.6], "labels": list(rp.STATES)}
+    res = {"name": "pooled", "n": s["n"], "eshelby_version": "v", "git": "g", "frictions": [],
+           "flagged": [], "responses": 0, "pooled_realisations": rp.pooled_realisations([run])}
+    rp.write(study_dir, study, [], res)
+    md = open(os.path.join(study_dir, "report.md")).read()
+    page = open(os.path.join(study_dir, "report.html")).read()
+    with open(os.path.join(study_dir, "summary.json")) as f:
+        listed = json.load(f)["pooled_realisations"]
+    scatter = "%.3g" % s["realisations"][2]["fit_residual_rms"]
+    line = "%s (%s)" % (noisy, scatter)
+    check(line in md and line in page and "| 0.6 | beginning | 3 |" in md,
+          "report.md and report.html list the flagged %s with its fit scatter %s" % (noisy, scatter))
+    check(exact not in md and quiet not in md, "report.md lists only the flagged realisation")
+    check(len(listed) == 1 and listed[0]["realisations"] == 3 and
+          [o["file"] for o in listed[0]["outliers"]] == [noisy],
+          "summary.json: the three realisations kept, the noisy one listed: %s" % listed)
+
+    # the CLI
+    for args, name in ((["collapse", pooled, "-o", os.path.join(d, "pooled-collapse.png")],
+                        "pooled-collapse.png"),
+                       (["harmonics", pooled, "--signed", "--interval", "95", "-o",
+                         os.path.join(d, "pooled-harm.png")], "pooled-harm.png"),
+                       (["map", exact, quiet, noisy, "--mean", "--cell", "0.02", "-o",
+                         os.path.join(d, "mean-map.png")], "mean-map.png")):
+        printed = expect(plot + args)
+        path = os.path.join(d, name)
+        check(path in printed.split(), "%s: path %s printed" % (args[0], path))
+        check_png(path)
+    expect(plot + ["map", exact, "--cell", "0.02"], 1)  # --cell without --mean
+    expect(plot + ["map", exact, "--mean", "--cell", "-1"], 1)
+
+
 def main():
     if len(sys.argv) != 4:
         print(__doc__)
@@ -195,6 +399,7 @@ def main():
         check(1.8 * widths[0] <= widths[1] <= 2.2 * widths[0],
               "map of two responses: width %d, one response %d" % (widths[1], widths[0]))
         expect(plot + ["map", exact, noisy, "--label", "static"], 1)
+        pooled_checks(d, eshelby, src, plot, exact, noisy)
     if FAILS:
         print("test_plot_inclusion: %d check(s) failed" % len(FAILS))
         return 1
