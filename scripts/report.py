@@ -10,7 +10,12 @@ both sliding rules and the prediction of the moduli), OUT/report.html (one
 self-contained page: the figures are embedded), OUT/report.md (the same, with
 the figures as links) and OUT/summary.json (every number of the report). Every
 number comes from the JSON summaries of `eshelby analyze` and `eshelby moduli`,
-the states files and the biaxial time series; none is typed in.
+the states files and the biaxial time series; none is typed in. Where a friction
+and state has several realisations pooled (mu<M>/pooled-<state>.json), the
+figures draw their ensemble: Fig. 7 the ensemble mean per class shaded +-1
+standard error, Figs. 8, 8x, 9 and 9x the pooled fit with bootstrap 95%
+intervals as error bars, an ensemble-mean map (fig6m); the report lists the
+realisations `eshelby analyze` flagged (docs/CAMPAIGNS.md).
 """
 import base64
 import html
@@ -438,7 +443,7 @@ def pooled_note(runs, labels):
     """Where realisations are pooled among these states, and how many: "mu =
     0.6: beginning 3, maximum stress 3"."""
     return "; ".join("mu = %g: %s" % (run["mu"], ", ".join(
-        "%s %d" % (STATE_TITLES.get(lab, lab), run["pooled"][lab]["ensemble"]["realisations"])
+        "%s %d" % (STATE_TITLES.get(lab, lab), len(run["pooled"][lab].get("realisations", [])))
         for lab in labels if lab in run["pooled"])) for run in runs
         if any(lab in run["pooled"] for lab in labels))
 
@@ -520,15 +525,15 @@ def figures(out, study, runs):
                       "grain, or a state with one realisation (its map is Fig. 6)."
                       % pooled_note(means, STATES)))
     mid = runs[len(runs) // 2]
-    ens = "beginning" in mid["pooled"]
-    pi.plot_collapse(shown(mid, "beginning") if ens else
+    ens = pi.ensemble_of(mid["pooled"].get("beginning"))
+    pi.plot_collapse(shown(mid, "beginning") if "beginning" in mid["pooled"] else
                      os.path.join(out, mid["tag"], "inc-beginning.json"),
                      add("fig7-collapse.png", "Fig. 7: the 1/r^2 collapse at the beginning, mu = %g."
                          % mid["mu"] + (" Each class is the mean over the %d realisations pooled "
                                         "there of their bin means, shaded +-1 standard error; "
                                         "the thick line is the pooled fit."
-                                        % mid["pooled"]["beginning"]["ensemble"]["realisations"]
-                                        if ens else "") + flag_note([mid], ("beginning",))))
+                                        % ens["realisations"] if ens else "")
+                         + flag_note([mid], ("beginning",))))
     fig_angles(runs, add("fig8-angles.png", "Fig. 8: the band angle against eps_yy, one curve "
                          "per friction; the dashed line is 45 degrees." + (
                              " Error bars: the standard error of the four bands; where "
@@ -537,8 +542,8 @@ def figures(out, study, runs):
                              % (pooled_note(runs, study["labels"]), LEVEL)
                              if any(run["pooled"] for run in runs) else "")
                          + flag_note(runs, study["labels"])))
-    ens = [r for r in runs if "beginning" in r["pooled"]]
-    pi.plot_harmonics([shown(r, "beginning") if r in ens else
+    ens = [r for r in runs if pi.ensemble_of(r["pooled"].get("beginning"))]
+    pi.plot_harmonics([shown(r, "beginning") if "beginning" in r["pooled"] else
                        os.path.join(out, r["tag"], "inc-beginning.json") for r in runs],
                       add("fig9-harmonics.png", (
                           "Fig. 9: the harmonics a_k (sin) and b_k (cos) at the beginning, per "

@@ -142,7 +142,8 @@ def with_noise(src, dst, sigma, seed):
         R, alpha, p0 = (float(g.attrs[k]) for k in ("R", "alpha", "p0"))
         r2 = np.maximum(x * x + y * y, 1e-12)
         ds = g["dstress"][()]
-        ds[:, 1] += sigma * np.random.default_rng(seed).standard_normal(len(x)) * R * R * alpha * p0 / r2
+        noise = np.random.default_rng(seed).standard_normal(len(x))
+        ds[:, 1] += sigma * noise * R * R * alpha * p0 / r2
         g["dstress"][...] = ds
 
 
@@ -253,8 +254,9 @@ def pooled_checks(d, eshelby, src, plot, exact, noisy):
     # Figs. 8x and 9x: the twins' bars
     row = {"state": "beginning", "eps_yy": s["eps_yy"], "dynamic": rp.measured(s),
            "static_free": None, "static_stuck": None, "moduli": None}
-    for key, err, ci in (("band_angle_mean_deg", "band_angle_sem_deg",
-                          ens["bootstrap"]["band_angle_mean_deg"]), ("b4", None, ens["bootstrap"]["b"][3])):
+    boot = ens["bootstrap"]
+    for key, err, ci in (("band_angle_mean_deg", "band_angle_sem_deg", boot["band_angle_mean_deg"]),
+                         ("b4", None, boot["b"][3])):
         fig, ax = pi.plt.subplots()
         rp.draw_series(ax, [row], key, err=err)
         got = [bar_ends(c) for c in ax.containers if c.has_yerr]
@@ -269,11 +271,13 @@ def pooled_checks(d, eshelby, src, plot, exact, noisy):
     m3 = pi.ensemble_map([exact, exact, exact])
     edges = m3["edges"]
     h = edges[1] - edges[0]
-    check(abs(edges[0] + edges[-1]) < 1e-12 and abs(h - 4 * np.mean(pi.read_response(exact)[0]["radius"]))
-          < 1e-12 and np.sum(np.abs(0.5 * (edges[:-1] + edges[1:])) < 1e-12) == 1,
+    radius = np.mean(pi.read_response(exact)[0]["radius"])
+    check(abs(edges[0] + edges[-1]) < 1e-12 and abs(h - 4 * radius) < 1e-12 and
+          np.sum(np.abs(0.5 * (edges[:-1] + edges[1:])) < 1e-12) == 1,
           "map: cells of 4 mean radii, symmetric, one centred on the inclusion")
     one = brute_grid(exact, edges)
-    check(np.isfinite(one).sum() > 100 and same(m3["mean"], one) and np.all(m3["n"][np.isfinite(one)] == 3),
+    check(np.isfinite(one).sum() > 100 and same(m3["mean"], one) and
+          np.all(m3["n"][np.isfinite(one)] == 3),
           "map: the mean of 3 copies equals the response's gridded map (%d cells)"
           % np.isfinite(one).sum())
     m2 = pi.ensemble_map([exact, noisy])
@@ -300,7 +304,8 @@ def pooled_checks(d, eshelby, src, plot, exact, noisy):
     scatter = "%.3g" % s["realisations"][2]["fit_residual_rms"]
     line = "%s (%s)" % (noisy, scatter)
     check(line in md and line in page and "| 0.6 | beginning | 3 |" in md,
-          "report.md and report.html list the flagged %s with its fit scatter %s" % (noisy, scatter))
+          "report.md and report.html list the flagged %s with its fit scatter %s"
+          % (noisy, scatter))
     check(exact not in md and quiet not in md, "report.md lists only the flagged realisation")
     check(len(listed) == 1 and listed[0]["realisations"] == 3 and
           [o["file"] for o in listed[0]["outliers"]] == [noisy],
