@@ -62,6 +62,7 @@ from eshelby_files import read_response  # noqa: E402
 
 DPI = 150
 KMAX = 8
+MAX_CELLS = 2000  # cells a side of an ensemble-mean map at most
 
 
 def stem(path, ext):
@@ -232,6 +233,9 @@ def grid_edges(panels, cell=None):
         raise SystemExit("map --cell: the side of a cell must be positive (got %s)" % cell)
     reach = max(float(max(np.abs(d["x"]).max(), np.abs(d["y"]).max())) for d, _ in panels)
     m = int(np.ceil(reach / cell - 0.5)) + 1
+    if 2 * m + 1 > MAX_CELLS:
+        raise SystemExit("map --cell: %g L0 gives %d cells a side, more than %d (valid: at least "
+                         "%.3g L0)" % (cell, 2 * m + 1, MAX_CELLS, 2 * reach / (MAX_CELLS - 3)))
     return cell * (np.arange(-m, m + 2) - 0.5)
 
 

@@ -324,6 +324,7 @@ def pooled_checks(d, eshelby, src, plot, exact, noisy):
         check_png(path)
     expect(plot + ["map", exact, "--cell", "0.02"], 1)  # --cell without --mean
     expect(plot + ["map", exact, "--mean", "--cell", "-1"], 1)
+    expect(plot + ["map", exact, "--mean", "--cell", "1e-7"], 1)  # millions of cells a side
 
 
 def main():
