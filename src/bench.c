@@ -159,14 +159,22 @@ static void cache_save(const sim *s, const char *path, const cache_id *id)
     util_free(tmp);
 }
 
-/* A progress line for prepare's recipe. */
+/* What prepare's recipe reports to: its progress line, and the threads it
+ * steps on, fitted to the free cores as `eshelby prepare` fits them. */
+typedef struct {
+    cli_progress prog;
+    cli_threads threads;
+} prep_ctx;
+
 static int prep_progress(void *user, const sim *s, const prepare_status *st)
 {
     (void)s;
+    prep_ctx *x = user;
     char what[160];
     snprintf(what, sizeof what, "bench: preparing: %s, phi %.4f, p/p0 %.3f", st->stage, st->phi,
              st->p_love);
-    cli_progress_show(user, st->progress, what, 0);
+    cli_progress_show(&x->prog, st->progress, what, 0);
+    cli_threads_poll(&x->threads);
     return 0;
 }
 
@@ -183,11 +191,13 @@ static int make_packing(sim *s, const cli *c, int kind, long relax)
         fprintf(stderr, "eshelby bench: %s\n", msg);
         return 2;
     }
-    cli_progress prog;
-    cli_progress_init(&prog, c);
+    prep_ctx x;
+    cli_progress_init(&x.prog, c);
+    cli_threads_init(&x.threads, c);
     prepare_status st;
-    int rc = prepare_run(s, &c->cfg, prep_progress, &prog, &st);
-    cli_progress_end(&prog);
+    int rc = prepare_run(s, &c->cfg, prep_progress, &x, &st);
+    cli_progress_end(&x.prog);
+    omp_set_num_threads(x.threads.wanted); /* the timing runs on the threads asked for */
     if (rc < 0) {
         health_report(s, "bench", "nothing was written");
         return 1;

@@ -68,6 +68,8 @@ static const cfg_key cfg_keys[] = {
      "gravitational acceleration along -y"},
     {"walls", "zeta", CFG_REAL, P(wall_zeta), "", 1, 0, 100, 0, 0,
      "damping ratio of the soft walls, with the grain's mass"},
+    {"walls", "stiffness", CFG_REAL, P(wall_k), "kN/sqrt(N)", 1, 0, 1e6, 1, 0,
+     "stiffness of the three soft walls (left, bottom, top)"},
     {"walls", "mass", CFG_REAL, P(wall_mass), "M0", 0.01, 0, 1e6, 1, 0,
      "mass of a pressure-controlled wall"},
     {"walls", "pressure", CFG_REAL, P(pressure), "p0", 1, 0, 1e6, 1, 0,
@@ -96,6 +98,9 @@ static const cfg_key cfg_keys[] = {
      "grain area ..."},
     {"prepare", "wall_speed_tol", CFG_REAL, C(prepare.wall_speed_tol), "L0/T0", 1e-5, 0, 1, 1, 0,
      "... and both pressure walls are slower than this"},
+    {"prepare", "mu", CFG_REAL, C(prepare.mu), "", 0, 0, 100, 0, 0,
+     "friction while the gas is compressed and relaxed; 0: frictionless, the densest packing "
+     "(the paper's); above, looser ones"},
     {"prepare", "max_time", CFG_REAL, C(prepare.max_time), "T0", 100, 0, 1e6, 1, 0,
      "give up (exit status 1) after this simulated time"},
     {"biaxial", "rate", CFG_REAL, C(biaxial.rate), "H0/T0", 2e-5, 1e-9, 1, 0, 0,

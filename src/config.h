@@ -14,7 +14,7 @@
 
 typedef struct {
     /* [grains] n, seed, r_ratio; [contact] kn, kt_ratio, e_n, gt_ratio, mu,
-     * c_roll, mu_r, gravity; [walls] zeta, mass, pressure; [numerics] c_dt, skin,
+     * c_roll, mu_r, gravity; [walls] zeta, stiffness, mass, pressure; [numerics] c_dt, skin,
      * reorder. The protocol fields (top_mode, top_speed, damp_global) are set
      * by the commands, not configured. */
     params p;
@@ -28,6 +28,8 @@ typedef struct {
                                   default 1e-5, range (0, 1] */
         double max_time;       /* give up (exit status 1) after this simulated time [T0];
                                   default 100, range (0, 1e6] */
+        double mu;             /* Coulomb friction while the gas is compressed (PHYSICS 5);
+                                  default 0, range [0, 100] */
     } prepare;
     struct {
         double rate;             /* top-wall speed, downward [H0/T0]; default 2e-5, range (0, 1] */

@@ -36,6 +36,8 @@ typedef struct {
     double gravity;    /* gravitational acceleration along -y [p0 L0 / M0]; default 1e-3 */
     /* walls (PHYSICS 3) */
     double wall_zeta;  /* damping ratio of the soft walls with the grain's mass; default 1 */
+    double wall_k;     /* stiffness of the soft walls in kN / sqrt(N); default 1, range
+                          (0, 1e6] */
     double wall_mass;  /* mass of a pressure-controlled wall [M0]; default 0.01 */
     double pressure;   /* pressure on pressure-controlled walls [p0]; default 1 */
     double top_speed;  /* speed of the top wall, downward positive [L0/T0]; default 0 */
@@ -61,7 +63,7 @@ typedef struct {
     double t_c;       /* contact duration scale pi sqrt(m_eff,min / kN) [T0] */
     double kn, kt;    /* stiffnesses [p0] */
     double gn, gt;    /* damping rates [1/T0]: F = -gamma m_eff v */
-    double k_wall;    /* soft-wall stiffness kN / sqrt(N) [p0] */
+    double k_wall;    /* soft-wall stiffness wall_k kN / sqrt(N) [p0] */
     double r_mean;    /* mean radius [L0] */
     double r_max;     /* largest radius [L0] */
     double skin;      /* skin length [L0] */

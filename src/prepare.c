@@ -93,7 +93,7 @@ int prepare_run(sim *s, const config *c, prepare_observer obs, void *user, prepa
 {
     const double p0 = s->p.pressure, dt = s->m.dt;
     const long chunk = 10;
-    s->proto.mu = 0.0;
+    s->proto.mu = c->prepare.mu;
     s->proto.mu_r = 0.0;
     s->proto.damp_global = c->prepare.damping;
     for (int k = 0; k < WALL_COUNT; k++) {

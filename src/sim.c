@@ -62,7 +62,7 @@ int sim_derive(sim *s, char *msg, int len)
     double m_mean = 1.0 / g->n;
     m->gn = params_gamma_from_restitution(p->e_n, p->kn, 0.5 * m_mean);
     m->gt = p->gt_ratio * m->gn;
-    m->k_wall = p->kn / sqrt((double)g->n);
+    m->k_wall = p->wall_k * p->kn / sqrt((double)g->n);
     m->skin = p->skin * m->r_mean;
     if (!(p->c_dt >= 1e-4 && p->c_dt <= 0.1)) {
         snprintf(msg, (size_t)len,

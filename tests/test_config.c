@@ -83,8 +83,10 @@ static int config_diff(const config *a, const config *b, int verbose)
         {"gt_ratio", SAME(p.gt_ratio)},
         {"mu", SAME(p.mu)},
         {"c_roll", SAME(p.c_roll)},
+        {"mu_r", SAME(p.mu_r)},
         {"gravity", SAME(p.gravity)},
         {"wall_zeta", SAME(p.wall_zeta)},
+        {"wall_k", SAME(p.wall_k)},
         {"wall_mass", SAME(p.wall_mass)},
         {"pressure", SAME(p.pressure)},
         {"top_speed", SAME(p.top_speed)},
@@ -99,6 +101,7 @@ static int config_diff(const config *a, const config *b, int verbose)
         {"prepare.ke_tol", SAME(prepare.ke_tol)},
         {"prepare.wall_speed_tol", SAME(prepare.wall_speed_tol)},
         {"prepare.max_time", SAME(prepare.max_time)},
+        {"prepare.mu", SAME(prepare.mu)},
         {"biaxial.rate", SAME(biaxial.rate)},
         {"biaxial.target_strain", SAME(biaxial.target_strain)},
         {"biaxial.ref_increment", SAME(biaxial.ref_increment)},
@@ -135,8 +138,10 @@ static void test_defaults(void)
         .gt_ratio = 0.5,
         .mu = 0.6,
         .c_roll = 0.1,
+        .mu_r = 0.0,
         .gravity = 1e-3,
         .wall_zeta = 1.0,
+        .wall_k = 1.0,
         .wall_mass = 0.01,
         .pressure = 1.0,
         .top_speed = 0.0,
@@ -155,6 +160,7 @@ static void test_defaults(void)
     ref.prepare.ke_tol = 1e-7;
     ref.prepare.wall_speed_tol = 1e-5;
     ref.prepare.max_time = 100;
+    ref.prepare.mu = 0;
     ref.biaxial.rate = 2e-5;
     ref.biaxial.target_strain = 0.05;
     ref.biaxial.ref_increment = 1e-5;
@@ -190,9 +196,11 @@ static void test_valid_file_and_round_trip(void)
                "gt_ratio = 0\n"
                "mu = 0.33333333333333331\n"
                "c_roll = 0.2\n"
+               "mu_r = 0.25\n"
                "gravity = 0\n"
                "[walls]\n"
                "zeta = 0.7\n"
+               "stiffness = 16\n"
                "mass = 0.02\n"
                "pressure = 65536\n"
                "[numerics]\n"
@@ -206,6 +214,7 @@ static void test_valid_file_and_round_trip(void)
                "ke_tol = 1e-8\n"
                "wall_speed_tol = 2e-6\n"
                "max_time = 50\n"
+               "mu = 0.5\n"
                "[biaxial]\n"
                "rate = 1e-5\n"
                "target_strain = 0.1\n"
@@ -230,6 +239,8 @@ static void test_valid_file_and_round_trip(void)
     CHECK(c.p.c_roll == 0.2 && c.p.gravity == 0, "c_roll %g gravity %g", c.p.c_roll, c.p.gravity);
     CHECK(c.p.wall_zeta == 0.7 && c.p.wall_mass == 0.02 && c.p.pressure == 65536,
           "walls: %g %g %g", c.p.wall_zeta, c.p.wall_mass, c.p.pressure);
+    CHECK(c.p.mu_r == 0.25 && c.p.wall_k == 16 && c.prepare.mu == 0.5,
+          "mu_r %g, walls.stiffness %g, prepare.mu %g", c.p.mu_r, c.p.wall_k, c.prepare.mu);
     CHECK(c.p.c_dt == 0.01 && c.p.skin == 0.5 && c.p.reorder == 0, "numerics: %g %g %d", c.p.c_dt,
           c.p.skin, c.p.reorder);
     CHECK(c.prepare.phi_gas == 0.3 && c.prepare.rate == 1 && c.prepare.damping == 1e4 &&

@@ -27,7 +27,9 @@
    grains): at p0 on both walls (sigma_xx and sigma_yy within 2%), at least
    3.5 contacts per grain, "packing": "prepare"; a second run reads it from
    the cache (set-up under 1 s, the same packing fraction, contacts and
-   stresses to the printed digit); another [prepare] key makes it anew.
+   stresses to the printed digit); another [prepare] key makes it anew;
+   prepare.mu = 0.5 (a frictional compression) gives a looser packing, still
+   at p0: its packing fraction 0.005 and its contacts per grain 0.2 below.
 6. `cmake --install` to a prefix: the installed eshelby, run from /, reads the
    installed experiments and scripts.
 """
@@ -82,6 +84,16 @@ def bench_packing(esh, work):
     rc, text, _ = run(argv + ["--set", "prepare.max_time=2e5"])
     check(rc == 0 and "another configuration" in text,
           "a cache made from other [prepare] keys is made anew: %s" % tail(text))
+    rc, text, _ = run([esh, "bench", "--n", "256", "--steps", "10", "--no-cache", "--set",
+                       "prepare.mu=0.5"])
+    loose = json.loads(text.strip().splitlines()[-1]) if rc == 0 else {}
+    check(abs(loose.get("sigma_xx", 0) - 1) < 0.02 and abs(loose.get("sigma_yy", 0) - 1) < 0.02
+          and loose.get("packing_fraction", 1) < first.get("packing_fraction", 0) - 0.005
+          and loose.get("contacts_per_particle", 9) < first.get("contacts_per_particle", 0) - 0.2,
+          "prepare.mu = 0.5 gives a looser packing at p0: packing fraction %s against %s, "
+          "contacts %s against %s" % (loose.get("packing_fraction"), first.get("packing_fraction"),
+                                      loose.get("contacts_per_particle"),
+                                      first.get("contacts_per_particle")))
 
 
 def main():

@@ -1,5 +1,6 @@
 /* Test 6f: walls. (1) A grain resting on the bottom wall under gravity settles
- * at overlap m g / k_wall, within 1e-6 relative. (2) In a relaxed static
+ * at overlap m g / k_wall, k_wall = walls.stiffness kN / sqrt(N), within 1e-6
+ * relative, at walls.stiffness 1 and 16. (2) In a relaxed static
  * packing the force of the grains on the mobile right wall balances the
  * external load p0 H within 1e-4 relative. */
 #include <math.h>
@@ -8,10 +9,11 @@
 #include "diag.h"
 #include "timestep.h"
 
-static void resting_grain(void)
+static void resting_grain(double stiffness)
 {
     params p = params_default();
     p.n = 2;
+    p.wall_k = stiffness;
     p.top_mode = WALL_FIXED;
     sim s;
     sim_init(&s, &p);
@@ -28,14 +30,16 @@ static void resting_grain(void)
     for (int i = 0; i < 2; i++)
         s.g.y[i] = s.g.r[i]; /* just touching */
     sim_start(&s);
-    double tau = sqrt(1.0 / (s.g.im[0] * s.m.k_wall)); /* wall contact time scale */
+    const double k_wall = stiffness * p.kn / sqrt(2.0);
+    double tau = sqrt(1.0 / (s.g.im[0] * k_wall)); /* wall contact time scale */
     timestep_run(&s, (long)(200.0 * tau / s.m.dt));
     for (int i = 0; i < 2; i++) {
         double m = 1.0 / s.g.im[i];
         double overlap = s.g.r[i] - s.g.y[i];
         char what[64];
-        snprintf(what, sizeof what, "overlap of grain %d on the bottom wall", s.g.id[i]);
-        CHECK_REL(overlap, m * p.gravity / s.m.k_wall, 1e-6, what);
+        snprintf(what, sizeof what, "overlap of grain %d on the bottom wall (stiffness %g)",
+                 s.g.id[i], stiffness);
+        CHECK_REL(overlap, m * p.gravity / k_wall, 1e-6, what);
     }
     sim_destroy(&s);
 }
@@ -65,7 +69,8 @@ static void mobile_wall_balance(void)
 
 int main(void)
 {
-    resting_grain();
+    resting_grain(1.0);
+    resting_grain(16.0);
     mobile_wall_balance();
     return check_exit("test_walls");
 }
