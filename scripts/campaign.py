@@ -7,6 +7,8 @@ name of a shipped one in data/experiments/ (quick, the default, or paper).
 
 Stages, each one command of eshelby or of this script:
   prepare                    the packing (friction off), shared by all frictions
+                             (one per realisation: prepare/seed<S>, and every stage
+                             below under seed<S>/, for the realisations after the first)
   biaxial/mu<M>              the biaxial test at friction M
   states/mu<M>               the three states, found from the test's time series
                              (beginning: eps_yy = beginning_strain; maximum density:
@@ -14,7 +16,10 @@ Stages, each one command of eshelby or of this script:
                              stress: where sigma_yy first comes within 1% of its
                              peak) and the series of strains for the band-angle curve
   inclusion/mu<M>/<label>    twin runs at one state or strain of the series
+                             (at the centres after the first: .../<label>/c<j>)
   analyze/mu<M>/<label>      band angles, harmonics, collapse (JSON)
+  pool/mu<M>/<label>         with several realisations or centres: every response of
+                             the label pooled, with the ensemble's statistics
   static/mu<M>/<label>/<rule>  the static (linear) response of the same snapshot,
                              sliding contacts free or stuck, and its analysis
   moduli/mu<M>/<label>       the anisotropic moduli of that snapshot and the far
@@ -63,6 +68,16 @@ EXPERIMENT_KEYS = {
     "static_every": (float, 5e-4, 0.0, 0.1, "spacing in eps_yy of the denser series d1, d2, ... "
                      "from the beginning to the maximum stress, for the static response and "
                      "the moduli only (no twins); 0: none; at least biaxial.snapshot_strain"),
+    "realisations": (int, 1, 1, 1000, "independent packings, each with its own biaxial test "
+                     "per friction and every stage after it: seeds grains.seed, grains.seed + 1, "
+                     "...; the realisations after the first in seed<S>/"),
+    "centres": (int, 1, 1, 100, "inclusion centres per state: the packing's centre, then the "
+                "nearest points of a square grid of centre_spacing whose band-fit annulus "
+                "clears the walls by centre_clearance (with the defaults 9 fit, at any N and "
+                "target strains up to 15%)"),
+    "centre_spacing": (float, 0.1, 0.01, 0.5, "spacing of the grid of inclusion centres, in L0"),
+    "centre_clearance": (float, 0.05, 0.0, 0.5, "least distance in L0 from the band-fit annulus "
+                         "(r < 0.3 L0) of a centre to a wall of the smallest box of the test"),
     "cores": (int, 0, 0, 4096, "cores to use; 0: all of this machine's"),
     "slurm_time": (float, 0.0, 0.0, 8760.0, "Slurm: each job's time limit in hours; 0: the "
                    "estimate of its stages on --slurm-cpus cores, times 1.5, plus 15 minutes, "
@@ -98,15 +113,18 @@ def parse_value(kind, text):
     return kind(text)
 
 
-def load_experiment(path):
+def load_experiment(path, lines=None):
     """The [experiment] section, checked, with defaults filled in. Every problem
-    is reported at once, with file:line and the valid range."""
+    is reported at once, with file:line and the valid range. lines, when given,
+    gets each key's line number."""
     try:
         sections = read_ini(path)
     except IniError as e:
         raise ExperimentError(str(e))
     given = sections.get("experiment", {})
     exp, problems = {}, []
+    if lines is not None:
+        lines.update({key: no for key, (_, no) in given.items()})
     for key, (val, no) in given.items():
         if key not in EXPERIMENT_KEYS:
             problems.append("%s:%d: unknown key in [experiment]: %s (keys: %s)"
@@ -215,11 +233,23 @@ def mu_tag(mu):
     return "mu%g" % mu
 
 
+# The band fit's outer radius in L0: eshelby analyze's default --rmax (the
+# campaign passes none). The inclusion centres keep it inside the walls.
+ANALYZE_RMAX = 0.3
+# The prepared box is 1.09 to 1.12 L0 a side (measured at 256 and 4096 grains;
+# PHYSICS 1: about 1.1 L0 at any N); 1.07 bounds it from below, and the top
+# wall then comes down by biaxial.target_strain of it.
+BOX_SIDE_MIN = 1.07
+
+
 class Stage:
     def __init__(self, sid, deps, outputs, kind, cost=0.0, failed=None):
         self.id, self.deps, self.outputs, self.kind = sid, deps, outputs, kind
         self.cost = cost  # estimated particle-steps (0: negligible)
         self.mu = self.label = self.rule = None
+        # the realisation: its seed and folder ("" for the first, else seed<S>),
+        # the stage's folder in it (mu<M>) and the inclusion centre (0: the first)
+        self.seed, self.pre, self.tag, self.centre = None, "", None, 0
         # static and moduli: the record written instead of the outputs when the
         # command exits 1 (a stiffness that is not positive definite is a result)
         self.failed = failed
@@ -230,7 +260,8 @@ class Study:
     def __init__(self, args):
         self.eshelby = args.eshelby
         self.exp_path = resolve_experiment(args.experiment, args.data)
-        self.exp = load_experiment(self.exp_path)
+        self.lines = {}
+        self.exp = load_experiment(self.exp_path, self.lines)
         if args.output:
             self.exp["output"] = args.output
         self.out = self.exp["output"]
@@ -246,6 +277,10 @@ class Study:
             raise ExperimentError("%s: [experiment] static_every = %g is below biaxial.snapshot_strain "
                                   "= %g: strains of the denser series would share a snapshot"
                                   % (self.exp_path, self.every, snap))
+        # realisation k has seed grains.seed + k - 1 (the first: the configuration's)
+        seed = int(self.config_value("grains", "seed"))
+        self.seeds = [seed + k for k in range(self.exp["realisations"])]
+        self.centres = self.plan_centres()
         self.costs = {}
         self.stages = self.build()
 
@@ -266,13 +301,48 @@ class Study:
     def path(self, *parts):
         return os.path.join(self.out, *parts)
 
-    def dense_labels(self, mu):
-        """The labels of the denser series (d1, d2, ...) and whether they are a
-        guess: the states file names them; before it is written, every
-        static_every up to the target strain (at most that many), replaced
-        when the states are found (Runner.replan)."""
+    def plan_centres(self):
+        """The inclusion centres, (dx, dy) in L0 from the packing's centre: the
+        configured one (inclusion.dx, inclusion.dy: the packing's centre by
+        default), then the points of a square grid of centre_spacing about it,
+        nearest first and, at one distance, counter-clockwise from +x, whose
+        band-fit annulus (r < ANALYZE_RMAX) stays centre_clearance inside the
+        walls of the smallest box of the test: BOX_SIDE_MIN a side, less the
+        target strain. Fewer points than centres: refused, with how many fit."""
+        want = self.exp["centres"]
+        home = (float(self.config_value("inclusion", "dx")),
+                float(self.config_value("inclusion", "dy")))
+        if want == 1:
+            return [home]
+        side = BOX_SIDE_MIN * (1 - float(self.config_value("biaxial", "target_strain")))
+        # the farthest a centre may lie from the box's centre, along x and along y
+        reach = 0.5 * side - ANALYZE_RMAX - self.exp["centre_clearance"]
+        sp = self.exp["centre_spacing"]
+        m = int((reach + max(map(abs, home))) / sp) + 1
+        grid = sorted(((i, j) for i in range(-m, m + 1) for j in range(-m, m + 1)),
+                      key=lambda p: (p[0] ** 2 + p[1] ** 2, math.atan2(p[1], p[0]) % (2 * math.pi)))
+        fit = [(home[0] + i * sp, home[1] + j * sp) for i, j in grid
+               if max(abs(home[0] + i * sp), abs(home[1] + j * sp)) <= reach + 1e-12]
+        if len(fit) < want or fit[0] != home:
+            fits = len(fit) if fit and fit[0] == home else 0
+            raise ExperimentError(
+                "%s:%d: [experiment] centres = %d: out of range [1, %d] here: %d centre%s fit "
+                "(a square grid of centre_spacing %g L0 about (%g, %g), each band-fit annulus, "
+                "r < %g L0, at least centre_clearance %g L0 inside the walls of a box of %.4g L0 "
+                "a side, the smallest of the test)"
+                % (self.exp_path, self.lines["centres"], want, max(1, fits), fits,
+                   "" if fits == 1 else "s", sp, home[0], home[1], ANALYZE_RMAX,
+                   self.exp["centre_clearance"], side))
+        return fit[:want]
+
+    def dense_labels(self, t):
+        """The labels of the denser series (d1, d2, ...) of one realisation's
+        friction (its folder t) and whether they are a guess: the states file
+        names them; before it is written, every static_every up to the target
+        strain (at most that many), replaced when the states are found
+        (Runner.replan)."""
         try:
-            with open(self.path(mu_tag(mu), "states.json")) as f:
+            with open(self.path(t, "states.json")) as f:
                 return list(json.load(f)["dense"]), False
         except (OSError, ValueError, KeyError, TypeError):
             pass
@@ -282,28 +352,51 @@ class Study:
         return ["d%d" % (k + 1) for k in range(max(0, int(top / self.every + 1e-9)))], True
 
     def build(self):
-        st = [Stage("prepare", [], [self.path("packing.h5")], "prepare")]
-        for mu in self.exp["frictions"]:
-            t = mu_tag(mu)
-            b = Stage("biaxial/" + t, ["prepare"], [self.path(t, "biaxial.h5")], "biaxial")
-            s = Stage("states/" + t, [b.id], [self.path(t, "states.json")], "states")
-            st += [b, s]
-            for lab in self.labels:
-                i = Stage("inclusion/%s/%s" % (t, lab), [s.id], [self.path(t, "inc-%s.h5" % lab)],
-                          "inclusion")
-                a = Stage("analyze/%s/%s" % (t, lab), [i.id], [self.path(t, "inc-%s.json" % lab)],
-                          "analyze")
-                i.label = a.label = lab
-                st += [i, a] + self.static_stages(t, lab, s.id)
-            dense, guess = self.dense_labels(mu)
-            for lab in dense:
-                for x in self.static_stages(t, lab, s.id):
-                    x.provisional = guess
-                    st.append(x)
+        st = []
+        for seed in self.seeds:
+            # the first realisation where a study of one has it, the others in seed<S>/
+            pre = "" if seed == self.seeds[0] else "seed%d" % seed
+            p = Stage("/".join(filter(None, ("prepare", pre))), [], [self.path(pre, "packing.h5")],
+                      "prepare")
+            st.append(p)
+            for mu in self.exp["frictions"]:
+                t = os.path.join(pre, mu_tag(mu))
+                b = Stage("biaxial/" + t, [p.id], [self.path(t, "biaxial.h5")], "biaxial")
+                s = Stage("states/" + t, [b.id], [self.path(t, "states.json")], "states")
+                st += [b, s]
+                for lab in self.labels:
+                    for c in range(len(self.centres)):
+                        sid, name = ("%s/%s" % (t, lab), lab) if not c else \
+                            ("%s/%s/c%d" % (t, lab, c + 1), "%s-c%d" % (lab, c + 1))
+                        i = Stage("inclusion/" + sid, [s.id], [self.path(t, "inc-%s.h5" % name)],
+                                  "inclusion")
+                        a = Stage("analyze/" + sid, [i.id], [self.path(t, "inc-%s.json" % name)],
+                                  "analyze")
+                        i.label = a.label = lab
+                        i.centre = a.centre = c
+                        st += [i, a]
+                    st += self.static_stages(t, lab, s.id)
+                dense, guess = self.dense_labels(t)
+                for lab in dense:
+                    for x in self.static_stages(t, lab, s.id):
+                        x.provisional = guess
+                        st.append(x)
+                for x in st:
+                    if x.tag is None and x.kind != "prepare":
+                        x.mu, x.tag = mu, t
             for x in st:
-                if x.mu is None and x.id != "prepare":
-                    x.mu = mu
-        deps = [x.id for x in st if x.kind in ("analyze", "static", "moduli")] + \
+                if x.seed is None:
+                    x.seed, x.pre = seed, pre
+        if len(self.seeds) * len(self.centres) > 1:
+            # every response of a friction and label, of every realisation and centre
+            for mu in self.exp["frictions"]:
+                for lab in self.labels:
+                    ins = [x.id for x in st if x.kind == "inclusion" and x.mu == mu and x.label == lab]
+                    x = Stage("pool/%s/%s" % (mu_tag(mu), lab), ins,
+                              [self.path(mu_tag(mu), "pooled-%s.json" % lab)], "pool")
+                    x.mu, x.label, x.tag = mu, lab, mu_tag(mu)
+                    st.append(x)
+        deps = [x.id for x in st if x.kind in ("analyze", "static", "moduli", "pool")] + \
             [x.id for x in st if x.kind == "states"]
         st.append(Stage("report", deps, [self.path("report.html"), self.path("report.md"),
                                         self.path("summary.json")], "report"))
@@ -340,10 +433,15 @@ class Study:
         checkpoint of an interrupted run (a kind that resumes)."""
         return KINDS[x.kind].command(self, x, resume)
 
+    def config_args(self, x):
+        """The configuration of an eshelby command: the study's, and the seed
+        of a realisation after the first."""
+        return ["-c", self.path("config.ini")] + (["--set", "grains.seed=%d" % x.seed] if x.pre else [])
+
     def snapshot_args(self, x):
-        with open(self.path(mu_tag(x.mu), "states.json")) as f:
+        with open(self.path(x.tag, "states.json")) as f:
             pick = json.load(f)["picks"][x.label]
-        return ["--from", self.path(mu_tag(x.mu), "biaxial.h5"), "--strain", repr(pick["strain"])]
+        return ["--from", self.path(x.tag, "biaxial.h5"), "--strain", repr(pick["strain"])]
 
     def inputs(self, x):
         files = []
@@ -352,10 +450,12 @@ class Study:
         return KINDS[x.kind].inputs(self, x, files)
 
     def study_json(self):
-        return json.dumps({"name": self.exp["name"], "n": self.n, "frictions": self.exp["frictions"],
-                           "labels": self.labels, "beginning_strain": self.exp["beginning_strain"],
-                           "static_every": self.every, "rules": list(RULES)},
-                          indent=1) + "\n"
+        d = {"name": self.exp["name"], "n": self.n, "frictions": self.exp["frictions"],
+             "labels": self.labels, "beginning_strain": self.exp["beginning_strain"],
+             "static_every": self.every, "rules": list(RULES)}
+        if len(self.seeds) * len(self.centres) > 1:  # an ensemble, pooled per label
+            d.update(seeds=self.seeds, centres=[list(c) for c in self.centres])
+        return json.dumps(d, indent=1) + "\n"
 
     def key(self, x, hasher):
         """What a stage's result depends on: its command (threads and --force
@@ -420,25 +520,28 @@ class Study:
 # resumes), and what the scheduler and the stamps need to know of it.
 
 def prepare_command(s, x, resume):
-    return [s.eshelby, "prepare", "-c", s.path("config.ini"), "-o", x.outputs[0], "--force"]
+    return [s.eshelby, "prepare"] + s.config_args(x) + ["-o", x.outputs[0], "--force"]
 
 
 def biaxial_command(s, x, resume):
-    head = [s.eshelby, "biaxial", "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu]
+    head = [s.eshelby, "biaxial"] + s.config_args(x) + ["--set", "contact.mu=%g" % x.mu]
     if resume:
         return head + ["-o", x.outputs[0], "--resume"]
-    return head + ["--from", s.path("packing.h5"), "-o", x.outputs[0], "--force"]
+    return head + ["--from", s.path(x.pre, "packing.h5"), "-o", x.outputs[0], "--force"]
 
 
 def states_command(s, x, resume):
     return [sys.executable, os.path.abspath(__file__), "--states",
-            s.path(mu_tag(x.mu), "biaxial.h5"), str(s.exp["beginning_strain"]),
+            s.path(x.tag, "biaxial.h5"), str(s.exp["beginning_strain"]),
             str(s.exp["series"]), x.outputs[0], str(s.every)]
 
 
 def inclusion_command(s, x, resume):
-    cmd = [s.eshelby, "inclusion", "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu] + \
+    cmd = [s.eshelby, "inclusion"] + s.config_args(x) + ["--set", "contact.mu=%g" % x.mu] + \
         s.snapshot_args(x)
+    if x.centre:
+        cmd += ["--set", "inclusion.dx=%.12g" % s.centres[x.centre][0],
+                "--set", "inclusion.dy=%.12g" % s.centres[x.centre][1]]
     if x.label != "beginning":
         cmd += ["--set", "inclusion.rate_factor=%g" % s.exp["late_rate_factor"]]
         if s.exp["late_quiet_time"]:
@@ -451,7 +554,7 @@ def static_command(s, x, resume):
     inclusion of this label starts from (no rate factor: nothing moves);
     exit status 1 is recorded by --tolerate."""
     e = s.eshelby
-    cmd = [e, x.kind, "-c", s.path("config.ini"), "--set", "contact.mu=%g" % x.mu]
+    cmd = [e, x.kind] + s.config_args(x) + ["--set", "contact.mu=%g" % x.mu]
     if x.rule:
         cmd += ["--set", "static.sliding=" + x.rule]
     cmd += s.snapshot_args(x)
@@ -464,8 +567,11 @@ def static_command(s, x, resume):
 
 
 def analyze_command(s, x, resume):
-    return [s.eshelby, "analyze", s.path(mu_tag(x.mu), "inc-%s.h5" % x.label),
-            "-o", x.outputs[0], "--force", "--quiet"]
+    """One response's analysis; or, for a pool stage, every response of its
+    label pooled, with the ensemble's statistics and bootstrap intervals."""
+    ins = [s.stages[d].outputs[0] for d in x.deps]
+    boot = ["--bootstrap", str(POOL_BOOTSTRAP), "--bootstrap-seed", "1"] if x.kind == "pool" else []
+    return [s.eshelby, "analyze"] + ins + ["-o", x.outputs[0]] + boot + ["--force", "--quiet"]
 
 
 def report_command(s, x, resume):
@@ -478,7 +584,7 @@ def dep_inputs(s, x, files):
 
 
 def snapshot_inputs(s, x, files):
-    return [s.path(mu_tag(x.mu), "biaxial.h5")] + files
+    return [s.path(x.tag, "biaxial.h5")] + files
 
 
 def report_inputs(s, x, files):
@@ -495,6 +601,8 @@ def report_inputs(s, x, files):
 # the processes' start and the loading of the snapshot included; so about 0.4 s
 # at 4096, as N^0.8 at these sizes.
 STATIC_COST = 1e7
+# resamples of the files for the pooled analyses' bootstrap intervals
+POOL_BOOTSTRAP = 1000
 
 
 def prepare_cost(s, dt):
@@ -535,6 +643,7 @@ KINDS = {
     "inclusion": Kind(inclusion_command, PHYSICS + ("biaxial", "inclusion"), snapshot_inputs,
                       snapshot=True, cost=inclusion_cost),
     "analyze": Kind(analyze_command),
+    "pool": Kind(analyze_command),
     "static": Kind(static_command, PHYSICS + ("inclusion", "static"), snapshot_inputs,
                    snapshot=True, cost=static_cost),
     "moduli": Kind(static_command, PHYSICS + ("inclusion", "static"), snapshot_inputs,
@@ -729,8 +838,9 @@ class Runner:
 
     def setup(self):
         s = self.s
-        for mu in s.exp["frictions"]:
-            os.makedirs(s.path(mu_tag(mu)), exist_ok=True)
+        for x in s.stages.values():
+            if x.kind == "biaxial":
+                os.makedirs(os.path.dirname(x.outputs[0]), exist_ok=True)
         cfg = s.path("config.ini")
         text = "; eshelby run: the configuration of every stage (from %s)\n%s" % (s.exp_path, s.base_config)
         for path, body in ((cfg, text), (s.path("study.json"), s.study_json())):
@@ -1142,14 +1252,16 @@ def write_slurm(study, folder, cpus):
     it (JOB_BODY)."""
     os.makedirs(folder, exist_ok=True)
     st = study.stages.values()
-    fr = [mu_tag(m) for m in study.exp["frictions"]]
+    fr = [x.tag for x in st if x.kind == "biaxial"]  # each realisation's frictions
+    pool = [x.id for x in st if x.kind == "pool"]
     # (name, tasks, the jobs it waits for)
-    groups = [("prepare", ["prepare"], []),
+    groups = [("prepare", [x.id for x in st if x.kind == "prepare"], []),
               ("biaxial", ["biaxial/%s,states/%s" % (t, t) for t in fr], ["prepare"]),
               ("static", ["static/%s/*,moduli/%s/*" % (t, t) for t in fr], ["biaxial"]),
               ("inclusion", [x.id for x in st if x.kind == "inclusion"], ["biaxial"]),
-              ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"]),
-              ("report", ["report"], ["analyze", "static"])]
+              ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"])] + \
+        [("pool", pool, ["inclusion"])] * bool(pool) + \
+        [("report", ["report"], ["analyze", "static"] + ["pool"] * bool(pool))]
     times = job_times(study, groups, cpus)
     exp = os.path.abspath(study.exp_path)
     out = os.path.abspath(study.out)
@@ -1253,15 +1365,15 @@ def main(argv=None):
             done, guessed = set(), {}
             for x in study.stages.values():
                 if x.provisional:  # not known before the states: one line per friction
-                    guessed.setdefault(x.mu, set()).add(x.label)
+                    guessed.setdefault(x.tag, set()).add(x.label)
                     continue
                 ok = all(d in done for d in x.deps) and r.safe_valid(x)
                 if ok:
                     done.add(x.id)
                 print("%-32s %s" % (x.id, "done" if ok else "to run"))
-            for mu, labs in guessed.items():
+            for t, labs in guessed.items():
                 print("%-32s static and moduli at up to %d strains every %g, found by states/%s"
-                      % ("static,moduli/%s/d*" % mu_tag(mu), len(labs), study.every, mu_tag(mu)))
+                      % ("static,moduli/%s/d*" % t, len(labs), study.every, t))
             return 0
         return r.run(a.only.split(",") if a.only else None, a.estimate)
     except ExperimentError as e:

@@ -112,6 +112,14 @@ add_test(NAME test_campaign_4096_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/campaign-4096)
 set_tests_properties(test_campaign_4096_py PROPERTIES LABELS long TIMEOUT 3600)
+# eshelby run with an ensemble (two realisations, two centres) at N = 256 on
+# one core: the stages per seed and centre, the packings, the centres against
+# the walls, the pooled summaries in summary.json, a rerun, Slurm and refusals;
+# about a minute and a half.
+add_test(NAME test_campaign_ensemble_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign_ensemble.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_campaign_ensemble.work)
+set_tests_properties(test_campaign_ensemble_py PROPERTIES LABELS fast TIMEOUT 600)
 # Random values inside every key's range at N = 256 (issue 22): each run ends
 # with exit status 0, 1 or 2 and a message, never a signal. Run under the
 # sanitizers: label "fuzz", the first 60 cases (CI, `scripts/test.sh
