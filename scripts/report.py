@@ -599,19 +599,17 @@ def numbers(out, study, runs):
                                  "states": rows, "static_every": st.get("static_every"),
                                  "static_series": run["static"]})
         if "seeds" in study:  # an ensemble: every realisation and centre pooled per label
-            res["frictions"][-1]["pooled"] = {lab: pooled(out, run, lab) for lab in study["labels"]}
+            res["frictions"][-1]["pooled"] = {lab: pooled(out, run["pooled"][lab])
+                                              for lab in study["labels"]}
     res["flagged"], res["responses"] = flagged(res)
     return res
 
 
-def pooled(out, run, lab):
-    """The pooled analysis of one label: its summary's path, its `ensemble`
-    block and the responses whose fit scatter is over 3 times the files'
-    median (`outlier` in its `realisations`)."""
-    path = os.path.join(run["tag"], "pooled-%s.json" % lab)
-    with open(os.path.join(out, path)) as f:
-        s = json.load(f)
-    return {"summary": path, "ensemble": s["ensemble"],
+def pooled(out, s):
+    """A label's pooled analysis (read_pooled) in summary.json: its summary's
+    path, its `ensemble` block and the responses whose fit scatter is over 3
+    times the files' median (`outlier` in its `realisations`)."""
+    return {"summary": s["path"], "ensemble": s["ensemble"],
             "flagged": [os.path.relpath(r["file"], out) for r in s["realisations"] if r["outlier"]]}
 
 
