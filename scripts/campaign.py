@@ -406,8 +406,12 @@ class Study:
 
     def static_stages(self, t, lab, states):
         """The static response under each rule (analysed in the same stage)
-        and the moduli, at one label: seconds each, no twins."""
+        and the moduli, at one label: seconds each, no twins. None with
+        rolling friction, which the stiffness matrix does not model (eshelby
+        static and moduli refuse it)."""
         st = []
+        if float(self.config_value("contact", "mu_r")) > 0:
+            return st
         for rule in RULES:
             base = self.path(t, "static-%s-%s" % (rule, lab))
             x = Stage("static/%s/%s/%s" % (t, lab, rule), [states], [base + ".h5", base + ".json"],

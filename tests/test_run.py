@@ -14,7 +14,8 @@
    beginning up to the maximum stress.
 4. `--list` names every stage of the quick study, all to run, with one line per
    friction for the denser series its states will name, and writes no
-   simulation output; `--slurm` writes job scripts that bash accepts, with one
+   simulation output; with rolling friction (contact.mu_r = 0.5) it has the
+   twins' stages only, no static or moduli ones; `--slurm` writes job scripts that bash accepts, with one
    array task per friction, per inclusion and per analysis, and one per
    friction for the static responses and moduli; each with a time limit from
    the estimate (or slurm_time, capped at slurm_time_max), the USR1 signal
@@ -165,6 +166,15 @@ def main():
     check(rc == 0 and "static/mu0.6/max_stress/stuck" in out and "moduli/mu2/s2" in out,
           "--list names the static and moduli stages")
     check(not os.path.exists(os.path.join(out_dir, "packing.h5")), "--list writes no simulation output")
+    rolling = os.path.join(work, "rolling.ini")
+    with open(quick) as f, open(rolling, "w") as g:
+        g.write(f.read().replace("name = quick", "name = rolling") + "\n[contact]\nmu_r = 0.5\n")
+    rc, out, _ = run([esh, "run", rolling, "--output", os.path.join(work, "rolling"), "--list"])
+    lines = out.strip().splitlines()
+    check(rc == 0 and len(lines) == 1 + 3 * (2 + 5 * 2) + 1 and
+          not any(w in out for w in ("static/", "moduli/", "found by states/")),
+          "--list with contact.mu_r = 0.5: the %d stages of the twins, no static or moduli stages"
+          % len(lines))
     slurm = os.path.join(work, "slurm")
     rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
     scripts = sorted(os.listdir(slurm)) if os.path.isdir(slurm) else []
