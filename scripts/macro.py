@@ -7,7 +7,8 @@
 For each output of `eshelby biaxial` (h5out.h) it reads the configuration the
 run stored and its time series, and gives:
   N, mu, mu_r, the loading rate (biaxial.rate, H0/T0) and its inertial number
-  I = rate d sqrt(rho0 / p0), d the mean grain diameter;
+  I = rate d sqrt(rho0 / p0), d the mean grain diameter; the packing fraction
+  at the start of loading, walls.stiffness and contact.gravity;
   the state of maximum density (the maximum of eps_v, compaction positive) and
   of maximum stress (the first row where sigma_yy, smoothed over 11 rows, is
   within 1% of its peak): both as `eshelby run` finds them (campaign.py's
@@ -73,6 +74,7 @@ def measure(path):
                                       if "rolling_fraction" in obs
                                       else np.zeros_like(series["eps_yy"]))
         radius = np.asarray(f["grains/radius"][()], dtype=float)
+        walls = np.asarray(f["particles/grains/box/walls/value"][0], dtype=float)
         config = stored_config(f)
     try:
         values = ini_values(config or "", path)
@@ -93,6 +95,9 @@ def measure(path):
         "mu_r": config_value(values, "contact", "mu_r", 0.0),
         "rate": rate,
         "inertial_number": rate * 2.0 * float(radius.mean()),
+        "phi0": float(np.pi * (radius ** 2).sum() / ((walls[2] - walls[0]) * (walls[3] - walls[1]))),
+        "walls_stiffness": config_value(values, "walls", "stiffness", 1.0),
+        "gravity": config_value(values, "contact", "gravity", 1e-3),
         "max_density_percent": 100.0 * st["eps_yy_at_max_eps_v"],
         "max_stress_percent": 100.0 * st["picks"]["max_stress"]["strain"],
         "peak_sigma_yy": st["peak_sigma_yy"],
@@ -117,20 +122,23 @@ def paper_of(mu):
 
 def markdown(rows):
     """The table, paper beside ours, as Markdown lines."""
-    out = ["| mu | mu_r | N | rate [H0/T0] | I | max density [%] | max stress [%] | "
-           "peak sigma_yy/p0 | max sliding (before peak / all) | max rolling | z at peak |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| mu | mu_r | N | rate [H0/T0] | I | phi0 | walls | g | max density [%] | "
+           "max stress [%] | peak sigma_yy/p0 | max sliding (before peak / all) | max rolling | "
+           "z at peak |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         peak = "%.2f%s" % (r["peak_sigma_yy"], " (still rising)" if r["peak_is_lower_bound"] else "")
-        out.append("| %g | %g | %d | %.0e | %.1e | %.3f | %.3f | %s | %.3f / %.3f | %.3f | %.2f |"
-                   % (r["mu"], r["mu_r"], r["n"], r["rate"], r["inertial_number"],
+        out.append("| %g | %g | %d | %.0e | %.1e | %.3f | %g | %g | %.3f | %.3f | %s | %.3f / %.3f | "
+                   "%.3f | %.2f |"
+                   % (r["mu"], r["mu_r"], r["n"], r["rate"], r["inertial_number"], r["phi0"],
+                      r["walls_stiffness"], r["gravity"],
                       r["max_density_percent"], r["max_stress_percent"], peak,
                       r["max_sliding_before_peak"], r["max_sliding"], r["max_rolling_before_peak"],
                       r["coordination_at_peak"]))
     for mu in sorted({r["mu"] for r in rows}):
         p = paper_of(mu)
         if p:
-            out.append("| %g (paper) | 0 | 65536 | 2e-05 | | %.3f | %.3f | %s | %s | | |"
+            out.append("| %g (paper) | 0 | 65536 | 2e-05 | | | | | %.3f | %.3f | %s | %s | | |"
                        % (mu, p["max_density"], p["max_stress"], p["peak"] or "", p["sliding"]))
     return out
 
