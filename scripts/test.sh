@@ -51,10 +51,12 @@ if [ "$mode" = sanitize ]; then
   # the same commands, checkpoints and signals under the sanitizers. So does
   # the bootstrap's coverage: test_ensemble runs the same code. And two whose
   # subject the sanitizers do not see: test_threads (the same bits on 1 to 8
-  # threads; 80 s here under them) and test_plot_inclusion_py (the figures of
-  # a response; 69 s), whose commands the other end-to-end tests run.
+  # threads; 80 s here under them), test_plot_inclusion_py (the figures of
+  # a response; 69 s) and test_campaign_ensemble_py (the campaign's plan for
+  # several seeds and centres; 100 s in Release), whose commands the other
+  # end-to-end tests run.
   sanitize -L "^(fast|fuzz)$" \
-    -E "test_biaxial_py|test_static_py|test_ensemble_coverage|^test_threads$|test_plot_inclusion_py"
+    -E "test_biaxial_py|test_static_py|test_ensemble_coverage|^test_threads$|test_plot_inclusion_py|test_campaign_ensemble_py"
 else
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
   cmake --build build -j "$jobs"
