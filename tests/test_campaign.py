@@ -151,6 +151,15 @@ exit 1
 """
 
 
+def fake_slurm(fake, state):
+    """Writes the stand-in sbatch and scontrol into the folder fake, keeping
+    their jobs' state in the folder state."""
+    for name, body in (("sbatch", FAKE_SBATCH), ("scontrol", FAKE_SCONTROL)):
+        with open(os.path.join(fake, name), "w") as f:
+            f.write(body % {"state": state})
+        os.chmod(os.path.join(fake, name), 0o755)
+
+
 # A stand-in for eshelby: a command whose argument is $ESH_FAIL1 exits 1 with the
 # message of eshelby static on a mechanism, one whose argument is $ESH_FAIL3
 # exits 3; everything else is the real eshelby.
@@ -472,10 +481,7 @@ def main():
         if os.path.exists(f):
             os.remove(f)
     os.makedirs(state)
-    for name, body in (("sbatch", FAKE_SBATCH), ("scontrol", FAKE_SCONTROL)):
-        with open(os.path.join(fake, name), "w") as f:
-            f.write(body % {"state": state})
-        os.chmod(os.path.join(fake, name), 0o755)
+    fake_slurm(fake, state)
     env = dict(os.environ, PATH=fake + os.pathsep + os.environ["PATH"], FAKE_LIMIT=str(limit),
                FAKE_GRACE="60", FAKE_LIMIT_JOBS="biaxial")
     rc, log, took = run(["bash", os.path.join(slurm, "submit.sh")], env=env)

@@ -44,7 +44,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from checklist import FAILS, check, run  # noqa: E402
-from test_campaign import FAKE_SBATCH, FAKE_SCONTROL  # noqa: E402
+from test_campaign import fake_slurm  # noqa: E402
 
 EXPERIMENT = """[experiment]
 name = tiny
@@ -220,10 +220,7 @@ def main():
     fake, state = os.path.join(work, "bin"), os.path.join(work, "sbatch-state")
     os.makedirs(fake)
     os.makedirs(state)
-    for name, body in (("sbatch", FAKE_SBATCH), ("scontrol", FAKE_SCONTROL)):
-        with open(os.path.join(fake, name), "w") as f:
-            f.write(body % {"state": state})
-        os.chmod(os.path.join(fake, name), 0o755)
+    fake_slurm(fake, state)
     senv = dict(env, PATH=fake + os.pathsep + os.environ["PATH"], FAKE_LIMIT="100000",
                 FAKE_GRACE="60", FAKE_LIMIT_JOBS="")
     rc, log, took = run(["bash", os.path.join(slurm, "submit.sh")], env=senv)
