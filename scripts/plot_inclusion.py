@@ -199,15 +199,20 @@ def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
         label = labels[i] if labels else None
         ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  " + map_title(at, label)
                      if n == 1 else map_title(at, label))
+    return [save_map(fig, pc, list(axes[0]), diverging, out or stem(responses[0], ".h5") + "-map.png")]
+
+
+def save_map(fig, mesh, axes, diverging, out):
+    """A map figure finished and written to out: with a colour bar for mesh
+    beside axes when diverging, else laid out tight. Returns out."""
     if diverging:
-        cb = fig.colorbar(pc, ax=list(axes[0]), shrink=0.85)
+        cb = fig.colorbar(mesh, ax=axes, shrink=0.85)
         cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
     else:
         fig.tight_layout()
-    out = out or stem(responses[0], ".h5") + "-map.png"
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
-    return [out]
+    return out
 
 
 def read_panels(responses):
@@ -296,15 +301,7 @@ def plot_ensemble_map(responses, out=None, label=None, diverging=False, limit=No
     ax.set_ylabel(r"$y - y_c$ [$L_0$]")
     ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$, mean of %d:  " % m["k"]
                  + map_title(m["at"], label))
-    if diverging:
-        cb = fig.colorbar(mesh, ax=ax, shrink=0.85)
-        cb.set_label(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ [$p_0$]")
-    else:
-        fig.tight_layout()
-    out = out or stem(responses[0], ".h5") + "-mean-map.png"
-    fig.savefig(out, dpi=DPI)
-    plt.close(fig)
-    return [out]
+    return [save_map(fig, mesh, ax, diverging, out or stem(responses[0], ".h5") + "-mean-map.png")]
 
 
 def draw_collapse(ax, s, name="summary"):
