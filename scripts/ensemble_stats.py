@@ -1,14 +1,17 @@
 #!/usr/bin/python3
 """Statistical comparison of two ensembles of responses, bin by bin.
 
-  ensemble_stats.py A.json B.json [--scale-a S] [--scale-b S] [--unpaired] [-o OUT.json]
+  ensemble_stats.py A.json B.json [--scale-a S] [--scale-b S] [--unpaired]
+                    [--flips 4096] [-o OUT.json]
 
 A.json and B.json are summaries of `eshelby analyze` on several files (their
 `realisations` records, each with its own band-fit bin means `fit_values`, and
 their `ensemble` block). The question asked: do S_a g_A and S_b g_B have the
 same ensemble mean in every angular bin of the band fit? For instance
-linearity (alpha* = 1e-3 with S_a = 10 against 1e-2), reversal (sigma* against
--sigma*, S_b = -1), or the twins against the static response.
+linearity (alpha* = 1e-3 against 1e-2), reversal (sigma* against -sigma*), or
+the twins against the static response: the band-fit values are divided by
+their own file's alpha* (eshelby analyze), so a linear response compares at
+S_a = S_b = 1; other scales test a response off by a factor.
 
 Paired (the default; the two summaries pool the same snapshots in the same
 order, as the campaign writes them): per bin, the realisations' differences
@@ -21,16 +24,22 @@ two-sided probability, so that every bin weighs as one degree of freedom
 whatever its n; chi2 = sum z^2 over the bins compared, its degrees of freedom
 their number, and the p-value P(chi2_dof >= chi2).
 
-The bins are treated as independent. Neighbouring bins of one response are
-correlated (the field is smooth on the scale of a bin), which leaves the mean
-of chi2 / dof at 1 under the hypothesis but widens its spread; read small
-p-values with that in mind. tests/test_ensemble_stats.py checks the special
-functions against tables and the p-values' calibration on synthetic ensembles.
+The chi2 treats the bins as independent. Neighbouring bins of one response
+are correlated (the field is smooth on the scale of a bin), which leaves the
+mean of chi2 / dof at 1 under the hypothesis but widens its spread: with a
+noise smooth over six bins, 22% of p-values fall below 0.05 instead of 5%
+(tests/test_ensemble_stats.py). The paired test therefore also gives the
+sign-flip p-value (sign_flip: exact whatever the correlation, from all 2^n
+patterns of signs of the realisations' differences, or --flips of them drawn
+from seed 1 when there are more); that is the one to assert on.
+tests/test_ensemble_stats.py checks the special functions against tables and
+the p-values' calibration on synthetic ensembles.
 """
 import argparse
 import json
 import math
 import os
+import random
 import statistics
 import sys
 
@@ -134,6 +143,39 @@ def z_of_t(t, dof):
     return math.copysign(-statistics.NormalDist().inv_cdf(0.5 * p), t)
 
 
+def t_quantile(q, dof):
+    """The t with P(T <= t) = q for Student's t with dof degrees of freedom
+    (0 < q < 1), by bisection on t_sf to 1e-12 relative."""
+    if not 0.0 < q < 1.0:
+        raise ValueError("a quantile needs 0 < q < 1 (got %g)" % q)
+    if q < 0.5:
+        return -t_quantile(1.0 - q, dof)
+    lo, hi = 0.0, 1.0
+    while t_sf(hi, dof) > 1.0 - q:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if t_sf(mid, dof) > 1.0 - q:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-12 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def t_interval(values, confidence):
+    """(mean, standard error, low, high): the two-sided Student-t interval of
+    the mean of values (two or more independent realisations) at the given
+    confidence, e.g. 0.95."""
+    v = [x for x in values if _finite(x)]
+    if len(v) < 2:
+        raise ValueError("an interval needs two or more finite values (got %d)" % len(v))
+    m, se = statistics.fmean(v), statistics.stdev(v) / math.sqrt(len(v))
+    h = t_quantile(0.5 + 0.5 * confidence, len(v) - 1) * se
+    return m, se, m - h, m + h
+
+
 # ---- comparisons ------------------------------------------------------------
 
 
@@ -184,6 +226,57 @@ def paired(a, b, scale_a=1.0, scale_b=1.0):
     return _result(zs, bins, "paired")
 
 
+def sign_flip(a, b, scale_a=1.0, scale_b=1.0, flips=4096, seed=1):
+    """The paired test's randomisation p-value, exact whatever the bins'
+    correlation. Under the hypothesis each realisation's difference vector
+    d_j = S_a a_j - S_b b_j is as likely as -d_j, so every pattern of signs
+    s_j gives an equally likely T(s) = sum over bins of t^2 (t: the bin's
+    paired Student t of the s_j d_j). p = the fraction of patterns with T(s) >=
+    T(observed): all 2^n of them when 2^n <= flips, else the observed one and
+    flips - 1 drawn at random from seed. Only bins finite in every
+    realisation enter; a bin whose differences are all round-off is left out.
+    Returns {"p_value", "patterns", "exhaustive", "bins", "T"}; its smallest
+    possible p-value is 2 / 2^n (the pattern and its negative give one T)."""
+    ra, rb = a.get("realisations") or [], b.get("realisations") or []
+    if len(ra) != len(rb) or len(ra) < 2:
+        raise ValueError("a paired comparison needs the same number of realisations, two or "
+                         "more, in both (%d and %d)" % (len(ra), len(rb)))
+    n = len(ra)
+    cols, bins = [], []
+    for i in range(len(ra[0]["fit_values"])):
+        if not all(_finite(x["fit_values"][i]) and _finite(y["fit_values"][i]) for x, y in zip(ra, rb)):
+            continue
+        d = [scale_a * x["fit_values"][i] - scale_b * y["fit_values"][i] for x, y in zip(ra, rb)]
+        size = max(max(abs(scale_a * x["fit_values"][i]), abs(scale_b * y["fit_values"][i]))
+                   for x, y in zip(ra, rb))
+        if max(abs(v) for v in d) <= _ROUNDOFF * size:
+            continue
+        cols.append(d)
+        bins.append(i)
+    # t^2 = (n - 1) u / (1 - u), u = (sum s_j d_j)^2 / (n sum d_j^2): the sum of
+    # squares does not change with the signs
+    q = [n * sum(v * v for v in d) for d in cols]
+
+    def stat(signs):
+        total = 0.0
+        for d, qq in zip(cols, q):
+            s1 = sum(sg * v for sg, v in zip(signs, d))
+            u = s1 * s1 / qq
+            total += (n - 1) * u / (1.0 - u) if u < 1.0 - 1e-15 else 1e300
+        return total
+    observed = stat([1.0] * n)
+    exhaustive = 2 ** n <= flips
+    if exhaustive:
+        patterns = [[-1.0 if (m >> j) & 1 else 1.0 for j in range(n)] for m in range(2 ** n)]
+    else:
+        rnd = random.Random(seed)
+        patterns = [[1.0] * n] + [[rnd.choice((-1.0, 1.0)) for _ in range(n)] for _ in range(flips - 1)]
+    # T ties to round-off (the pattern and its negative) count as at least T
+    hits = sum(stat(sg) >= observed * (1.0 - 1e-12) for sg in patterns)
+    return {"p_value": hits / len(patterns), "patterns": len(patterns), "exhaustive": exhaustive,
+            "bins": bins, "T": observed}
+
+
 def unpaired(a, b, scale_a=1.0, scale_b=1.0):
     """Bin-by-bin Welch comparison of the ensemble blocks of a and b."""
     ea, eb = a.get("ensemble"), b.get("ensemble")
@@ -217,6 +310,7 @@ def main(argv):
     ap.add_argument("--scale-a", type=float, default=1.0)
     ap.add_argument("--scale-b", type=float, default=1.0)
     ap.add_argument("--unpaired", action="store_true")
+    ap.add_argument("--flips", type=int, default=4096)
     ap.add_argument("-o", "--output")
     o = ap.parse_args(argv)
     try:
@@ -225,6 +319,9 @@ def main(argv):
         with open(o.b) as f:
             b = json.load(f)
         r = (unpaired if o.unpaired else paired)(a, b, o.scale_a, o.scale_b)
+        if not o.unpaired:
+            f = sign_flip(a, b, o.scale_a, o.scale_b, max(o.flips, 2))
+            r.update({"p_sign_flip": f["p_value"], "patterns": f["patterns"]})
     except (OSError, ValueError) as e:
         print("ensemble_stats.py: %s" % e, file=sys.stderr)
         return 2
@@ -233,8 +330,9 @@ def main(argv):
               "version of eshelby analyze" % (o.a, o.b, e), file=sys.stderr)
         return 2
     r.update({"a": o.a, "b": o.b, "scale_a": o.scale_a, "scale_b": o.scale_b})
-    print("%s: %s x %g against %s x %g over %d bins: chi2/dof %.3f, p %.3g"
-          % (r["test"], o.a, o.scale_a, o.b, o.scale_b, r["dof"], r["chi2_per_dof"], r["p_value"]))
+    print("%s: %s x %g against %s x %g over %d bins: chi2/dof %.3f, p %.3g%s"
+          % (r["test"], o.a, o.scale_a, o.b, o.scale_b, r["dof"], r["chi2_per_dof"], r["p_value"],
+             "; sign-flip p %.3g (%d patterns)" % (r["p_sign_flip"], r["patterns"]) if "patterns" in r else ""))
     if o.output:
         with open(o.output + ".tmp", "w") as f:
             json.dump(r, f, indent=1)

@@ -7,7 +7,9 @@
    with 2, 10 and 72 degrees of freedom against the Poisson sum, with 1
    against erfc, its 0.95 quantile for 1 giving 0.05; t's 0.975 quantiles for
    3 and 10 degrees giving 0.025, t with 1 and 2 against their closed forms;
-   z_of_t with many degrees of freedom is t itself (1e-5 at 1e6 dof).
+   z_of_t with many degrees of freedom is t itself (1e-5 at 1e6 dof);
+   t_quantile against tables (0.975 of 3 and 10 dof, 0.9995 of 7) and the
+   Cauchy law, and t_interval of 1, 2, 3 at 95% (2 +- 4.3027 / sqrt 3).
 2. Calibration under the hypothesis. 400 synthetic pairs of ensembles (seeds
    1..400, all kept) of K = 8 realisations over 72 bins: a shared field per
    realisation (its packing, sd 1, common to A and B) plus each run's own noise
@@ -19,6 +21,12 @@
    (A and B from separate packings).
 3. Power. A's mean moved by 0.3 (one noise sd, a third of the packing sd) in
    every bin: the paired p-value is below 1e-6 in every one of 20 pairs.
+2b. The sign-flip test where the bins are correlated (each run's noise a smooth
+   field of harmonics 1 to 6): of 200 pairs under the hypothesis (seeds
+   1..200, K = 8, all 256 patterns), the fraction with p <= 0.05 lies in
+   [0.015, 0.095] (binomial: 10 expected, sd 3.1); means 0.3 apart give the
+   smallest p, 2/256; B against itself p = 1 with no bin left; 100 drawn
+   patterns when 2^K exceeds flips.
 4. Scaling: A = 10 B exactly, compared with scale_a = 1/10, gives chi2 = 0 and
    p = 1; B against -B with scale_b = -1 the same; B against B + 1 everywhere
    gives p = 0 (an exact offset, infinitely many standard errors).
@@ -65,6 +73,23 @@ def pair(seed, shift=0.0, shared=True):
     return summary(a), summary(b)
 
 
+def smooth_pair(seed, shift=0.0):
+    """Like pair(), with each run's own noise a smooth random field of sd
+    about 0.3, so that neighbouring bins are correlated."""
+    rnd = random.Random(seed)
+    truth = [math.cos(4.0 * math.radians(5.0 * i + 2.5)) for i in range(NB)]
+
+    def field(sd):
+        modes = [(k, rnd.uniform(0.0, 2 * math.pi), rnd.gauss(0.0, sd / math.sqrt(3.0))) for k in range(1, 7)]
+        return [sum(c * math.cos(k * math.radians(5.0 * i + 2.5) + ph) for k, ph, c in modes) for i in range(NB)]
+    a, b = [], []
+    for _ in range(K):
+        shared = field(1.0)
+        a.append([t + shift + f + g for t, f, g in zip(truth, shared, field(0.3))])
+        b.append([t + f + g for t, f, g in zip(truth, shared, field(0.3))])
+    return summary(a), summary(b)
+
+
 def ks_uniform(ps):
     ps = sorted(ps)
     n = len(ps)
@@ -90,6 +115,16 @@ def main():
                     rel(es.t_sf(t, 2), 0.5 - t / (2.0 * math.sqrt(2.0 + t * t))))
                 for t in (-3.0, -0.5, 0.3, 1.0, 4.0, 20.0))
     check(worst < 1e-9, "t_sf, 1 and 2 dof against their closed forms: worst relative %.2e" % worst)
+    # t quantiles from tables (0.975 of 3 and 10 dof, 0.9995 of 7) and t with 1
+    # dof (the Cauchy law) in closed form; the interval of 1, 2, 3 at 95%
+    for q, dof, want in ((0.975, 3, 3.182446305284263), (0.975, 10, 2.228138851986274),
+                         (0.9995, 7, 5.407882520753), (0.025, 3, -3.182446305284263),
+                         (0.9, 1, math.tan(math.pi * 0.4))):
+        v = es.t_quantile(q, dof)
+        check(rel(v, want) < 1e-9, "t_quantile(%g, %d) = %.12g (%.12g)" % (q, dof, v, want))
+    m, se, lo, hi = es.t_interval([1.0, 2.0, 3.0], 0.95)
+    check(m == 2.0 and rel(se, 1 / math.sqrt(3)) < 1e-12 and rel(hi - m, 4.302652729911275 / math.sqrt(3)) < 1e-9
+          and rel(m - lo, hi - m) < 1e-12, "t_interval of 1, 2, 3 at 95%%: %.12g .. %.12g" % (lo, hi))
     check(abs(es.z_of_t(2.0, 1e6) - 2.0) < 1e-5 and abs(es.z_of_t(-1.0, 1e6) + 1.0) < 1e-5,
           "z_of_t with 1e6 dof: %.8f %.8f" % (es.z_of_t(2.0, 1e6), es.z_of_t(-1.0, 1e6)))
 
@@ -102,6 +137,26 @@ def main():
               "(0.02 .. 0.085)" % (kind, low))
         check(d < 0.082, "%s, same means: Kolmogorov distance %.3f from uniform (< 0.082)"
               % (kind, d))
+
+    # 2b. the sign-flip test where bins are correlated: each run's noise a
+    # smooth field (harmonics 1..6 of random phase, about six bins wide) that
+    # the bin-by-bin chi2 cannot see as one; all 2^8 sign patterns
+    flip_p, chi_p = [], []
+    for seed in range(1, 201):
+        a, b = smooth_pair(seed)
+        flip_p.append(es.sign_flip(a, b)["p_value"])
+        chi_p.append(es.paired(a, b)["p_value"])
+    low = sum(p <= 0.05 for p in flip_p) / len(flip_p)
+    check(0.015 <= low <= 0.095, "sign flip, correlated bins, same means: %.3f of 200 p-values at most "
+          "0.05 (0.015 .. 0.095; the parametric chi2's: %.3f)" % (low, sum(p <= 0.05 for p in chi_p) / 200))
+    r = es.sign_flip(*smooth_pair(500, 0.3))
+    check(r["exhaustive"] and r["patterns"] == 256 and abs(r["p_value"] - 2 / 256) < 1e-15,
+          "sign flip, means 0.3 apart: p %.4g, the smallest of 256 patterns (2 / 256)" % r["p_value"])
+    r = es.sign_flip(b, b)
+    check(r["p_value"] == 1.0 and not r["bins"], "sign flip, B against B: p %g, no bin left" % r["p_value"])
+    r = es.sign_flip(*pair(9), flips=100)
+    check(not r["exhaustive"] and r["patterns"] == 100 and 0.0 < r["p_value"] <= 1.0,
+          "sign flip, 2^8 patterns over flips = 100: 100 drawn, p %g" % r["p_value"])
 
     # 3. power
     worst = max(es.paired(*pair(1000 + s, 0.3))["p_value"] for s in range(20))
