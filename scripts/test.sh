@@ -8,10 +8,11 @@
 #                               quick study end to end at N = 1024 (4 to 5
 #                               minutes on two cores)
 #   scripts/test.sh --long      Release build, the long validations, not in CI
-#                               (label "long": the inclusion at N = 16384, the
-#                               quick study at its own size, the static response
-#                               against the twins at mu = 2 and at all three
-#                               frictions; 1.5 to 2 hours), then all 200 fuzz
+#                               (label "long": the inclusion on seeds 1..12
+#                               at N = 4096, the quick study at its own size,
+#                               the static response against the twins at
+#                               mu = 2 and at all three frictions; 1.5 to 2
+#                               hours), then all 200 fuzz
 #                               cases under the sanitizers (label "fuzz_long");
 #                               run and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in

@@ -42,13 +42,16 @@ add_test(NAME test_biaxial_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_biaxial.py $<TARGET_FILE:eshelby> ${CMAKE_SOURCE_DIR})
 set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 1800)
 include(analyze.cmake)
-# Validation of the inclusion at N = 16384 (issue 4): 21 to 33 minutes on two
-# cores, label "long" (scripts/test.sh --long, not in CI); its two packings, runs
-# and responses are written anew to build/validation.
+# Validation of the inclusion (issues 4 and 17) as a statistical test on seeds
+# 1..12, N = 4096, mu = 0.6 at the beginning: intervals over the seeds and the
+# paired linearity and reversal tests, all at p = 0.001. Label "long"
+# (scripts/test.sh --long, not in CI: 40 minutes on two cores of the slower
+# Intel host); written anew to build/validation. (At N = 1024 no quadrupole is resolved, not even in the
+# static response: docs/RESULTS.md, so CI has no smaller version of it.)
 add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
-set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 2700)
+set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 5400)
 # The static response against the dynamic twins (issue 15, 6d): N = 4096, two
 # seeds side by side; label "long" (scripts/test.sh --long, not in CI: 12 to 20
 # minutes on two cores of the slower Intel host, most of it the eight

@@ -13,6 +13,18 @@ FAILS = []
 REPORT = False
 
 
+def arguments(argv):
+    """(eshelby binary, work folder, the other arguments, --report, --reuse)
+    of a long test run as TEST.py ESHELBY WORK [options]."""
+    args = argv[3:]
+    return argv[1], argv[2], args, "--report" in args, "--reuse" in args
+
+
+def option(args, name, default):
+    """The value after name in a test's arguments args, or default."""
+    return args[args.index(name) + 1] if name in args else default
+
+
 def check(ok, what):
     """Prints one check's outcome; a failed one is remembered in FAILS (unless
     REPORT). Returns whether it held."""

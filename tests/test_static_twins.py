@@ -52,14 +52,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import checklist  # noqa: E402
 from checklist import FAILS, check  # noqa: E402
 
-ESHELBY, WORK = sys.argv[1], sys.argv[2]
-ARGS = sys.argv[3:]
-REPORT = "--report" in ARGS
-REUSE = "--reuse" in ARGS
+ESHELBY, WORK, ARGS, REPORT, REUSE = checklist.arguments(sys.argv)
 
 
 def opt(name, default):
-    return ARGS[ARGS.index(name) + 1] if name in ARGS else default
+    return checklist.option(ARGS, name, default)
 
 
 K = int(opt("--seeds", "24"))
