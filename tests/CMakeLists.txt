@@ -46,8 +46,10 @@ include(analyze.cmake)
 # 1..12, N = 4096, mu = 0.6 at the beginning: intervals over the seeds and the
 # paired linearity and reversal tests, all at p = 0.001. Label "long"
 # (scripts/test.sh --long, not in CI: 40 minutes on two cores of the slower
-# Intel host); written anew to build/validation. (At N = 1024 no quadrupole is resolved, not even in the
-# static response: docs/RESULTS.md, so CI has no smaller version of it.)
+# Intel host); written anew to build/validation. It fails two checks today, the
+# linearity test's power and the reversal (docs/RESULTS.md, "Validation on seeds
+# 1..K"). At N = 1024 no quadrupole is resolved, not even in the static
+# response, so CI has no smaller version of it.
 add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
