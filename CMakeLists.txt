@@ -84,16 +84,6 @@ add_library(eshelby_core STATIC
   src/util.c
   ${CMAKE_BINARY_DIR}/version.c
 )
-# GCC's generic tuning builds the contact kernel's gathers of grain data from
-# scalar loads and inserts; with the AVX-512 gather instruction the step loop
-# is 12-19% faster on the reference machine (PERFORMANCE.md). It loads the
-# same values: no bit of any result changes.
-include(CheckCCompilerFlag)
-check_c_compiler_flag(-mtune-ctrl=use_gather ESHELBY_HAS_USE_GATHER)
-if(ESHELBY_HAS_USE_GATHER)
-  set_source_files_properties(src/forces.c PROPERTIES COMPILE_OPTIONS -mtune-ctrl=use_gather)
-  set(ESHELBY_FILE_FLAGS " (forces.c: -mtune-ctrl=use_gather)")
-endif()
 target_include_directories(eshelby_core PUBLIC src)
 target_include_directories(eshelby_core PUBLIC ${HDF5_C_INCLUDE_DIRS} ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF5_C_LIBRARIES}
@@ -101,7 +91,7 @@ target_link_libraries(eshelby_core PUBLIC OpenMP::OpenMP_C PkgConfig::INIH ${HDF
 # The version, the source's git commit and the build flags (src/version.h),
 # written at every build.
 string(TOUPPER "${CMAKE_BUILD_TYPE}" ESHELBY_BT)
-set(ESHELBY_FLAGS "${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math${ESHELBY_FILE_FLAGS}")
+set(ESHELBY_FLAGS "${CMAKE_BUILD_TYPE}: ${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${ESHELBY_BT}} -ffp-contract=off -fno-math-errno -fno-trapping-math")
 add_custom_target(eshelby_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/version.c
     -DVERSION=${PROJECT_VERSION} "-DFLAGS=${ESHELBY_FLAGS}" -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake

@@ -381,13 +381,13 @@ int bench_main(int argc, char **argv)
            "\"sliding_fraction\": %.4f, \"rebuilds\": %ld, \"setup_seconds\": %.3f, "
            "\"packing_fraction\": %.5f, \"sigma_xx\": %.5f, \"sigma_yy\": %.5f, "
            "\"dt\": %.6e, \"mu\": %g, \"skin\": %g, \"reorder\": %d, \"packing\": \"%s\", "
-           "\"cpu\": ",
+           "\"gather\": %d, \"cpu\": ",
            p.n, steps, omp_get_max_threads(), secs, (double)p.n * steps / secs,
            1e9 * secs / ((double)p.n * steps), 2.0 * s.nl.npairs / p.n, d.coordination,
            d.contacts ? (double)d.sliding / d.contacts : 0.0, s.nl.rebuilds - rebuilds0, t_setup,
            diag_packing_fraction(&s), s.walls[WALL_RIGHT].force / sim_height(&s),
            s.walls[WALL_TOP].force / sim_width(&s), s.m.dt, p.mu, p.skin, p.reorder,
-           from ? "from" : PACK_NAMES[kind]);
+           from ? "from" : PACK_NAMES[kind], s.gather);
     host_cpu_json(stdout);
     fputs("}\n", stdout);
     sim_destroy(&s);

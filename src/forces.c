@@ -165,17 +165,54 @@ static void pairs_kernel_rolling(const double *restrict x, const double *restric
                s0, s1, 1);
 }
 
-static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int s0, int s1)
+/* The same two in AVX-512 with the gather instruction, for the processors
+ * where it is faster than the loads and inserts of GCC's generic tuning
+ * (host_gather()); Ice Lake server tuning lets GCC emit it. They load the
+ * same values and do the same operations: the same bits. */
+#define GATHER_TARGET __attribute__((target("arch=x86-64-v4,tune=icelake-server")))
+GATHER_TARGET
+static void pairs_kernel_gather(const double *restrict x, const double *restrict y,
+                                const double *restrict vx, const double *restrict vy,
+                                const double *restrict w, const double *restrict r,
+                                const double *restrict meffs, const double *restrict reffs,
+                                const int *restrict own, const int *restrict nb,
+                                double *restrict xix, double *restrict xiy, double *restrict pfx,
+                                double *restrict pfy, double *restrict pto, double *restrict ptp,
+                                contact_law law, int s0, int s1)
+{
+    pairs_body(x, y, vx, vy, w, r, meffs, reffs, own, nb, xix, xiy, NULL, pfx, pfy, pto, ptp, law,
+               s0, s1, 0);
+}
+
+GATHER_TARGET
+static void pairs_kernel_rolling_gather(const double *restrict x, const double *restrict y,
+                                        const double *restrict vx, const double *restrict vy,
+                                        const double *restrict w, const double *restrict r,
+                                        const double *restrict meffs, const double *restrict reffs,
+                                        const int *restrict own, const int *restrict nb,
+                                        double *restrict xix, double *restrict xiy,
+                                        double *restrict rol, double *restrict pfx,
+                                        double *restrict pfy, double *restrict pto,
+                                        double *restrict ptp, contact_law law, int s0, int s1)
+{
+    pairs_body(x, y, vx, vy, w, r, meffs, reffs, own, nb, xix, xiy, rol, pfx, pfy, pto, ptp, law,
+               s0, s1, 1);
+}
+
+static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int gather, int s0,
+                        int s1)
 {
     if (s1 <= s0)
         return;
     if (law->mur > 0.0)
-        pairs_kernel_rolling(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own,
-                             nl->nb, nl->xix, nl->xiy, nl->rol, nl->pfx, nl->pfy, nl->pto, nl->ptp,
-                             *law, s0, s1);
+        (gather ? pairs_kernel_rolling_gather : pairs_kernel_rolling)(
+            g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own, nl->nb, nl->xix,
+            nl->xiy, nl->rol, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
     else
-        pairs_kernel(g->x, g->y, g->vx, g->vy, g->w, g->r, nl->meff, nl->reff, nl->own, nl->nb,
-                     nl->xix, nl->xiy, nl->pfx, nl->pfy, nl->pto, nl->ptp, *law, s0, s1);
+        (gather ? pairs_kernel_gather : pairs_kernel)(g->x, g->y, g->vx, g->vy, g->w, g->r,
+                                                      nl->meff, nl->reff, nl->own, nl->nb,
+                                                      nl->xix, nl->xiy, nl->pfx, nl->pfy,
+                                                      nl->pto, nl->ptp, *law, s0, s1);
 }
 
 /* Pass 2a, over grains i0..i1-1: adds to sfx, sfy, stq each grain's first
@@ -184,10 +221,10 @@ static void pairs_range(const contact_law *law, const grains *g, neigh *nl, int 
  * ell so that the loop runs across grains in vector lanes; f - p and f + (-p)
  * are the same IEEE operation. The torque is pto[sl] or ptp[sl] = pto[cap +
  * sl]: one gather. Clones as for pairs_kernel, with the same bits. */
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-static void pair_sums(const int *restrict ell, int n, const double *restrict pfx,
-                      const double *restrict pfy, const double *restrict pt, int cap, int i0,
-                      int i1, double *restrict sfx, double *restrict sfy, double *restrict stq)
+static inline __attribute__((always_inline)) void
+pair_sums_body(const int *restrict ell, int n, const double *restrict pfx,
+               const double *restrict pfy, const double *restrict pt, int cap, int i0, int i1,
+               double *restrict sfx, double *restrict sfy, double *restrict stq)
 {
     for (int i = i0; i < i1; i++) {
         double fx = sfx[i - i0], fy = sfy[i - i0], tq = stq[i - i0];
@@ -205,6 +242,31 @@ static void pair_sums(const int *restrict ell, int n, const double *restrict pfx
         sfy[i - i0] = fy;
         stq[i - i0] = tq;
     }
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+static void pair_sums_plain(const int *restrict ell, int n, const double *restrict pfx,
+                            const double *restrict pfy, const double *restrict pt, int cap, int i0,
+                            int i1, double *restrict sfx, double *restrict sfy,
+                            double *restrict stq)
+{
+    pair_sums_body(ell, n, pfx, pfy, pt, cap, i0, i1, sfx, sfy, stq);
+}
+
+GATHER_TARGET
+static void pair_sums_gather(const int *restrict ell, int n, const double *restrict pfx,
+                             const double *restrict pfy, const double *restrict pt, int cap,
+                             int i0, int i1, double *restrict sfx, double *restrict sfy,
+                             double *restrict stq)
+{
+    pair_sums_body(ell, n, pfx, pfy, pt, cap, i0, i1, sfx, sfy, stq);
+}
+
+static void pair_sums(const neigh *nl, int n, int gather, int i0, int i1, double *sfx, double *sfy,
+                      double *stq)
+{
+    (gather ? pair_sums_gather : pair_sums_plain)(nl->ell, n, nl->pfx, nl->pfy, nl->pto, nl->cap,
+                                                  i0, i1, sfx, sfy, stq);
 }
 
 /* Grains per block of pass 2, whose partial sums stay in the L1 cache between its loops. */
@@ -307,7 +369,7 @@ static void grain_sums(const sim *s, wall_acc *my, int mode, double h, double dt
                     sfx[k] += ext * ex[i0 + k];
                     sfy[k] += ext * ey[i0 + k];
                 }
-            pair_sums(nl->ell, n, pfx, pfy, pto, nl->cap, i0, i1, sfx, sfy, stq);
+            pair_sums(nl, n, s->gather, i0, i1, sfx, sfy, stq);
             for (int i = i0; i < i1; i++) {
                 const int cnt = start[i + 1] - start[i] + in_start[i + 1] - in_start[i];
                 for (int q = NEIGH_ELL; q < cnt; q++) { /* rare: more terms than ell holds */
@@ -352,13 +414,12 @@ static contact_law law_of(const sim *s)
 void forces_pairs(sim *s, int s0, int s1)
 {
     const contact_law law = law_of(s);
-    pairs_range(&law, &s->g, &s->nl, s0, s1);
+    pairs_range(&law, &s->g, &s->nl, s->gather, s0, s1);
 }
 
 void forces_pair_sums(const sim *s, int i0, int i1, double *sfx, double *sfy, double *stq)
 {
-    const neigh *nl = &s->nl;
-    pair_sums(nl->ell, s->g.n, nl->pfx, nl->pfy, nl->pto, nl->cap, i0, i1, sfx, sfy, stq);
+    pair_sums(&s->nl, s->g.n, s->gather, i0, i1, sfx, sfy, stq);
 }
 
 static double compute(sim *s, int mode, double h)
@@ -382,7 +443,7 @@ static double compute(sim *s, int mode, double h)
         /* Each pair is independent of the others, so any split of the slots gives the same bits. */
         for (int c; (c = share_next(runs, t, nth)) >= 0;) {
             int s0 = c * PAIR_CHUNK, s1 = s0 + PAIR_CHUNK < np ? s0 + PAIR_CHUNK : np;
-            pairs_range(&law, &s->g, &s->nl, s0, s1);
+            pairs_range(&law, &s->g, &s->nl, s->gather, s0, s1);
         }
 #pragma omp barrier
         wall_acc *my = &acc[t];

@@ -1,12 +1,16 @@
-/* host.c: the processor, from /proc/cpuinfo and /sys (Linux). */
-#define _POSIX_C_SOURCE 200809L
+/* host.c: the processor, from /proc/cpuinfo, /sys (Linux) and CPUID. */
+#define _GNU_SOURCE /* sysconf's cache sizes */
 #include "host.h"
 
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
+#endif
 
 #include "json.h"
+#include "util.h"
 
 static host_cpu cpu;
 static char text[320];
@@ -80,6 +84,50 @@ static void read_caches(void)
         else if (level == 3)
             cpu.l3_kib = kib;
     }
+    /* Some VMs have no cache folders in /sys: glibc reads CPUID instead (on
+     * a VM, what the hypervisor reports, the host's L3 among it). */
+    long l1 = sysconf(_SC_LEVEL1_DCACHE_SIZE), l2 = sysconf(_SC_LEVEL2_CACHE_SIZE),
+         l3 = sysconf(_SC_LEVEL3_CACHE_SIZE);
+    if (!cpu.l1d_kib && l1 > 0)
+        cpu.l1d_kib = (int)(l1 / 1024);
+    if (!cpu.l2_kib && l2 > 0)
+        cpu.l2_kib = (int)(l2 / 1024);
+    if (!cpu.l3_kib && l3 > 0)
+        cpu.l3_kib = (int)(l3 / 1024);
+}
+
+/* The CPUID vendor string, and whether the processor has AMX tiles (leaf 7,
+ * EDX bit 24). */
+static int read_cpuid(void)
+{
+    int amx = 0;
+#if defined(__x86_64__) || defined(__i386__)
+    unsigned a, b, c, d;
+    if (__get_cpuid(0, &a, &b, &c, &d)) {
+        memcpy(cpu.vendor, &b, 4);
+        memcpy(cpu.vendor + 4, &d, 4);
+        memcpy(cpu.vendor + 8, &c, 4);
+        cpu.vendor[12] = '\0';
+        if (a >= 7 && __get_cpuid_count(7, 0, &a, &b, &c, &d))
+            amx = (d >> 24) & 1;
+    }
+#endif
+    return amx;
+}
+
+static int gather; /* host_gather() */
+
+/* Whether the AVX-512 clones can run here: x86-64-v4's extensions. */
+static int has_avx512(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl");
+#else
+    return 0;
+#endif
 }
 
 const host_cpu *host_cpu_get(void)
@@ -90,6 +138,12 @@ const host_cpu *host_cpu_get(void)
         cpu.family = cpu.model = cpu.stepping = -1;
         read_cpuinfo();
         read_caches();
+        int amx = read_cpuid();
+        const char *e = getenv("ESHELBY_GATHER");
+        if (e && strcmp(e, "0") && strcmp(e, "1"))
+            util_die("ESHELBY_GATHER=%s: the valid values are 0 (no AVX-512 gathers) and 1 "
+                     "(gathers where AVX-512 exists); unset, the processor decides", e);
+        gather = has_avx512() && (e ? *e == '1' : amx && !strcmp(cpu.vendor, "GenuineIntel"));
         cpu.cpus = (int)sysconf(_SC_NPROCESSORS_ONLN);
         snprintf(text, sizeof text,
                  "%s (family %d, model %d, stepping %d; L1d %d KiB, L2 %d KiB, L3 %d KiB; %d CPUs)",
@@ -111,7 +165,15 @@ void host_cpu_json(FILE *f)
     const host_cpu *c = host_cpu_get();
     fputs("{\"model_name\": ", f);
     json_str(f, c->model_name);
+    fputs(", \"vendor\": ", f);
+    json_str(f, c->vendor);
     fprintf(f, ", \"family\": %d, \"model\": %d, \"stepping\": %d, \"l1d_kib\": %d, "
                "\"l2_kib\": %d, \"l3_kib\": %d, \"cpus\": %d}",
             c->family, c->model, c->stepping, c->l1d_kib, c->l2_kib, c->l3_kib, c->cpus);
+}
+
+int host_gather(void)
+{
+    host_cpu_get();
+    return gather;
 }

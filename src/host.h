@@ -8,8 +8,10 @@
 
 typedef struct {
     char model_name[128];   /* /proc/cpuinfo "model name" ("unknown" if absent) */
+    char vendor[16];        /* CPUID vendor, "GenuineIntel", "AuthenticAMD" ("" if absent) */
     int family, model, stepping;  /* CPUID; -1 if absent */
-    int l1d_kib, l2_kib, l3_kib;  /* cache sizes of cpu0 [KiB]; 0 if absent */
+    int l1d_kib, l2_kib, l3_kib;  /* cache sizes of cpu0 [KiB] (/sys, else the C library's
+                                     CPUID reading); 0 if absent */
     int cpus;                     /* online processors */
 } host_cpu;
 
@@ -20,7 +22,16 @@ const host_cpu *host_cpu_get(void);
  * KiB; N CPUs)", for text attributes and logs. */
 const char *host_cpu_text(void);
 
-/* The same as a JSON object, {"model_name": ..., "family": ..., ...}. */
+/* The same as a JSON object, {"model_name": ..., "vendor": ..., "family": ..., ...}. */
 void host_cpu_json(FILE *f);
+
+/* Whether the contact kernels should use the AVX-512 gather instruction
+ * (forces.c): 1 on an Intel processor with AMX (Sapphire Rapids and later),
+ * where it was faster, 0 elsewhere (on the Skylake-SP and AMD EPYC hosts the
+ * compiler's loads and inserts were faster) and where AVX-512 is missing.
+ * The environment variable ESHELBY_GATHER=0 or 1 overrides the choice (for
+ * benchmarks; 1 is ignored without AVX-512). Both ways give the same bits.
+ * Exits with a message on any other value. */
+int host_gather(void);
 
 #endif

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "forces.h"
+#include "host.h"
 #include "rsum.h"
 #include "util.h"
 
@@ -17,6 +18,7 @@ void sim_init(sim *s, const params *p)
     grains_make_radii(&s->g, p->seed, p->r_ratio);
     cells_init(&s->c);
     neigh_init(&s->nl, p->n);
+    s->gather = host_gather();
 }
 
 void sim_destroy(sim *s)

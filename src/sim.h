@@ -23,6 +23,8 @@ struct sim {
     long step;                /* steps taken */
     double t;                 /* time [T0] */
     health_fault fault;       /* why the last step, rebuild or check failed */
+    int gather;               /* contact kernels with AVX-512 gathers (host_gather()); the
+                                 bits are the same either way */
 };
 
 /* Allocates a simulation of p->n grains with radii drawn from p->seed, the

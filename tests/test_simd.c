@@ -10,6 +10,7 @@
 #include "check.h"
 #include "forces.h"
 #include "grains.h"
+#include "host.h"
 #include "timestep.h"
 
 int main(void)
@@ -43,6 +44,70 @@ int main(void)
            touching, diff);
     CHECK(touching > np / 2 && touching < np, "need touching and separated slots");
     CHECK(diff == 0, "vector lanes and scalar remainder disagree");
+
+    /* The kernels with and without the AVX-512 gather instruction (host_gather()),
+     * without and with the rolling spring, and the pair sums. */
+    __builtin_cpu_init();
+    if (!__builtin_cpu_supports("avx512f")) {
+        printf("  no AVX-512 here: the gather kernels cannot run, and host_gather() says %d\n",
+               host_gather());
+        CHECK(host_gather() == 0, "host_gather() chooses AVX-512 gathers on a CPU without AVX-512");
+    } else {
+        double *rol_keep = util_alloc((size_t)np, sizeof(double));
+        for (int sl = 0; sl < np; sl++) /* rolling springs of both signs, some at the limit */
+            rol_keep[sl] = 1e-4 * sin(0.37 * sl);
+        int gdiff = 0;
+        for (int rolling = 0; rolling <= 1; rolling++) {
+            s.proto.mu_r = rolling ? 0.1 : 0.0;
+            double *got[2][7];
+            for (int gather = 0; gather <= 1; gather++) {
+                memcpy(s.nl.xix, keep_x, bytes);
+                memcpy(s.nl.xiy, keep_y, bytes);
+                memcpy(s.nl.rol, rol_keep, bytes);
+                s.gather = gather;
+                forces_pairs(&s, 0, np);
+                double *arr[7] = {s.nl.xix, s.nl.xiy, s.nl.pfx, s.nl.pfy, s.nl.pto, s.nl.ptp, s.nl.rol};
+                for (int a = 0; a < 7; a++) {
+                    got[gather][a] = util_alloc((size_t)np, sizeof(double));
+                    memcpy(got[gather][a], arr[a], bytes);
+                }
+            }
+            for (int a = 0; a < 7; a++) {
+                gdiff += memcmp(got[0][a], got[1][a], bytes) != 0;
+                util_free(got[0][a]);
+                util_free(got[1][a]);
+            }
+        }
+        s.proto.mu_r = 0.0;
+        memset(s.nl.rol, 0, bytes);
+        util_free(rol_keep);
+        int n = s.g.n, sgdiff = 0;
+        double *sg[2][3];
+        for (int gather = 0; gather <= 1; gather++) {
+            memcpy(s.nl.xix, keep_x, bytes);
+            memcpy(s.nl.xiy, keep_y, bytes);
+            s.gather = gather;
+            forces_pairs(&s, 0, np);
+            for (int a = 0; a < 3; a++)
+                sg[gather][a] = util_alloc((size_t)n, sizeof(double));
+            forces_pair_sums(&s, 0, n, sg[gather][0], sg[gather][1], sg[gather][2]);
+        }
+        for (int a = 0; a < 3; a++) {
+            sgdiff += memcmp(sg[0][a], sg[1][a], (size_t)n * sizeof(double)) != 0;
+            util_free(sg[0][a]);
+            util_free(sg[1][a]);
+        }
+        s.gather = host_gather();
+        printf("  with and without AVX-512 gathers (this host chooses %s): %d of 14 pair arrays "
+               "and %d of 3 pair sums differ\n",
+               host_gather() ? "them" : "none", gdiff, sgdiff);
+        CHECK(gdiff == 0, "the gather kernels and the plain ones disagree");
+        CHECK(sgdiff == 0, "the gather pair sums and the plain ones disagree");
+        /* the arrays the checks below start from, as before */
+        memcpy(s.nl.xix, keep_x, bytes);
+        memcpy(s.nl.xiy, keep_y, bytes);
+        forces_pairs(&s, 0, np);
+    }
 
     int n = s.g.n;
     double *sv[3], *ss[3];
