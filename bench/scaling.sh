@@ -4,6 +4,8 @@
 #
 #   bench/scaling.sh [THREADS] [STEPS]     defaults: 1 2000
 #   SIZES="16384 65536 262144" RUNS=5 bench/scaling.sh
+#   RECIPE=fire bench/scaling.sh 2     packings by FIRE (seconds to make, not
+#                                      hours as prepare's at 262144 grains)
 #
 # Output: bench/results/scaling-<host>-t<THREADS>.jsonl (one bench line per
 # run), then a table of medians relative to the smallest size.
@@ -13,21 +15,23 @@ threads=${1:-1}
 steps=${2:-2000}
 runs=${RUNS:-5}
 sizes=${SIZES:-16384 65536 262144}
+recipe=${RECIPE:-prepare}
 exe=build/eshelby
 [ -x "$exe" ] || { echo "build first: cmake -S . -B build && cmake --build build" >&2; exit 2; }
 
 host=$(hostname -s)
 out=bench/results
 mkdir -p "$out"
-jsonl=$out/scaling-$host-t$threads.jsonl
+jsonl=$out/scaling-$host-t$threads$([ "$recipe" = prepare ] || echo "-$recipe").jsonl
 : > "$jsonl"
 for n in $sizes; do # prepare and cache each packing once, untimed
-  OMP_NUM_THREADS=$(nproc) "$exe" bench --n "$n" --steps 1 --cache "$out/.packing-$n.bin" > /dev/null 2>&1
+  OMP_NUM_THREADS=$(nproc) "$exe" bench --n "$n" --packing "$recipe" --steps 1 \
+    --cache "$out/.packing-$recipe-$n.bin" > /dev/null 2>&1
 done
 for r in $(seq "$runs"); do
   for n in $sizes; do
-    OMP_NUM_THREADS=$threads "$exe" bench --n "$n" --steps "$steps" --cache "$out/.packing-$n.bin" \
-      2> /dev/null >> "$jsonl"
+    OMP_NUM_THREADS=$threads "$exe" bench --n "$n" --packing "$recipe" --steps "$steps" \
+      --cache "$out/.packing-$recipe-$n.bin" 2> /dev/null >> "$jsonl"
   done
 done
 
