@@ -3,9 +3,9 @@ packings of the first K seeds (1..K, all kept, none picked) at the beginning
 of loading (eps_yy = 1e-5).
 
 Run as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--n N] [--seeds K] [--mu MU]
-        [--workers W] [--reuse] [--report] [--json OUT.json] [--spread]
+        [--alpha A] [--workers W] [--reuse] [--report] [--json OUT.json] [--spread]
 
-Defaults: N = 4096, K = 12, mu = 0.6 (ctest label "long"; at N = 1024 no
+Defaults: N = 4096, K = 12, mu = 0.6, A = 1e-2 (ctest label "long"; at N = 1024 no
 quadrupole is resolved, not even in the static response, docs/RESULTS.md).
 WORK_DIR is emptied first unless --reuse (then what exists is kept: only for
 reanalysing the same build's outputs). With --report the measured values are
@@ -14,7 +14,9 @@ The seeds run side by side, one thread each, W at a time (default: one per
 core). --spread makes only the packings, runs, twins and static responses and
 prints the spread of one seed's mean band angle and b_4 and the number of
 seeds that a 95% interval of +- 1 degree on the mean band angle needs (the
-measured table of docs/RESULTS.md); it checks nothing.
+measured table of docs/RESULTS.md); it checks nothing. --alpha A runs every
+alpha* below times A / 1e-2 (the sizes of alpha* that keep the reversal
+within its test, for one).
 
 Per seed: a packing (`eshelby prepare`, seed k), a biaxial run at the
 paper's rate (2e-5 H0/T0) to eps_yy = 1.2e-5, and at its snapshot 1e-5 the
@@ -93,6 +95,7 @@ SPREAD = "--spread" in ARGS
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="passive")
 P = 0.001
 MU = float(opt("--mu", "0.6"))
+ALPHA = float(opt("--alpha", "1e-2"))
 EPS = 1e-5
 checklist.REPORT = REPORT
 
@@ -128,13 +131,13 @@ def realise(seed):
                               "biaxial.target_strain=1.2e-5", "--set", "biaxial.snapshot_strain=1e-5"] + b)
     src = ["--from", path("run-%d.h5" % seed), "--strain", "%g" % EPS] + b
     twin = path("twin-%d.h5" % seed)
-    make("twin-%d.h5" % seed, ["inclusion"] + src + ["--set", "inclusion.alpha=1e-2"])
-    others = [("small", 1e-3), ("reversed", -1e-2)] + ([("zero", 0.0)] if seed == 1 else [])
+    make("twin-%d.h5" % seed, ["inclusion"] + src + ["--set", "inclusion.alpha=%g" % ALPHA])
+    others = [("small", ALPHA / 10), ("reversed", -ALPHA)] + ([("zero", 0.0)] if seed == 1 else [])
     for tag, alpha in [] if SPREAD else others:
         make("%s-%d.h5" % (tag, seed), ["inclusion"] + src + ["--set", "inclusion.alpha=%g" % alpha,
                                                               "--unperturbed", twin])
     if not SPREAD:
-        make("slow-%d.h5" % seed, ["inclusion"] + src + ["--set", "inclusion.alpha=1e-2", "--set",
+        make("slow-%d.h5" % seed, ["inclusion"] + src + ["--set", "inclusion.alpha=%g" % ALPHA, "--set",
                                                          "inclusion.t_ramp=0.4", "--set", "inclusion.t_hold=0.4"])
     make("static-%d.h5" % seed, ["static"] + src + ["--set", "static.sliding=free"], numerics_ok=True)
     for tag in ("twin", "small", "reversed", "slow", "static"):
@@ -298,7 +301,7 @@ def main():
     r = table[-1]
     s_min = power(S)
     print("power: with %d seeds the linearity test rejects (p <= %g) a scale error of %.1f%% or more "
-          "of the alpha* = 1e-3 response" % (K, P, 100 * s_min))
+          "of the alpha* = %g response" % (K, P, 100 * s_min, ALPHA / 10))
     pooled = path("pooled.json")
     checklist.must(ESHELBY, ["analyze"] + [path("twin-%d.h5" % s) for s in seeds] +
                    ["-o", pooled, "--force", "--quiet", "--bootstrap", "1000", "--bootstrap-seed", "1"], ENV)
@@ -326,11 +329,11 @@ def main():
               "amplitude over the mean %.3f .. %.3f (%.3f +- %.3f) contains 1"
               % (j + 1, m, lo_r, 100 * (1 - P / m), c[2], c[3], c[0], c[3] - c[0]))
     lin, rev = r["linearity"], r["reversal"]
-    check(lin["p_value"] > P, "d. linearity, alpha* = 1e-3 against 1e-2 over %d bins: sign-flip p %.3g > %g "
-          "(%d patterns; chi2/dof %.3f, parametric p %.3g)" % (lin["dof"], lin["p_value"], P, lin["patterns"],
-                                                              lin["chi2_per_dof"], lin["p_chi2"]))
-    check(s_min <= 0.5, "d. the linearity test rejects a 50%% scale error of the 1e-3 response (it rejects "
-          "from %.0f%%)" % (100 * s_min))
+    check(lin["p_value"] > P, "d. linearity, alpha* = %g against %g over %d bins: sign-flip p %.3g > %g "
+          "(%d patterns; chi2/dof %.3f, parametric p %.3g)" % (ALPHA / 10, ALPHA, lin["dof"], lin["p_value"], P,
+                                                              lin["patterns"], lin["chi2_per_dof"], lin["p_chi2"]))
+    check(s_min <= 0.5, "d. the linearity test rejects a 50%% scale error of the %g response (it rejects "
+          "from %.0f%%)" % (ALPHA / 10, 100 * s_min))
     check(rev["p_value"] > P, "e. reversal, -sigma* against sigma* over %d bins: sign-flip p %.3g > %g "
           "(%d patterns; chi2/dof %.3f, parametric p %.3g)" % (rev["dof"], rev["p_value"], P, rev["patterns"],
                                                               rev["chi2_per_dof"], rev["p_chi2"]))
@@ -350,7 +353,8 @@ def main():
                 return [clean(v) for v in x]
             return None if isinstance(x, float) and not math.isfinite(x) else x
         with open(JSON_OUT, "w") as f:
-            json.dump({"n": N, "mu": MU, "eps_yy": EPS, "seeds": K, "threshold": P, "spread": spreads,
+            json.dump({"n": N, "mu": MU, "alpha": ALPHA, "eps_yy": EPS, "seeds": K, "threshold": P,
+                       "spread": spreads,
                        "seconds_per_seed": spent / K, "power_scale_error": s_min,
                        "per_seed": [{"seed": s, "band_angle_mean_deg": t["band_angle_mean_deg"], "b4": t["b4"]}
                                     for s, t in zip(seeds, S["twin"])],
