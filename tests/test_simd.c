@@ -54,7 +54,7 @@ int main(void)
         CHECK(host_gather() == 0, "host_gather() chooses AVX-512 gathers on a CPU without AVX-512");
     } else {
         double *rol_keep = util_alloc((size_t)np, sizeof(double));
-        for (int sl = 0; sl < np; sl++) /* rolling springs of both signs, some at the limit */
+        for (int sl = 0; sl < np; sl++) /* rolling springs of both signs */
             rol_keep[sl] = 1e-4 * sin(0.37 * sl);
         int gdiff = 0;
         for (int rolling = 0; rolling <= 1; rolling++) {
