@@ -9,7 +9,8 @@ not asserted (the scatter at 1024 grains is larger), everything else is.
 
 1. `eshelby run quick` (4096 grains, frictions 0.2, 0.6 and 2; here with
    static_every = 2e-3 instead of 5e-4, a denser series of 8 strains instead of
-   35, to keep the test short), stopped by SIGTERM 20 s into its biaxial tests,
+   35, to keep the test short), stopped by SIGTERM in its biaxial tests (after
+   half the time the preparation took, so in mid-run on a fast or slow host),
    exits 130 with their checkpoints; the same command again keeps the packing,
    resumes those tests and writes the report, with all thirteen figures (the
    seven of the paper, and per friction the extended Figs. 8 and 9) embedded in
@@ -266,11 +267,14 @@ def main():
     first = os.path.join(work, "first.log")
     with open(first, "w") as f:
         p = subprocess.Popen([esh, "run", exp0, "--output", out], stdout=f, stderr=subprocess.STDOUT)
-    stop_at = None
+    stop_at, into, t0 = None, None, time.time()
     while p.poll() is None:
-        time.sleep(0.5)
+        time.sleep(0.1)
         if stop_at is None and "start biaxial/" in open(first).read():
-            stop_at = time.time() + 20
+            # a biaxial test takes about as long on one thread as the
+            # preparation on two: half of that is mid-run on any host
+            into = max(1.0, 0.5 * (time.time() - t0))
+            stop_at = time.time() + into
         if stop_at and time.time() > stop_at:
             p.send_signal(signal.SIGTERM)
             break
@@ -279,7 +283,7 @@ def main():
     print(log)
     ckpts = [m for m in ("mu0.2", "mu0.6", "mu2") if os.path.exists(os.path.join(out, m, "biaxial.ckpt"))]
     check(rc == 130 and "interrupted" in log and len(ckpts) >= 2,
-          "SIGTERM 20 s into the biaxial tests: exit %d, checkpoints of %s" % (rc, ckpts))
+          "SIGTERM %.1f s into the biaxial tests: exit %d, checkpoints of %s" % (into or 0, rc, ckpts))
     check(re.search(r"estimated \d", log) is not None, "an estimated time is printed before the run")
     rc, log, took = run([esh, "run", exp0, "--output", out])
     print(log)
@@ -449,8 +453,9 @@ def main():
     # biaxial job: a third of the time the mu = 0.2 biaxial test took when
     # resumed in 1, so that redone here (from the start: longer) it meets the
     # limit at least three times, stops at its checkpoint and requeues itself.
+    # At least 1 s: a resumed biaxial test of 1024 grains starts in a tenth.
     resumed = json.load(open(os.path.join(out, ".stamps", "biaxial_mu0.2.json")))["seconds"]
-    limit = max(5, int(resumed / 3))
+    limit = max(1, int(resumed / 3))
     states02 = json.load(open(os.path.join(out, "mu0.2", "states.json")))["picks"]
     for f in ("biaxial.h5", "biaxial.xdmf", "biaxial.ckpt"):
         if os.path.exists(os.path.join(out, "mu0.2", f)):
