@@ -104,6 +104,11 @@ set_tests_properties(test_export_py PROPERTIES LABELS fast TIMEOUT 600)
 add_test(NAME test_ensemble_stats_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_ensemble_stats.py)
 set_tests_properties(test_ensemble_stats_py PROPERTIES LABELS fast TIMEOUT 600)
+# scripts/rates.py: its comparison of loading rates on synthetic runs whose
+# answer is known.
+add_test(NAME test_rates_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_rates.py ${CMAKE_CURRENT_BINARY_DIR}/test_rates.work)
+set_tests_properties(test_rates_py PROPERTIES LABELS fast TIMEOUT 300)
 # eshelby run end to end (issue 5): the quick experiment from nothing to its
 # report, reruns, flags, Slurm through a stand-in sbatch with a time limit.
 # In CI (label "validation") at N = 1024, everything but the band-angle bounds

@@ -1,0 +1,248 @@
+#!/usr/bin/python3
+"""Which loading rate is as good as the slowest? Biaxial runs at several rates, compared.
+
+  /usr/bin/python3 scripts/rates.py RUN.h5 [RUN2.h5 ...] [-o RATES.json] [--md RATES.md]
+                                    [--figure PREFIX] [--factor F]
+
+The runs (outputs of `eshelby biaxial`) are grouped by N and friction mu (and
+mu_r) as their stored configurations say; within a group, by loading rate
+(biaxial.rate, H0/T0) and packing seed (grains.seed). Each run's numbers are
+read over the strain range that every run of its group reached, so that runs
+stopped at different strains compare alike:
+  the strain of maximum density (the maximum of eps_v), the peak of sigma_yy
+  smoothed over 11 rows and the strain where it first comes within 1% of it
+  (maximum stress), the largest sliding fraction up to that strain and the
+  coordination there, as `eshelby run` and scripts/macro.py define them;
+  the curves sigma_yy / p0 and eps_v against eps_yy.
+The noise of a number is its standard deviation from packing to packing: the
+pooled sample deviation over the seeds run at one rate, every rate with two
+seeds or more pooled. The noise of a curve is the same deviation at each
+strain, root-mean-squared over the strains. A faster rate is compared with the
+slowest on the same packings (the seeds run at both): it is within the noise
+when the mean difference of every number is at most F (default 2) times its
+noise, and the root-mean-square difference of each curve at most F times the
+curve's noise. A number whose slowest run's sigma_yy still rises in the last
+tenth of the common range (its peak a lower bound) is not compared. The
+fastest rate of a group is the fastest one that, with every rate between it and
+the slowest, is within the noise. The rows of the runs need the same strain
+spacing (biaxial.record_every proportional to 1 / rate) for the smoothing to
+mean the same at every rate.
+
+--figure PREFIX draws PREFIX-N<N>-mu<mu>.png per group: sigma_yy and eps_v of
+the compared packings at every rate, and the other packings in grey.
+"""
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from eshelby_files import ini_values, open_h5, stored_config  # noqa: E402
+
+NUMBERS = ("max_density_percent", "max_stress_percent", "peak_sigma_yy",
+           "max_sliding_before_peak", "coordination_at_peak")
+CURVES = ("sigma_yy", "eps_v")
+SMOOTH = 11
+
+
+def value(values, section, key, default):
+    try:
+        return float(values.get(section, {}).get(key, default))
+    except (TypeError, ValueError):
+        return default
+
+
+def load(path):
+    """A run's configuration and time series."""
+    with open_h5(path) as f:
+        obs = f["observables"]
+        series = {k: np.asarray(obs[k]["value"][()], dtype=float)
+                  for k in ("eps_yy", "eps_v", "sigma_yy", "sliding_fraction", "coordination")}
+        n = int(f["grains/radius"].shape[0])
+        mean_d = 2.0 * float(np.mean(f["grains/radius"][()]))
+        values = ini_values(stored_config(f) or "", path)
+    return {"file": path, "n": n, "mu": value(values, "contact", "mu", float("nan")),
+            "mu_r": value(values, "contact", "mu_r", 0.0),
+            "rate": value(values, "biaxial", "rate", float("nan")),
+            "seed": int(value(values, "grains", "seed", 1)),
+            "inertial_number": value(values, "biaxial", "rate", float("nan")) * mean_d,
+            "series": series}
+
+
+def numbers(series, upto):
+    """The run's numbers over eps_yy <= upto."""
+    keep = series["eps_yy"] <= upto
+    s = {k: v[keep] for k, v in series.items()}
+    w = min(SMOOTH, len(s["eps_yy"]))
+    smooth = np.convolve(s["sigma_yy"], np.ones(w) / w, mode="same")
+    peak = float(smooth.max())
+    i_ms = int(np.argmax(smooth >= peak - 0.01 * abs(peak)))
+    return {"max_density_percent": 100.0 * float(s["eps_yy"][int(np.argmax(s["eps_v"]))]),
+            "max_stress_percent": 100.0 * float(s["eps_yy"][i_ms]),
+            "peak_sigma_yy": peak,
+            "max_sliding_before_peak": float(s["sliding_fraction"][:i_ms + 1].max()),
+            "coordination_at_peak": float(s["coordination"][i_ms]),
+            "rising": bool(int(np.argmax(smooth)) >= 0.9 * (len(smooth) - 1))}
+
+
+def on_grid(series, key, grid):
+    return np.interp(grid, series["eps_yy"], series[key])
+
+
+def pooled_sd(groups):
+    """The pooled sample deviation of lists of values (each list one rate)."""
+    ss = sum(float(((np.asarray(g) - np.mean(g)) ** 2).sum()) for g in groups if len(g) > 1)
+    dof = sum(len(g) - 1 for g in groups if len(g) > 1)
+    return (ss / dof) ** 0.5 if dof else float("nan"), dof
+
+
+def compare(runs, factor):
+    """The comparison of one group (same N, mu, mu_r): see the module's docstring."""
+    upto = min(float(r["series"]["eps_yy"][-1]) for r in runs)
+    grid = np.linspace(0.0, upto, 401)
+    for r in runs:
+        r.update(numbers(r["series"], upto))
+        r["curves"] = {k: on_grid(r["series"], k, grid) for k in CURVES}
+    rates = sorted({r["rate"] for r in runs})
+    by = {(r["rate"], r["seed"]): r for r in runs}
+    seeds = {q: sorted(s for (rr, s) in by if rr == q) for q in rates}
+    noise, dof = {}, 0
+    for k in NUMBERS:
+        noise[k], dof = pooled_sd([[by[q, s][k] for s in seeds[q]] for q in rates])
+    for k in CURVES:
+        per_strain = [pooled_sd([[by[q, s]["curves"][k][i] for s in seeds[q]] for q in rates])[0]
+                      for i in range(len(grid))]
+        noise["curve_" + k] = float(np.sqrt(np.nanmean(np.square(per_strain))))
+    slow = rates[0]
+    rising = any(by[slow, s]["rising"] for s in seeds[slow])
+    compared = [k for k in NUMBERS if not (rising and k != "max_density_percent")]
+    rows, fastest, ok_so_far = [], slow, True
+    for q in rates[1:]:
+        pair = [s for s in seeds[q] if s in seeds[slow]]
+        if not pair:
+            continue
+        row = {"rate": q, "seeds": pair, "differences": {}, "within": {}}
+        for k in compared:
+            d = float(np.mean([by[q, s][k] - by[slow, s][k] for s in pair]))
+            row["differences"][k] = d
+            row["within"][k] = bool(abs(d) <= factor * noise[k])
+        for k in CURVES:
+            d = float(np.sqrt(np.mean([np.mean((by[q, s]["curves"][k] - by[slow, s]["curves"][k]) ** 2)
+                                       for s in pair])))
+            row["differences"]["curve_" + k] = d
+            row["within"]["curve_" + k] = bool(d <= factor * noise["curve_" + k])
+        row["all_within"] = all(row["within"].values())
+        ok_so_far = ok_so_far and row["all_within"]
+        if ok_so_far:
+            fastest = q
+        rows.append(row)
+    r0 = runs[0]
+    return {"n": r0["n"], "mu": r0["mu"], "mu_r": r0["mu_r"], "common_eps_yy_percent": 100.0 * upto,
+            "slowest_rate": slow, "slowest_rising": rising, "compared": compared,
+            "noise": noise, "noise_dof": dof, "factor": factor, "rows": rows,
+            "fastest_within_noise": fastest,
+            "inertial_number": {repr(q): by[q, seeds[q][0]]["inertial_number"] for q in rates},
+            "runs": [{k: r[k] for k in ("file", "rate", "seed", "rising") + NUMBERS} for r in runs]}
+
+
+def markdown(results):
+    names = {"max_density_percent": "max density [%]", "max_stress_percent": "max stress [%]",
+             "peak_sigma_yy": "peak sigma_yy/p0", "max_sliding_before_peak": "sliding",
+             "coordination_at_peak": "z at peak", "curve_sigma_yy": "sigma_yy curve",
+             "curve_eps_v": "eps_v curve"}
+    cols = list(names)
+    out = ["| N | mu | rate [H0/T0] | I | seeds | " + " | ".join(names[k] for k in cols) + " | within |",
+           "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
+    for g in results:
+        out.append("| %d | %g | noise (sd, %d dof) | | | " % (g["n"], g["mu"], g["noise_dof"]) +
+                   " | ".join("%.3g" % g["noise"][k] for k in cols) + " | |")
+        for row in g["rows"]:
+            cells = []
+            for k in cols:
+                if k in row["differences"]:
+                    cells.append("%+.3g%s" % (row["differences"][k], "" if row["within"][k] else " (!)"))
+                else:
+                    cells.append("n/a")
+            out.append("| %d | %g | %g vs %g | %.1e | %s | %s | %s |"
+                       % (g["n"], g["mu"], row["rate"], g["slowest_rate"],
+                          g["inertial_number"][repr(row["rate"])],
+                          ",".join(map(str, row["seeds"])), " | ".join(cells),
+                          "yes" if row["all_within"] else "no"))
+        out.append("| %d | %g | fastest within %g x noise: **%g** | | | %s |"
+                   % (g["n"], g["mu"], g["factor"], g["fastest_within_noise"],
+                      " | ".join("" for _ in cols + ["within"])))
+    return out
+
+
+def figure(group, runs, prefix):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    slow = group["slowest_rate"]
+    pair = {s for row in group["rows"] for s in row["seeds"]} | \
+        {r["seed"] for r in runs if r["rate"] == slow}
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    rates = sorted({r["rate"] for r in runs})
+    for ax, key, scale, label in ((axes[0], "sigma_yy", 1.0, r"$\sigma_{yy}/p_0$"),
+                                  (axes[1], "eps_v", 100.0, r"$\varepsilon_v$ [%]")):
+        for r in runs:
+            if r["seed"] not in pair:
+                s = r["series"]
+                ax.plot(100 * s["eps_yy"], scale * s[key], color="0.75", lw=0.6)
+        for k, q in enumerate(rates):
+            for r in runs:
+                if r["rate"] == q and r["seed"] in pair:
+                    s = r["series"]
+                    ax.plot(100 * s["eps_yy"], scale * s[key], color="C%d" % k, lw=1,
+                            label="%g H0/T0, seed %d" % (q, r["seed"]))
+        ax.set_xlabel(r"$\varepsilon_{yy}$ [%]")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("N = %d, mu = %g: rates against %g H0/T0 (grey: the other packings)"
+                 % (group["n"], group["mu"], slow), fontsize=9)
+    fig.tight_layout()
+    path = "%s-N%d-mu%g.png" % (prefix, group["n"], group["mu"])
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("files", nargs="+", metavar="RUN.h5")
+    ap.add_argument("-o", "--out", metavar="RATES.json")
+    ap.add_argument("--md", metavar="RATES.md")
+    ap.add_argument("--figure", metavar="PREFIX")
+    ap.add_argument("--factor", type=float, default=2.0, metavar="F",
+                    help="a difference within F times the noise is within the noise (default 2)")
+    a = ap.parse_args(argv)
+    runs = [load(p) for p in a.files]
+    groups = {}
+    for r in runs:
+        groups.setdefault((r["n"], r["mu"], r["mu_r"]), []).append(r)
+    results = []
+    for key in sorted(groups):
+        g = groups[key]
+        if len({r["rate"] for r in g}) < 2:
+            print("rates.py: N %d mu %g: one rate only, nothing to compare" % key[:2], file=sys.stderr)
+            continue
+        res = compare(g, a.factor)
+        results.append(res)
+        if a.figure:
+            print("figure: %s" % figure(res, g, a.figure))
+    lines = markdown(results)
+    print("\n".join(lines))
+    if a.md:
+        with open(a.md, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump(results, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

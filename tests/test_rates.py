@@ -1,0 +1,121 @@
+#!/usr/bin/python3
+"""scripts/rates.py on synthetic biaxial outputs whose answer is known.
+
+  /usr/bin/python3 tests/test_rates.py WORKDIR
+
+Runs of 64 grains at mu = 0.6: the slowest rate 1e-3 on seed 1 only, up to
+eps_yy = 0.6%; 1e-2 and 1e-1 on seeds 1, 2 and 3, up to 1%. Each curve is
+sigma_yy = 1 + A min(e / 0.004, 1) (a plateau from 0.4% on) and a parabola
+eps_v peaking at e_v; a packing moves A by 0.1 (seed - 2) and e_v by 1e-4
+(seed - 2); the rate 1e-2 adds 0.01 to A and 2e-5 to e_v (a tenth of the
+noise), 1e-1 adds 0.5 to A (five times it).
+1. The common range is the slowest run's, 0.6%.
+2. The noise of the peak is the packings' deviation, 0.1 (pooled over 1e-2 and
+   1e-1, 4 degrees of freedom), to 1e-9; that of the maximum-density strain
+   0.01% to 1e-9.
+3. 1e-2 against 1e-3 on seed 1: the peak 0.01 higher (1e-9), the maximum
+   density 0.002% later (one row of 1e-5 away: within 0.0011%), all within
+   2 x noise; 1e-1: the peak 0.5 higher, outside, with its sigma_yy curve.
+   The fastest rate within the noise is 1e-2; with --factor 6 it is 1e-1.
+4. The maximum-stress strain and the peak are not compared where the slowest
+   run still rises at the end of the common range (its plateau cut off at
+   0.3%: only the maximum density and the curves are).
+5. The Markdown table and the figure are written.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from checklist import FAILS, check  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+RATES = os.path.join(HERE, "..", "scripts", "rates.py")
+
+
+def write_run(path, rate, seed, upto, extra_a, extra_ev, plateau=0.004):
+    e = np.arange(0.0, upto + 1e-12, 1e-5)
+    a = 1.0 + 0.1 * (seed - 2) + extra_a
+    ev_peak = 0.001 + 1e-4 * (seed - 2) + extra_ev
+    with h5py.File(path, "w") as f:
+        f.create_group("parameters").attrs["config"] = (
+            "[grains]\nn = 64\nseed = %d\n[contact]\nmu = 0.6\n[biaxial]\nrate = %r\n"
+            % (seed, rate))
+        f["grains/radius"] = np.full(64, 0.01)
+        obs = {"eps_yy": e, "sigma_yy": 1.0 + a * np.minimum(e / plateau, 1.0),
+               "eps_v": 4e-4 - 4e-4 * ((e - ev_peak) / 0.001) ** 2,
+               "sliding_fraction": 0.1 * np.minimum(e / plateau, 1.0),
+               "coordination": 3.5 - 50 * e}
+        for k, v in obs.items():
+            f["observables/%s/value" % k] = v
+
+
+def rates(files, *extra):
+    p = subprocess.run([sys.executable, RATES] + files + list(extra), stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True)
+    return p.returncode, p.stdout
+
+
+def main():
+    work = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "test_rates.work"
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    shift = {1e-3: (0.0, 0.0), 1e-2: (0.01, 2e-5), 1e-1: (0.5, 0.0)}
+    files = []
+    for rate, seeds, upto in ((1e-3, [1], 0.006), (1e-2, [1, 2, 3], 0.01), (1e-1, [1, 2, 3], 0.01)):
+        for s in seeds:
+            p = os.path.join(work, "r%g-s%d.h5" % (rate, s))
+            write_run(p, rate, s, upto, *shift[rate])
+            files.append(p)
+    out = os.path.join(work, "rates.json")
+    md = os.path.join(work, "rates.md")
+    rc, text = rates(files, "-o", out, "--md", md, "--figure", os.path.join(work, "fig"))
+    check(rc == 0 and os.path.exists(out), "rates.py exits 0: %s" % text[-300:])
+    if rc:
+        return 1
+    g = json.load(open(out))[0]
+    check(abs(g["common_eps_yy_percent"] - 0.6) < 1e-9, "common range %.4f%%" % g["common_eps_yy_percent"])
+    check(abs(g["noise"]["peak_sigma_yy"] - 0.1) < 1e-9 and g["noise_dof"] == 4 and
+          abs(g["noise"]["max_density_percent"] - 0.01) < 1e-9,
+          "noise: peak %.6g (%d dof), maximum density %.6g%%"
+          % (g["noise"]["peak_sigma_yy"], g["noise_dof"], g["noise"]["max_density_percent"]))
+    r2, r1 = g["rows"]
+    check(abs(r2["differences"]["peak_sigma_yy"] - 0.01) < 1e-9 and
+          abs(r2["differences"]["max_density_percent"] - 0.002) < 0.0011 and r2["all_within"],
+          "1e-2: peak %+.4g, maximum density %+.4g%%, all within"
+          % (r2["differences"]["peak_sigma_yy"], r2["differences"]["max_density_percent"]))
+    check(abs(r1["differences"]["peak_sigma_yy"] - 0.5) < 1e-9 and not r1["within"]["peak_sigma_yy"]
+          and not r1["within"]["curve_sigma_yy"] and not r1["all_within"],
+          "1e-1: peak %+.4g, outside with its curve" % r1["differences"]["peak_sigma_yy"])
+    check(g["fastest_within_noise"] == 1e-2, "fastest within the noise: %g" % g["fastest_within_noise"])
+    rc, _ = rates(files, "-o", out, "--factor", "6")
+    check(rc == 0 and json.load(open(out))[0]["fastest_within_noise"] == 1e-1,
+          "--factor 6: the fastest is 1e-1")
+    # 4. a slowest run still rising: only the maximum density and the curves
+    cut = os.path.join(work, "cut")
+    os.makedirs(cut)
+    files2 = []
+    for p in files:
+        q = os.path.join(cut, os.path.basename(p))
+        rate, s = float(os.path.basename(p)[1:].split("-s")[0]), int(p.split("-s")[1][:-3])
+        write_run(q, rate, s, 0.003 if rate == 1e-3 else 0.01, *shift[rate], plateau=0.004)
+        files2.append(q)
+    rc, _ = rates(files2, "-o", out)
+    g = json.load(open(out))[0] if rc == 0 else {}
+    check(rc == 0 and g["slowest_rising"] and g["compared"] == ["max_density_percent"] and
+          set(g["rows"][0]["differences"]) == {"max_density_percent", "curve_sigma_yy", "curve_eps_v"},
+          "slowest run rising: compared %s" % g.get("compared"))
+    check(os.path.exists(md) and "fastest within 2 x noise: **0.01**" in open(md).read() and
+          open(os.path.join(work, "fig-N64-mu0.6.png"), "rb").read(8) == b"\x89PNG\r\n\x1a\n",
+          "the Markdown table and the figure are written")
+    print("test_rates: %d failures" % len(FAILS))
+    return 1 if FAILS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
