@@ -78,6 +78,10 @@ EXPERIMENT_KEYS = {
     "centre_spacing": (float, 0.1, 0.01, 0.5, "spacing of the grid of inclusion centres, in L0"),
     "centre_clearance": (float, 0.05, 0.0, 0.5, "least distance in L0 from the band-fit annulus "
                          "(r < 0.3 L0) of a centre to a wall of the smallest box of the test"),
+    "fast_rate": (float, 0.0, 0.0, 1.0, "a faster biaxial.rate whose biaxial curves and state "
+                  "strains are biaxial.rate's within their noise (docs/RESULTS.md); 0: none. "
+                  "--estimate gives the study's time at both rates, and --fast runs it at this one "
+                  "(in <output>-fast)"),
     "cores": (int, 0, 0, 4096, "cores to use; 0: all of this machine's"),
     "slurm_time": (float, 0.0, 0.0, 8760.0, "Slurm: each job's time limit in hours; 0: the "
                    "estimate of its stages on --slurm-cpus cores, times 1.5, plus 15 minutes, "
@@ -262,6 +266,12 @@ class Study:
         self.exp_path = resolve_experiment(args.experiment, args.data)
         self.lines = {}
         self.exp = load_experiment(self.exp_path, self.lines)
+        self.fast = getattr(args, "fast", False)
+        if self.fast:
+            if not self.exp["fast_rate"]:
+                raise ExperimentError("%s: --fast needs [experiment] fast_rate (it has none)" % self.exp_path)
+            self.exp["name"] += "-fast"
+            self.exp["output"] += "-fast"
         if args.output:
             self.exp["output"] = args.output
         self.out = self.exp["output"]
@@ -286,7 +296,8 @@ class Study:
 
     # the configuration: the experiment file minus [experiment], checked by eshelby
     def check_config(self):
-        p = subprocess.run([self.eshelby, "config", "-c", self.exp_path],
+        fast = ["--set", "biaxial.rate=%r" % self.exp["fast_rate"]] if self.fast else []
+        p = subprocess.run([self.eshelby, "config", "-c", self.exp_path] + fast,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         if p.returncode:
             raise ExperimentError(p.stderr.rstrip())
@@ -894,6 +905,11 @@ class Runner:
                      "on one thread, dt %.3g T0: estimated %s"
                      % (s.exp["name"], len(todo), len(s.stages), s.cores, s.n, speed * 1e-6, dt,
                         when))
+            if s.exp["fast_rate"] and not s.fast:
+                self.say("%s: at its fast equivalent, biaxial.rate = %g instead of %s ([experiment] "
+                         "fast_rate; eshelby run --fast): estimated %s"
+                         % (s.exp["name"], s.exp["fast_rate"], s.config_value("biaxial", "rate"),
+                            fmt_time(self.at_fast_rate(todo, speed, dt))))
         else:
             est = None
             s.estimate(1.2e-5 * (4096.0 / s.n) ** 0.5)  # a guess, for the schedule only
@@ -902,6 +918,18 @@ class Runner:
         if estimate_only:
             return 0
         return self.schedule(todo, done, est, grow=not only)
+
+    def at_fast_rate(self, todo, speed, dt):
+        """The wall time of the to-do stages with biaxial.rate at [experiment] fast_rate."""
+        s = self.s
+        rate = s.config["biaxial"]["rate"]
+        s.config["biaxial"]["rate"] = repr(s.exp["fast_rate"])
+        try:
+            s.estimate(dt)
+            return plan_wall_time(s, todo, speed, s.cores)
+        finally:
+            s.config["biaxial"]["rate"] = rate
+            s.estimate(dt)
 
     def safe_valid(self, x):
         try:
@@ -1349,6 +1377,8 @@ def main(argv=None):
                     "'static/mu0.6/*' name every stage they match")
     ap.add_argument("--list", action="store_true", help="list the stages and whether each is done")
     ap.add_argument("--estimate", action="store_true", help="print the estimated time and stop")
+    ap.add_argument("--fast", action="store_true",
+                    help="load at [experiment] fast_rate instead of biaxial.rate, in <output>-fast")
     ap.add_argument("--slurm", metavar="DIR", help="write Slurm job scripts and submit.sh to DIR, and stop")
     ap.add_argument("--slurm-cpus", type=int, default=16, metavar="K",
                     help="cores per Slurm task for the simulations (default 16)")

@@ -19,7 +19,10 @@
    array task per friction, per inclusion and per analysis, and one per
    friction for the static responses and moduli; each with a time limit from
    the estimate (or slurm_time, capped at slurm_time_max), the USR1 signal
-   before it and a requeue. (The requeue itself: test_campaign.)
+   before it and a requeue. (The requeue itself: test_campaign.) With
+   [experiment] fast_rate, --estimate gives a second, shorter time at it and
+   --fast writes a configuration at it to <output>-fast; without fast_rate,
+   --fast is refused.
 5. Bad experiment files: every problem at once with file:line, exit status 2,
    no output folder. `--list | head -1` ends quietly; every subcommand's
    --help exits 0; --version names the git commit and the build flags; the
@@ -48,6 +51,16 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from checklist import FAILS, check, run, tail  # noqa: E402
+
+
+def seconds(text):
+    """The seconds of campaign.py's fmt_time: 45 s, 3m05s or 2h10m."""
+    m = re.fullmatch(r"(\d+) s|(\d+)m(\d+)s|(\d+)h(\d+)m", text)
+    if m.group(1):
+        return int(m.group(1))
+    if m.group(2):
+        return 60 * int(m.group(2)) + int(m.group(3))
+    return 3600 * int(m.group(4)) + 60 * int(m.group(5))
 
 
 def synthetic_run(path):
@@ -175,6 +188,30 @@ def main():
           not any(w in out for w in ("static/", "moduli/", "found by states/")),
           "--list with contact.mu_r = 0.5: the %d stages of the twins, no static or moduli stages"
           % len(lines))
+    # [experiment] fast_rate: --estimate gives the time at both rates; --fast
+    # loads at it, in <output>-fast; without it --fast is refused
+    fast = os.path.join(work, "fast.ini")
+    with open(quick) as f, open(fast, "w") as g:
+        g.write(f.read().replace("\n[experiment]", "\n[experiment]\nfast_rate = 0.02\noutput = %s"
+                                 % os.path.join(work, "fastrun"), 1))
+    rc, out, _ = run([esh, "run", fast, "--estimate"])
+    times = [seconds(m) for m in re.findall(r"estimated (\d+h\d+m|\d+m\d+s|\d+ s)", out)]
+    check(rc == 0 and len(times) == 2 and 0 < times[1] < times[0] and "fast_rate" in out,
+          "--estimate with fast_rate = 10 x biaxial.rate: the time at biaxial.rate and a shorter one "
+          "at fast_rate (%s)" % times)
+    rc, out, _ = run([esh, "run", fast, "--fast", "--list"])
+    rates = []
+    for d in ("fastrun", "fastrun-fast"):
+        cfg = os.path.join(work, d, "config.ini")
+        text = open(cfg).read() if os.path.exists(cfg) else ""
+        m = re.search(r"^\[biaxial\][^[]*^rate = (\S+)", text, re.M | re.S)
+        rates.append(float(m.group(1)) if m else None)
+    check(rc == 0 and rates == [0.002, 0.02],
+          "--fast: the study's configuration loads at fast_rate, in <output>-fast (biaxial.rate "
+          "%s there, against %s in <output>)" % (rates[1], rates[0]))
+    rc, out, _ = run([esh, "run", "quick", "--output", os.path.join(work, "b0"), "--fast", "--list"])
+    check(rc == 2 and "fast_rate" in out and not os.path.exists(os.path.join(work, "b0")),
+          "--fast without fast_rate is refused")
     slurm = os.path.join(work, "slurm")
     rc, out, _ = run([esh, "run", "quick", "--output", out_dir, "--slurm", slurm])
     scripts = sorted(os.listdir(slurm)) if os.path.isdir(slurm) else []
