@@ -1249,7 +1249,7 @@ JOB_BODY = """set -uo pipefail
 tasks=(%(tasks)s)
 export OMP_NUM_THREADS=${SLURM_CPUS_PER_TASK:-%(threads)d}
 limit=0
-%(eshelby)s run %(exp)s --output %(out)s --cores "$OMP_NUM_THREADS" \\
+%(eshelby)s run %(exp)s%(fast)s --output %(out)s --cores "$OMP_NUM_THREADS" \\
     --only "${tasks[${SLURM_ARRAY_TASK_ID:-0}]}" &
 pid=$!
 trap 'limit=1; kill -TERM "$pid" 2>/dev/null' USR1
@@ -1322,6 +1322,7 @@ def write_slurm(study, folder, cpus):
             f.write(JOB_BODY % {"tasks": " ".join(shlex.quote(t) for t in tasks),
                                 "threads": threads, "eshelby": shlex.quote(study.eshelby),
                                 "exp": shlex.quote(exp), "out": shlex.quote(out),
+                                "fast": " --fast" if study.fast else "",
                                 "requeues": study.exp["slurm_requeues"]})
         dep = " --dependency=afterok:" + ":".join("$job_" + a for a in after) if after else ""
         lines.append('job_%s=$(sbatch --parsable%s %s.sbatch)' % (name, dep, name))

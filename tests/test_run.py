@@ -21,7 +21,8 @@
    the estimate (or slurm_time, capped at slurm_time_max), the USR1 signal
    before it and a requeue. (The requeue itself: test_campaign.) With
    [experiment] fast_rate, --estimate gives a second, shorter time at it and
-   --fast writes a configuration at it to <output>-fast; without fast_rate,
+   --fast writes a configuration at it to <output>-fast (and --slurm jobs that
+   run with --fast there); without fast_rate,
    --fast is refused.
 5. Bad experiment files: every problem at once with file:line, exit status 2,
    no output folder. `--list | head -1` ends quietly; every subcommand's
@@ -209,6 +210,11 @@ def main():
     check(rc == 0 and rates == [0.002, 0.02],
           "--fast: the study's configuration loads at fast_rate, in <output>-fast (biaxial.rate "
           "%s there, against %s in <output>)" % (rates[1], rates[0]))
+    fslurm = os.path.join(work, "slurm-fast")
+    rc, out, _ = run([esh, "run", fast, "--fast", "--slurm", fslurm])
+    sb = open(os.path.join(fslurm, "biaxial.sbatch")).read() if rc == 0 else ""
+    check(rc == 0 and re.search(r"run \S+fast\.ini --fast --output \S+fastrun-fast ", sb) is not None,
+          "--fast --slurm: the jobs run the study with --fast, in <output>-fast")
     rc, out, _ = run([esh, "run", "quick", "--output", os.path.join(work, "b0"), "--fast", "--list"])
     check(rc == 2 and "fast_rate" in out and not os.path.exists(os.path.join(work, "b0")),
           "--fast without fast_rate is refused")
