@@ -204,6 +204,30 @@ class Hasher:
         os.replace(tmp, self.path)
 
 
+def script_files(path):
+    """A script and the modules of its folder it imports, directly or through
+    one another: the files a stage that runs it depends on (sorted, the
+    script first)."""
+    folder, seen, todo = os.path.dirname(os.path.abspath(path)), [], [os.path.abspath(path)]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.append(f)
+        with open(f) as src:
+            for line in src:
+                words = line.split("#")[0].split()
+                if len(words) < 2 or words[0] not in ("import", "from"):
+                    continue
+                # import a, b as c / from a import x
+                names = " ".join(words[1:]).split(",") if words[0] == "import" else [words[1]]
+                for name in names:
+                    mod = os.path.join(folder, name.split()[0] + ".py") if name.split() else ""
+                    if mod and os.path.exists(mod):
+                        todo.append(mod)
+    return seen[:1] + sorted(seen[1:])
+
+
 def twin_digest(path):
     """SHA-256 of a states file less its denser series: what the stages that read
     one pick depend on, so that a change of static_every redoes no inclusion; and
@@ -484,8 +508,9 @@ class Study:
         cmd[0] = os.path.basename(cmd[0])
         kind = KINDS[x.kind]
         if kind.script:
+            script = cmd[1] if os.path.isabs(cmd[1]) else os.path.join(HERE, cmd[1])
             cmd[1] = os.path.basename(cmd[1])
-            cmd.append(hasher(cmd[1] if os.path.isabs(cmd[1]) else os.path.join(HERE, cmd[1])))
+            cmd += [hasher(f) for f in script_files(script)]
         ins = {os.path.relpath(p, self.out): twin_digest(p) if kind.snapshot and p.endswith("states.json")
                else hasher(p) for p in self.inputs(x)}
         cfg = self.config_sections(kind.config)

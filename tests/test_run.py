@@ -4,6 +4,9 @@
   /usr/bin/python3 tests/test_run.py ESHELBY SOURCE_DIR WORKDIR
 
 1. docs/CAMPAIGNS.md holds the [experiment] key table that campaign.py prints.
+   A stage that runs a script depends on it and on the modules of scripts/ it
+   imports: the report on report.py, eshelby_files.py, plot_biaxial.py and
+   plot_inclusion.py.
 2. `eshelby config -c` accepts an experiment file's [experiment] section, still
    refuses any other unknown section, and reports bad keys with file:line.
 3. The states of a synthetic biaxial time series: the maximum density at the
@@ -124,6 +127,13 @@ def main():
     rc, keys, _ = run([sys.executable, campaign, "--keys"])
     doc = open(os.path.join(src, "docs", "CAMPAIGNS.md")).read()
     check(rc == 0 and keys in doc, "docs/CAMPAIGNS.md holds the key table of campaign.py --keys")
+
+    # the scripts a stage's stamp hashes: the one it runs and the modules it imports
+    sys.path.insert(0, os.path.join(src, "scripts"))
+    import campaign as cp
+    files = [os.path.basename(f) for f in cp.script_files(os.path.join(src, "scripts", "report.py"))]
+    check(files == ["report.py", "eshelby_files.py", "plot_biaxial.py", "plot_inclusion.py"],
+          "the report's stamp hashes report.py and the modules it imports: %s" % files)
 
     # 2. eshelby config and the [experiment] section
     quick = os.path.join(src, "data", "experiments", "quick.ini")
