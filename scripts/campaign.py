@@ -919,22 +919,16 @@ class Runner:
         if speed:
             s.estimate(dt)
             est = plan_wall_time(s, todo, speed, s.cores)
-            if spread:  # the probes disagreed: the range they give
-                lo, hi = plan_wall_time(s, todo, spread[1], s.cores), \
-                    plan_wall_time(s, todo, spread[0], s.cores)
-                when = "between %s and %s (the speed probes disagree: %.1f to %.1f M/s)" % (
-                    fmt_time(lo), fmt_time(hi), spread[0] * 1e-6, spread[1] * 1e-6)
-            else:
-                when = fmt_time(est)
             self.say("%s: %d of %d stages to run on %d cores, N = %d; probe %.1f M particle-steps/s "
                      "on one thread, dt %.3g T0: estimated %s"
                      % (s.exp["name"], len(todo), len(s.stages), s.cores, s.n, speed * 1e-6, dt,
-                        when))
+                        self.when(todo, est, spread)))
             if s.exp["fast_rate"] and not s.fast:
                 self.say("%s: at its fast equivalent, biaxial.rate = %g instead of %s ([experiment] "
                          "fast_rate; eshelby run --fast): estimated %s"
                          % (s.exp["name"], s.exp["fast_rate"], s.config_value("biaxial", "rate"),
-                            fmt_time(self.at_fast_rate(todo, speed, dt))))
+                            self.at_fast_rate(dt, lambda: self.when(
+                                todo, plan_wall_time(s, todo, speed, s.cores), spread))))
         else:
             est = None
             s.estimate(1.2e-5 * (4096.0 / s.n) ** 0.5)  # a guess, for the schedule only
@@ -944,14 +938,24 @@ class Runner:
             return 0
         return self.schedule(todo, done, est, grow=not only)
 
-    def at_fast_rate(self, todo, speed, dt):
-        """The wall time of the to-do stages with biaxial.rate at [experiment] fast_rate."""
+    def when(self, todo, est, spread):
+        """The estimate as printed: est, or where the probes disagreed the range
+        their slowest and fastest speeds give."""
+        if not spread:
+            return fmt_time(est)
+        s = self.s
+        lo, hi = plan_wall_time(s, todo, spread[1], s.cores), plan_wall_time(s, todo, spread[0], s.cores)
+        return "between %s and %s (the speed probes disagree: %.1f to %.1f M/s)" % (
+            fmt_time(lo), fmt_time(hi), spread[0] * 1e-6, spread[1] * 1e-6)
+
+    def at_fast_rate(self, dt, what):
+        """what(), with the stages' costs at biaxial.rate = [experiment] fast_rate."""
         s = self.s
         rate = s.config["biaxial"]["rate"]
         s.config["biaxial"]["rate"] = repr(s.exp["fast_rate"])
         try:
             s.estimate(dt)
-            return plan_wall_time(s, todo, speed, s.cores)
+            return what()
         finally:
             s.config["biaxial"]["rate"] = rate
             s.estimate(dt)

@@ -206,7 +206,9 @@ def main():
         g.write(f.read().replace("\n[experiment]", "\n[experiment]\nfast_rate = 0.02\noutput = %s"
                                  % os.path.join(work, "fastrun"), 1))
     rc, out, _ = run([esh, "run", fast, "--estimate"])
-    times = [seconds(m) for m in re.findall(r"estimated (\d+h\d+m|\d+m\d+s|\d+ s)", out)]
+    # each line's estimate, or where the probes disagreed the lower end of its range
+    times = [seconds(m) for m in
+             re.findall(r"estimated (?:between )?(\d+h\d+m|\d+m\d+s|\d+ s)", out)]
     check(rc == 0 and len(times) == 2 and 0 < times[1] < times[0] and "fast_rate" in out,
           "--estimate with fast_rate = 10 x biaxial.rate: the time at biaxial.rate and a shorter one "
           "at fast_rate (%s)" % times)
