@@ -44,6 +44,7 @@ from eshelby_files import ini_values, open_h5, stored_config  # noqa: E402
 NUMBERS = ("max_density_percent", "max_stress_percent", "peak_sigma_yy",
            "max_sliding_before_peak", "coordination_at_peak")
 CURVES = ("sigma_yy", "eps_v")
+SERIES = ("eps_yy", "eps_v", "sigma_yy", "sliding_fraction", "coordination")
 SMOOTH = 11
 
 
@@ -57,12 +58,18 @@ def value(values, section, key, default):
 def load(path):
     """A run's configuration and time series."""
     with open_h5(path) as f:
-        obs = f["observables"]
-        series = {k: np.asarray(obs[k]["value"][()], dtype=float)
-                  for k in ("eps_yy", "eps_v", "sigma_yy", "sliding_fraction", "coordination")}
+        missing = [k for k in SERIES if "observables/%s/value" % k not in f]
+        if missing:
+            raise SystemExit("rates.py: %s: no observables/%s: not an output of eshelby biaxial"
+                             % (path, missing[0]))
+        series = {k: np.asarray(f["observables/%s/value" % k][()], dtype=float) for k in SERIES}
         n = int(f["grains/radius"].shape[0])
         mean_d = 2.0 * float(np.mean(f["grains/radius"][()]))
-        values = ini_values(stored_config(f) or "", path)
+        config = stored_config(f)
+        if config is None:
+            raise SystemExit("rates.py: %s: no stored configuration (/parameters config): not an "
+                             "output of eshelby biaxial" % path)
+        values = ini_values(config, path)
     return {"file": path, "n": n, "mu": value(values, "contact", "mu", float("nan")),
             "mu_r": value(values, "contact", "mu_r", 0.0),
             "rate": value(values, "biaxial", "rate", float("nan")),

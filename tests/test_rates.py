@@ -21,6 +21,7 @@ noise), 1e-1 adds 0.5 to A (five times it).
    run still rises at the end of the common range (its plateau cut off at
    0.3%: only the maximum density and the curves are).
 5. The Markdown table and the figure are written.
+6. A file without a time series is refused with its name, not a traceback.
 """
 import json
 import os
@@ -113,6 +114,13 @@ def main():
     check(os.path.exists(md) and "fastest within 2 x noise: **0.01**" in open(md).read() and
           open(os.path.join(work, "fig-N64-mu0.6.png"), "rb").read(8) == b"\x89PNG\r\n\x1a\n",
           "the Markdown table and the figure are written")
+    # 6. a file that is no biaxial output: its name and what it lacks, no traceback
+    bare = os.path.join(work, "bare.h5")
+    with h5py.File(bare, "w") as f:
+        f["grains/radius"] = np.full(4, 0.01)
+    rc, text = rates([bare, files[0]])
+    check(rc != 0 and "bare.h5: no observables/eps_yy" in text and "Traceback" not in text,
+          "a file without a time series is refused by name: %s" % text.strip()[-120:])
     print("test_rates: %d failures" % len(FAILS))
     return 1 if FAILS else 0
 

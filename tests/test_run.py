@@ -25,8 +25,7 @@
    before it and a requeue. (The requeue itself: test_campaign.) With
    [experiment] fast_rate, --estimate gives a second, shorter time at it and
    --fast writes a configuration at it to <output>-fast (and --slurm jobs that
-   run with --fast there); without fast_rate,
-   --fast is refused.
+   run with --fast there); without fast_rate, --fast is refused.
 5. Bad experiment files: every problem at once with file:line, exit status 2,
    no output folder. `--list | head -1` ends quietly; every subcommand's
    --help exits 0; --version names the git commit and the build flags; the
