@@ -25,6 +25,7 @@ noise), 1e-1 adds 0.5 to A (five times it).
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -103,7 +104,8 @@ def main():
     files2 = []
     for p in files:
         q = os.path.join(cut, os.path.basename(p))
-        rate, s = float(os.path.basename(p)[1:].split("-s")[0]), int(p.split("-s")[1][:-3])
+        m = re.fullmatch(r"r(.+)-s(\d+)\.h5", os.path.basename(p))
+        rate, s = float(m.group(1)), int(m.group(2))
         write_run(q, rate, s, 0.003 if rate == 1e-3 else 0.01, *shift[rate], plateau=0.004)
         files2.append(q)
     rc, _ = rates(files2, "-o", out)
