@@ -40,19 +40,13 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from eshelby_files import ini_values, open_h5, stored_config  # noqa: E402
+from macro import config_value as value  # noqa: E402
 
 NUMBERS = ("max_density_percent", "max_stress_percent", "peak_sigma_yy",
            "max_sliding_before_peak", "coordination_at_peak")
 CURVES = ("sigma_yy", "eps_v")
 SERIES = ("eps_yy", "eps_v", "sigma_yy", "sliding_fraction", "coordination")
 SMOOTH = 11
-
-
-def value(values, section, key, default):
-    try:
-        return float(values.get(section, {}).get(key, default))
-    except (TypeError, ValueError):
-        return default
 
 
 def load(path):
