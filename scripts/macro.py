@@ -169,6 +169,17 @@ def figure(rows, labels, prefix):
     return written
 
 
+def write_tables(lines, md, out, data):
+    """The Markdown lines printed and, where named, written to md; data as JSON to out."""
+    print("\n".join(lines))
+    if md:
+        with open(md, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    if out:
+        with open(out, "w") as f:
+            json.dump(data, f, indent=1)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("files", nargs="+", metavar="RUN.h5")
@@ -183,14 +194,8 @@ def main(argv=None):
     rows = [measure(p) for p in args.files]
     labels = args.label or ["N %d mu %g mu_r %g rate %.0e" % (r["n"], r["mu"], r["mu_r"], r["rate"])
                             for r in rows]
-    lines = markdown(rows)
-    print("\n".join(lines))
-    if args.md:
-        with open(args.md, "w") as f:
-            f.write("\n".join(lines) + "\n")
-    if args.out:
-        with open(args.out, "w") as f:
-            json.dump([{k: v for k, v in r.items() if k != "series"} for r in rows], f, indent=1)
+    write_tables(markdown(rows), args.md, args.out,
+                 [{k: v for k, v in r.items() if k != "series"} for r in rows])
     if args.figure:
         for p in figure(rows, labels, args.figure):
             print("figure: %s" % p)

@@ -32,7 +32,6 @@ mean the same at every rate.
 the compared packings at every rate, and the other packings in grey.
 """
 import argparse
-import json
 import os
 import sys
 
@@ -40,7 +39,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from eshelby_files import ini_values, open_h5, stored_config  # noqa: E402
-from macro import config_value as value  # noqa: E402
+from macro import config_value as value, write_tables  # noqa: E402
 
 NUMBERS = ("max_density_percent", "max_stress_percent", "peak_sigma_yy",
            "max_sliding_before_peak", "coordination_at_peak")
@@ -234,14 +233,7 @@ def main(argv=None):
         results.append(res)
         if a.figure:
             print("figure: %s" % figure(res, g, a.figure))
-    lines = markdown(results)
-    print("\n".join(lines))
-    if a.md:
-        with open(a.md, "w") as f:
-            f.write("\n".join(lines) + "\n")
-    if a.out:
-        with open(a.out, "w") as f:
-            json.dump(results, f, indent=1)
+    write_tables(markdown(results), a.md, a.out, results)
     return 0
 
 
