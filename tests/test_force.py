@@ -36,7 +36,7 @@ def stopped(cmd, marker):
     t0 = time.time()
     while not os.path.exists(marker) and p.poll() is None and time.time() - t0 < 120:
         time.sleep(0.05)
-    time.sleep(0.3)
+    time.sleep(0.1)
     p.send_signal(signal.SIGTERM)
     p.communicate()
     return p.returncode
@@ -57,7 +57,7 @@ def main():
     check(eshelby(ESHELBY, ["biaxial", "-q", "--from", pk, "-o", run] + first)[0] == 0,
           "the earlier biaxial run")
     shutil.copy(run, path("run_first.h5"))
-    longer = RUN + ["--set", "biaxial.target_strain=6e-3"]
+    longer = RUN + ["--set", "biaxial.target_strain=1.2e-2"]  # long enough to be stopped on a fast host
     rc = stopped(["biaxial", "-q", "--force", "--from", pk, "-o", run] + longer, path("run.partial.ckpt"))
     check(rc == 143, "biaxial --force stopped by SIGTERM: exit %d (143)" % rc)
     check(filecmp.cmp(run, path("run_first.h5"), shallow=False), "the earlier run is untouched")
