@@ -114,6 +114,8 @@ add_subdirectory(tests)
 
 add_executable(eshelby_triad bench/triad.c)
 target_link_libraries(eshelby_triad PRIVATE eshelby_core)
+add_executable(eshelby_latency bench/latency.c)
+target_link_libraries(eshelby_latency PRIVATE eshelby_core)
 
 # cmake --install build [--prefix DIR]: DIR/bin/eshelby, with the study runner's
 # Python scripts and the shipped experiments in DIR/share/eshelby, where the
