@@ -16,7 +16,8 @@ Stages, each one command of eshelby or of this script:
                              stress: where sigma_yy first comes within 1% of its
                              peak) and the series of strains for the band-angle curve
   inclusion/mu<M>/<label>    twin runs at one state or strain of the series
-                             (at the centres after the first: .../<label>/c<j>)
+                             (at the centres after the first: .../<label>/c<j>, each
+                             reusing the first centre's unperturbed twin)
   analyze/mu<M>/<label>      band angles, harmonics, collapse (JSON)
   pool/mu<M>/<label>         with several realisations or centres: every response of
                              the label pooled, with the ensemble's statistics
@@ -282,6 +283,7 @@ class Stage:
         # command exits 1 (a stiffness that is not positive definite is a result)
         self.failed = failed
         self.provisional = False  # of a denser series guessed before its states are found
+        self.twin = None  # inclusion: the earlier response whose unperturbed twin it reuses
 
 
 class Study:
@@ -400,11 +402,16 @@ class Study:
                 s = Stage("states/" + t, [b.id], [self.path(t, "states.json")], "states")
                 st += [b, s]
                 for lab in self.labels:
+                    first = None
                     for c in range(len(self.centres)):
                         sid, name = ("%s/%s" % (t, lab), lab) if not c else \
                             ("%s/%s/c%d" % (t, lab, c + 1), "%s-c%d" % (lab, c + 1))
-                        i = Stage("inclusion/" + sid, [s.id], [self.path(t, "inc-%s.h5" % name)],
-                                  "inclusion")
+                        # The unperturbed twin does not depend on the centre: the
+                        # centres after the first take the first one's (--unperturbed).
+                        i = Stage("inclusion/" + sid, [s.id] + ([first.id] if first else []),
+                                  [self.path(t, "inc-%s.h5" % name)], "inclusion")
+                        i.twin = first.outputs[0] if first else None
+                        first = first or i
                         a = Stage("analyze/" + sid, [i.id], [self.path(t, "inc-%s.json" % name)],
                                   "analyze")
                         i.label = a.label = lab
@@ -436,8 +443,12 @@ class Study:
         st.append(Stage("report", deps, [self.path("report.html"), self.path("report.md"),
                                         self.path("summary.json")], "report"))
         for x in st:
-            x.cost = self.costs.get(x.kind, 0.0)
+            x.cost = self.stage_cost(x)
         return {x.id: x for x in st}
+
+    def stage_cost(self, x):
+        """Its kind's cost; half of it for an inclusion that reuses a twin."""
+        return self.costs.get(x.kind, 0.0) * (0.5 if x.twin else 1.0)
 
     def static_stages(self, t, lab, states):
         """The static response under each rule (analysed in the same stage)
@@ -551,7 +562,7 @@ class Study:
         """Each stage's cost in particle-steps, for a time step dt."""
         self.costs = {name: kind.cost(self, dt) for name, kind in KINDS.items() if kind.cost}
         for x in self.stages.values():
-            x.cost = self.costs.get(x.kind, 0.0)
+            x.cost = self.stage_cost(x)
 
 
 # ---- the kinds of stage -------------------------------------------------------------
@@ -586,6 +597,8 @@ def inclusion_command(s, x, resume):
         cmd += ["--set", "inclusion.rate_factor=%g" % s.exp["late_rate_factor"]]
         if s.exp["late_quiet_time"]:
             cmd.append("--quiet-time")
+    if x.twin:
+        cmd += ["--unperturbed", x.twin]
     return cmd + ["-o", x.outputs[0], "--force", "-q"]
 
 
@@ -1305,7 +1318,7 @@ exit "$rc"
 def write_slurm(study, folder, cpus):
     """A submit script: one job for the preparation, a job array for the
     biaxial tests (one task per friction, each also finding its states), one for
-    the inclusions (one task per friction and state), one for the analyses, one
+    the inclusions (one task per friction and state, all its centres), one for the analyses, one
     for the static responses and moduli (one task per friction: all its labels,
     side by side on the task's cores; their number is known once the states
     are) and one for the report, chained with afterok dependencies. Each job
@@ -1319,7 +1332,10 @@ def write_slurm(study, folder, cpus):
     groups = [("prepare", [x.id for x in st if x.kind == "prepare"], []),
               ("biaxial", ["biaxial/%s,states/%s" % (t, t) for t in fr], ["prepare"]),
               ("static", ["static/%s/*,moduli/%s/*" % (t, t) for t in fr], ["biaxial"]),
-              ("inclusion", [x.id for x in st if x.kind == "inclusion"], ["biaxial"]),
+              # one task per friction and state, with its other centres, which
+              # reuse the first one's unperturbed twin
+              ("inclusion", [x.id + (",%s/c*" % x.id if len(study.centres) > 1 else "")
+                             for x in st if x.kind == "inclusion" and not x.centre], ["biaxial"]),
               ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"])] + \
         [("pool", pool, ["inclusion"])] * bool(pool) + \
         [("report", ["report"], ["analyze", "static"] + ["pool"] * bool(pool))]

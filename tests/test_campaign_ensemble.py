@@ -18,7 +18,10 @@ centres = 2, on one core (about a minute):
    from the middle of the box; each response's `centre` attribute is that
    offset from the middle of the walls of its snapshot (to 1e-12), and its
    band-fit annulus (the analysis' own rmax) clears every wall of that
-   snapshot by centre_clearance.
+   snapshot by centre_clearance. The second centre's inclusion reuses the
+   first one's unperturbed twin (--unperturbed, in its log), and its response
+   is dataset for dataset, bit for bit, the one the same command makes
+   without it.
 4. Each state's pooled summary pools the four responses (`ensemble` with
    realisations = 4, 1000 bootstrap resamples from seed 1); summary.json
    carries each one's path, its `ensemble` block and the files it flags.
@@ -34,7 +37,9 @@ centres = 2, on one core (about a minute):
 import json
 import os
 import re
+import shlex
 import shutil
+import subprocess
 import sys
 import time
 
@@ -176,6 +181,20 @@ def main():
           "snapshot's walls (%d of 12)" % placed)
     check(worst >= CLEARANCE, "every band-fit annulus clears the walls by %.3f >= %g L0"
           % (worst, CLEARANCE))
+    first = os.path.join(out, "seed2", "mu0.6", "inc-max_stress.h5")
+    with open(os.path.join(out, "logs", "inclusion_seed2_mu0.6_max_stress_c2.log")) as f:
+        cmd = shlex.split(f.readline()[2:])[1:]  # "$ OMP_NUM_THREADS=1 eshelby ..."
+    at = cmd.index("--unperturbed") if "--unperturbed" in cmd else -1
+    alone = os.path.join(work, "c2-alone.h5")
+    if at >= 0 and cmd[at + 1] == first:
+        own = cmd[:at] + cmd[at + 2:]
+        own[own.index("-o") + 1] = alone
+        subprocess.run(own, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    a = datasets(alone) if os.path.exists(alone) else {}
+    b = datasets(os.path.join(out, "seed2", "mu0.6", "inc-max_stress-c2.h5"))
+    check(at >= 0 and cmd[at + 1] == first and len(a) > 5 and a == b,
+          "the second centre reuses the first one's unperturbed twin, and its response is bit "
+          "for bit (%d datasets) the one made without it" % len(a))
 
     # 4. the pooled summaries, and summary.json
     summ = json.load(open(os.path.join(out, "summary.json")))
@@ -211,10 +230,10 @@ def main():
                                        "static"] and
           "#SBATCH --array=0-1\n" in jobs["prepare"] and
           "tasks=(prepare prepare/seed2)" in jobs["prepare"] and
-          "#SBATCH --array=0-11\n" in jobs["inclusion"] and "#SBATCH --array=0-2\n" in jobs["pool"] and
+          "#SBATCH --array=0-5\n" in jobs["inclusion"] and "#SBATCH --array=0-2\n" in jobs["pool"] and
           "sbatch --parsable --dependency=afterok:$job_analyze:$job_static:$job_pool report.sbatch" in sub,
-          "--slurm: a prepare array of the 2 realisations, 12 inclusion tasks, 3 pooled analyses, "
-          "the report after them")
+          "--slurm: a prepare array of the 2 realisations, 6 inclusion tasks (each state with both "
+          "centres), 3 pooled analyses, the report after them")
     for p in ("seed2/mu0.6/inc-max_stress-c2.h5", "mu0.6/pooled-beginning.json"):
         os.remove(os.path.join(out, p))
     fake, state = os.path.join(work, "bin"), os.path.join(work, "sbatch-state")
