@@ -1318,7 +1318,8 @@ exit "$rc"
 def write_slurm(study, folder, cpus):
     """A submit script: one job for the preparation, a job array for the
     biaxial tests (one task per friction, each also finding its states), one for
-    the inclusions (one task per friction and state, all its centres), one for the analyses, one
+    the inclusions (one task per friction and state, with all its centres), one
+    for the analyses, one
     for the static responses and moduli (one task per friction: all its labels,
     side by side on the task's cores; their number is known once the states
     are) and one for the report, chained with afterok dependencies. Each job
