@@ -10,9 +10,12 @@
  * With --pingpong, two threads instead hand one cache line back and forth:
  * the time of one hand-over is what a line written by one core and read by
  * the other costs (the pair forces and grains at the boundary between two
- * threads' shares, at every pass).
+ * threads' shares, at every pass). With --region, the time of one empty
+ * parallel region with one barrier inside, the synchronisation each step of
+ * the loop pays (forces.c), on OMP_NUM_THREADS threads.
  *   eshelby_latency [MiB ...]     default 1 2 4 8 16 32 64 128 256
- *   eshelby_latency --pingpong */
+ *   eshelby_latency --pingpong
+ *   eshelby_latency --region */
 #include <omp.h>
 #include <stdatomic.h>
 #include <stdint.h>
@@ -95,10 +98,34 @@ static int pingpong(void)
     return 0;
 }
 
+/* us per empty parallel region with a barrier inside, best of five runs. */
+static int region(void)
+{
+    const int rounds = 100000;
+    double best = 1e30;
+    static _Atomic long sink;
+    for (int rep = 0; rep < 5; rep++) {
+        double t0 = util_now();
+        for (int k = 0; k < rounds; k++) {
+#pragma omp parallel
+            {
+                atomic_fetch_add_explicit(&sink, 1, memory_order_relaxed);
+#pragma omp barrier
+            }
+        }
+        double us = (util_now() - t0) / rounds * 1e6;
+        best = us < best ? us : best;
+    }
+    printf("{\"region_us\": %.2f, \"threads\": %d}\n", best, omp_get_max_threads());
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc == 2 && strcmp(argv[1], "--pingpong") == 0)
         return pingpong();
+    if (argc == 2 && strcmp(argv[1], "--region") == 0)
+        return region();
     static const long fallback[] = {1, 2, 4, 8, 16, 32, 64, 128, 256};
     int count = argc > 1 ? argc - 1 : (int)(sizeof fallback / sizeof fallback[0]);
     for (int a = 0; a < count; a++) {
