@@ -2,7 +2,7 @@
 """Which loading rate is as good as the slowest? Biaxial runs at several rates, compared.
 
   /usr/bin/python3 scripts/rates.py RUN.h5 [RUN2.h5 ...] [-o RATES.json] [--md RATES.md]
-                                    [--figure PREFIX] [--factor F]
+                                    [--figure PREFIX] [--factor F] [--noise RUN.h5 ...]
 
 The runs (outputs of `eshelby biaxial`) are grouped by N and friction mu (and
 mu_r) as their stored configurations say; within a group, by loading rate
@@ -16,10 +16,13 @@ stopped at different strains compare alike:
   the curves sigma_yy / p0 and eps_v against eps_yy.
 The noise of a number is its standard deviation from packing to packing: the
 pooled sample deviation over the seeds run at one rate, every rate with two
-seeds or more pooled. The noise of a curve is the same deviation at each
-strain, root-mean-squared over the strains. A faster rate is compared with the
-slowest on the same packings (the seeds run at both): it is within the noise
-when the mean difference of every number is at most F (default 2) times its
+seeds or more pooled. With --noise (after the runs), it is instead that of
+the runs given there with the group's mu and mu_r (packings of any N at any
+rates, pooled by rate as above, read over the same range): for a size where
+one packing is all that was run at each rate. The noise of a curve is the
+same deviation at each strain, root-mean-squared over the strains. A faster
+rate is compared with the slowest on the same packings (the seeds run at
+both): it is within the noise when the mean difference of every number is at most F (default 2) times its
 noise, and the root-mean-square difference of each curve at most F times the
 curve's noise. A number whose slowest run's sigma_yy still rises in the last
 tenth of the common range (its peak a lower bound) is not compared. The
@@ -98,23 +101,40 @@ def pooled_sd(groups):
     return (ss / dof) ** 0.5 if dof else float("nan"), dof
 
 
-def compare(runs, factor):
-    """The comparison of one group (same N, mu, mu_r): see the module's docstring."""
-    upto = min(float(r["series"]["eps_yy"][-1]) for r in runs)
+def noise_of(runs, grid):
+    """The pooled packing-to-packing deviations of the numbers and curves of
+    runs already read over grid (grouped by rate), and their degrees of freedom."""
+    rates = sorted({r["rate"] for r in runs})
+    per_rate = [[r for r in runs if r["rate"] == q] for q in rates]
+    noise, dof = {}, 0
+    for k in NUMBERS:
+        noise[k], dof = pooled_sd([[r[k] for r in g] for g in per_rate])
+    for k in CURVES:
+        per_strain = [pooled_sd([[r["curves"][k][i] for r in g] for g in per_rate])[0]
+                      for i in range(len(grid))]
+        noise["curve_" + k] = float(np.sqrt(np.nanmean(np.square(per_strain))))
+    return noise, dof
+
+
+def noise_pairs(runs):
+    """The degrees of freedom the runs give the noise: seeds beyond the first, per rate."""
+    rates = {r["rate"] for r in runs}
+    return sum(len([r for r in runs if r["rate"] == q]) - 1 for q in rates)
+
+
+def compare(runs, factor, noise_runs=None):
+    """The comparison of one group (same N, mu, mu_r): see the module's
+    docstring. noise_runs: the runs whose deviation is the noise (--noise),
+    or None for the group's own."""
+    upto = min(float(r["series"]["eps_yy"][-1]) for r in runs + (noise_runs or []))
     grid = np.linspace(0.0, upto, 401)
-    for r in runs:
+    for r in runs + (noise_runs or []):
         r.update(numbers(r["series"], upto))
         r["curves"] = {k: on_grid(r["series"], k, grid) for k in CURVES}
     rates = sorted({r["rate"] for r in runs})
     by = {(r["rate"], r["seed"]): r for r in runs}
     seeds = {q: sorted(s for (rr, s) in by if rr == q) for q in rates}
-    noise, dof = {}, 0
-    for k in NUMBERS:
-        noise[k], dof = pooled_sd([[by[q, s][k] for s in seeds[q]] for q in rates])
-    for k in CURVES:
-        per_strain = [pooled_sd([[by[q, s]["curves"][k][i] for s in seeds[q]] for q in rates])[0]
-                      for i in range(len(grid))]
-        noise["curve_" + k] = float(np.sqrt(np.nanmean(np.square(per_strain))))
+    noise, dof = noise_of(noise_runs or runs, grid)
     slow = rates[0]
     rising = any(by[slow, s]["rising"] for s in seeds[slow])
     compared = [k for k in NUMBERS if not (rising and k != "max_density_percent")]
@@ -142,6 +162,8 @@ def compare(runs, factor):
     return {"n": r0["n"], "mu": r0["mu"], "mu_r": r0["mu_r"], "common_eps_yy_percent": 100.0 * upto,
             "slowest_rate": slow, "slowest_rising": rising, "compared": compared,
             "noise": noise, "noise_dof": dof, "factor": factor, "rows": rows,
+            "noise_from": None if noise_runs is None else
+            [{k: r[k] for k in ("file", "n", "rate", "seed")} for r in noise_runs],
             "fastest_within_noise": fastest,
             "inertial_number": {repr(q): by[q, seeds[q][0]]["inertial_number"] for q in rates},
             "runs": [{k: r[k] for k in ("file", "rate", "seed", "rising") + NUMBERS} for r in runs]}
@@ -156,7 +178,9 @@ def markdown(results):
     out = ["| N | mu | rate [H0/T0] | I | seeds | " + " | ".join(names[k] for k in cols) + " | within |",
            "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
     for g in results:
-        out.append("| %d | %g | noise (sd, %d dof) | | | " % (g["n"], g["mu"], g["noise_dof"]) +
+        src = "" if not g.get("noise_from") else \
+            ", N = %s" % "/".join(sorted({"%d" % r["n"] for r in g["noise_from"]}))
+        out.append("| %d | %g | noise (sd, %d dof%s) | | | " % (g["n"], g["mu"], g["noise_dof"], src) +
                    " | ".join("%.3g" % g["noise"][k] for k in cols) + " | |")
         for row in g["rows"]:
             cells = []
@@ -218,8 +242,12 @@ def main(argv=None):
     ap.add_argument("--figure", metavar="PREFIX")
     ap.add_argument("--factor", type=float, default=2.0, metavar="F",
                     help="a difference within F times the noise is within the noise (default 2)")
+    ap.add_argument("--noise", nargs="+", metavar="RUN.h5",
+                    help="runs whose packing-to-packing deviation is the noise, for every group "
+                         "of their mu and mu_r (instead of the group's own seeds)")
     a = ap.parse_args(argv)
     runs = [load(p) for p in a.files]
+    noise_runs = [load(p) for p in a.noise] if a.noise else None
     groups = {}
     for r in runs:
         groups.setdefault((r["n"], r["mu"], r["mu_r"]), []).append(r)
@@ -229,7 +257,13 @@ def main(argv=None):
         if len({r["rate"] for r in g}) < 2:
             print("rates.py: N %d mu %g: one rate only, nothing to compare" % key[:2], file=sys.stderr)
             continue
-        res = compare(g, a.factor)
+        ng = None
+        if noise_runs is not None:
+            ng = [r for r in noise_runs if (r["mu"], r["mu_r"]) == key[1:]]
+            if noise_pairs(ng) < 1:
+                raise SystemExit("rates.py: --noise: no two runs at one rate with mu %g, mu_r %g, "
+                                 "the friction of N %d's runs" % (key[1], key[2], key[0]))
+        res = compare(g, a.factor, ng)
         results.append(res)
         if a.figure:
             print("figure: %s" % figure(res, g, a.figure))

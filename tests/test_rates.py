@@ -22,6 +22,11 @@ noise), 1e-1 adds 0.5 to A (five times it).
    0.3%: only the maximum density and the curves are).
 5. The Markdown table and the figure are written.
 6. A file without a time series is refused with its name, not a traceback.
+7. --noise: one packing of 256 grains at 1e-3 and 1e-2 (seed 1, as above),
+   with the noise of the 64-grain runs at 1e-2 and 1e-1 instead: the peak's
+   noise is theirs, 0.1 with 4 degrees of freedom (to 1e-9), the 256 group's
+   differences are seed 1's, and the table names the noise's N. Runs of
+   another friction only are refused, with the friction named.
 """
 import json
 import os
@@ -40,15 +45,15 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RATES = os.path.join(HERE, "..", "scripts", "rates.py")
 
 
-def write_run(path, rate, seed, upto, extra_a, extra_ev, plateau=0.004):
+def write_run(path, rate, seed, upto, extra_a, extra_ev, plateau=0.004, n=64, mu=0.6):
     e = np.arange(0.0, upto + 1e-12, 1e-5)
     a = 1.0 + 0.1 * (seed - 2) + extra_a
     ev_peak = 0.001 + 1e-4 * (seed - 2) + extra_ev
     with h5py.File(path, "w") as f:
         f.create_group("parameters").attrs["config"] = (
-            "[grains]\nn = 64\nseed = %d\n[contact]\nmu = 0.6\n[biaxial]\nrate = %r\n"
-            % (seed, rate))
-        f["grains/radius"] = np.full(64, 0.01)
+            "[grains]\nn = %d\nseed = %d\n[contact]\nmu = %r\n[biaxial]\nrate = %r\n"
+            % (n, seed, mu, rate))
+        f["grains/radius"] = np.full(n, 0.01)
         obs = {"eps_yy": e, "sigma_yy": 1.0 + a * np.minimum(e / plateau, 1.0),
                "eps_v": 4e-4 - 4e-4 * ((e - ev_peak) / 0.001) ** 2,
                "sliding_fraction": 0.1 * np.minimum(e / plateau, 1.0),
@@ -123,6 +128,29 @@ def main():
     rc, text = rates([bare, files[0]])
     check(rc != 0 and "bare.h5: no observables/eps_yy" in text and "Traceback" not in text,
           "a file without a time series is refused by name: %s" % text.strip()[-120:])
+    # 7. --noise: a size run on one packing, the noise from the 64-grain packings
+    big = os.path.join(work, "big")
+    os.makedirs(big)
+    one = []
+    for rate in (1e-3, 1e-2):
+        q = os.path.join(big, "n256-r%g-s1.h5" % rate)
+        write_run(q, rate, 1, 0.006 if rate == 1e-3 else 0.01, *shift[rate], n=256)
+        one.append(q)
+    noise = [p for p in files if not os.path.basename(p).startswith("r0.001-")]
+    rc, text = rates(one, "-o", out, "--md", md, "--noise", *noise)
+    g = json.load(open(out))[0] if rc == 0 else {}
+    check(rc == 0 and g["n"] == 256 and abs(g["noise"]["peak_sigma_yy"] - 0.1) < 1e-9 and
+          g["noise_dof"] == 4 and len(g["noise_from"]) == 6 and
+          abs(g["rows"][0]["differences"]["peak_sigma_yy"] - 0.01) < 1e-9 and
+          "noise (sd, 4 dof, N = 64)" in open(md).read(),
+          "--noise: N %s, peak noise %s (%s dof) from %s runs: %s"
+          % (g.get("n"), g.get("noise", {}).get("peak_sigma_yy"), g.get("noise_dof"),
+             len(g.get("noise_from") or []), text.strip()[-200:]))
+    other = os.path.join(big, "mu2.h5")
+    write_run(other, 1e-2, 1, 0.01, 0.0, 0.0, mu=2.0)
+    rc, text = rates(one, "--noise", other, one[1])
+    check(rc != 0 and "mu 0.6" in text and "Traceback" not in text,
+          "--noise without two runs of the group's friction is refused: %s" % text.strip()[-160:])
     print("test_rates: %d failures" % len(FAILS))
     return 1 if FAILS else 0
 
