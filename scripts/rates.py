@@ -13,7 +13,8 @@ stopped at different strains compare alike:
   smoothed over 11 rows and the strain where it first comes within 1% of it
   (maximum stress), the largest sliding fraction up to that strain and the
   coordination there, as `eshelby run` and scripts/macro.py define them;
-  the curves sigma_yy / p0 and eps_v against eps_yy.
+  the curves sigma_yy / p0, eps_v, the sliding fraction and the coordination
+  against eps_yy.
 The noise of a number is its standard deviation from packing to packing: the
 pooled sample deviation over the seeds run at one rate, every rate with two
 seeds or more pooled. With --noise (after the runs), it is instead that of
@@ -46,7 +47,7 @@ from macro import config_value as value, write_tables  # noqa: E402
 
 NUMBERS = ("max_density_percent", "max_stress_percent", "peak_sigma_yy",
            "max_sliding_before_peak", "coordination_at_peak")
-CURVES = ("sigma_yy", "eps_v")
+CURVES = ("sigma_yy", "eps_v", "sliding_fraction", "coordination")
 SERIES = ("eps_yy", "eps_v", "sigma_yy", "sliding_fraction", "coordination")
 SMOOTH = 11
 
@@ -173,7 +174,8 @@ def markdown(results):
     names = {"max_density_percent": "max density [%]", "max_stress_percent": "max stress [%]",
              "peak_sigma_yy": "peak sigma_yy/p0", "max_sliding_before_peak": "sliding",
              "coordination_at_peak": "z at peak", "curve_sigma_yy": "sigma_yy curve",
-             "curve_eps_v": "eps_v curve"}
+             "curve_eps_v": "eps_v curve", "curve_sliding_fraction": "sliding curve",
+             "curve_coordination": "z curve"}
     cols = list(names)
     out = ["| N | mu | rate [H0/T0] | I | seeds | " + " | ".join(names[k] for k in cols) + " | within |",
            "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
@@ -207,10 +209,13 @@ def figure(group, runs, prefix):
     slow = group["slowest_rate"]
     pair = {s for row in group["rows"] for s in row["seeds"]} | \
         {r["seed"] for r in runs if r["rate"] == slow}
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    axes = axes.ravel()
     rates = sorted({r["rate"] for r in runs})
     for ax, key, scale, label in ((axes[0], "sigma_yy", 1.0, r"$\sigma_{yy}/p_0$"),
-                                  (axes[1], "eps_v", 100.0, r"$\varepsilon_v$ [%]")):
+                                  (axes[1], "eps_v", 100.0, r"$\varepsilon_v$ [%]"),
+                                  (axes[2], "sliding_fraction", 100.0, "sliding contacts [%]"),
+                                  (axes[3], "coordination", 1.0, "coordination z")):
         for r in runs:
             if r["seed"] not in pair:
                 s = r["series"]

@@ -16,6 +16,9 @@ noise), 1e-1 adds 0.5 to A (five times it).
 3. 1e-2 against 1e-3 on seed 1: the peak 0.01 higher (1e-9), the maximum
    density 0.002% later (one row of 1e-5 away: within 0.0011%), all within
    2 x noise; 1e-1: the peak 0.5 higher, outside, with its sigma_yy curve.
+   The sliding fraction moves by 0.01 and the coordination by 0.02 per seed
+   (their curves' noise, to 1e-9); 1e-2 adds 0.001 to the sliding fraction
+   (within), 1e-1 0.05 (outside), neither moves the coordination.
    The fastest rate within the noise is 1e-2; with --factor 6 it is 1e-1.
 4. The maximum-stress strain and the peak are not compared where the slowest
    run still rises at the end of the common range (its plateau cut off at
@@ -45,7 +48,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RATES = os.path.join(HERE, "..", "scripts", "rates.py")
 
 
-def write_run(path, rate, seed, upto, extra_a, extra_ev, plateau=0.004, n=64, mu=0.6):
+def write_run(path, rate, seed, upto, extra_a, extra_ev, extra_s=0.0, plateau=0.004, n=64, mu=0.6):
     e = np.arange(0.0, upto + 1e-12, 1e-5)
     a = 1.0 + 0.1 * (seed - 2) + extra_a
     ev_peak = 0.001 + 1e-4 * (seed - 2) + extra_ev
@@ -56,8 +59,8 @@ def write_run(path, rate, seed, upto, extra_a, extra_ev, plateau=0.004, n=64, mu
         f["grains/radius"] = np.full(n, 0.01)
         obs = {"eps_yy": e, "sigma_yy": 1.0 + a * np.minimum(e / plateau, 1.0),
                "eps_v": 4e-4 - 4e-4 * ((e - ev_peak) / 0.001) ** 2,
-               "sliding_fraction": 0.1 * np.minimum(e / plateau, 1.0),
-               "coordination": 3.5 - 50 * e}
+               "sliding_fraction": 0.1 * np.minimum(e / plateau, 1.0) + 0.01 * (seed - 2) + extra_s,
+               "coordination": 3.5 - 50 * e + 0.02 * (seed - 2)}
         for k, v in obs.items():
             f["observables/%s/value" % k] = v
 
@@ -72,7 +75,7 @@ def main():
     work = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "test_rates.work"
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
-    shift = {1e-3: (0.0, 0.0), 1e-2: (0.01, 2e-5), 1e-1: (0.5, 0.0)}
+    shift = {1e-3: (0.0, 0.0, 0.0), 1e-2: (0.01, 2e-5, 0.001), 1e-1: (0.5, 0.0, 0.05)}
     files = []
     for rate, seeds, upto in ((1e-3, [1], 0.006), (1e-2, [1, 2, 3], 0.01), (1e-1, [1, 2, 3], 0.01)):
         for s in seeds:
@@ -99,6 +102,16 @@ def main():
     check(abs(r1["differences"]["peak_sigma_yy"] - 0.5) < 1e-9 and not r1["within"]["peak_sigma_yy"]
           and not r1["within"]["curve_sigma_yy"] and not r1["all_within"],
           "1e-1: peak %+.4g, outside with its curve" % r1["differences"]["peak_sigma_yy"])
+    check(abs(g["noise"]["curve_sliding_fraction"] - 0.01) < 1e-9 and
+          abs(g["noise"]["curve_coordination"] - 0.02) < 1e-9 and
+          abs(r2["differences"]["curve_sliding_fraction"] - 0.001) < 1e-9 and
+          r2["within"]["curve_sliding_fraction"] and
+          abs(r1["differences"]["curve_sliding_fraction"] - 0.05) < 1e-9 and
+          not r1["within"]["curve_sliding_fraction"] and r1["within"]["curve_coordination"],
+          "sliding and coordination curves: noise %.4g and %.4g; 1e-2's sliding %+.4g within, "
+          "1e-1's %+.4g outside" % (g["noise"]["curve_sliding_fraction"], g["noise"]["curve_coordination"],
+                                    r2["differences"]["curve_sliding_fraction"],
+                                    r1["differences"]["curve_sliding_fraction"]))
     check(g["fastest_within_noise"] == 1e-2, "fastest within the noise: %g" % g["fastest_within_noise"])
     rc, _ = rates(files, "-o", out, "--factor", "6")
     check(rc == 0 and json.load(open(out))[0]["fastest_within_noise"] == 1e-1,
@@ -116,7 +129,8 @@ def main():
     rc, _ = rates(files2, "-o", out)
     g = json.load(open(out))[0] if rc == 0 else {}
     check(rc == 0 and g["slowest_rising"] and g["compared"] == ["max_density_percent"] and
-          set(g["rows"][0]["differences"]) == {"max_density_percent", "curve_sigma_yy", "curve_eps_v"},
+          set(g["rows"][0]["differences"]) == {"max_density_percent", "curve_sigma_yy", "curve_eps_v",
+                                               "curve_sliding_fraction", "curve_coordination"},
           "slowest run rising: compared %s" % g.get("compared"))
     check(os.path.exists(md) and "fastest within 2 x noise: **0.01**" in open(md).read() and
           open(os.path.join(work, "fig-N64-mu0.6.png"), "rb").read(8) == b"\x89PNG\r\n\x1a\n",
