@@ -102,11 +102,15 @@ def pooled_sd(groups):
     return (ss / dof) ** 0.5 if dof else float("nan"), dof
 
 
+def by_rate(runs):
+    """The runs in lists of one rate each, slowest first."""
+    return [[r for r in runs if r["rate"] == q] for q in sorted({r["rate"] for r in runs})]
+
+
 def noise_of(runs, grid):
     """The pooled packing-to-packing deviations of the numbers and curves of
     runs already read over grid (grouped by rate), and their degrees of freedom."""
-    rates = sorted({r["rate"] for r in runs})
-    per_rate = [[r for r in runs if r["rate"] == q] for q in rates]
+    per_rate = by_rate(runs)
     noise, dof = {}, 0
     for k in NUMBERS:
         noise[k], dof = pooled_sd([[r[k] for r in g] for g in per_rate])
@@ -119,8 +123,7 @@ def noise_of(runs, grid):
 
 def noise_pairs(runs):
     """The degrees of freedom the runs give the noise: seeds beyond the first, per rate."""
-    rates = {r["rate"] for r in runs}
-    return sum(len([r for r in runs if r["rate"] == q]) - 1 for q in rates)
+    return sum(len(g) - 1 for g in by_rate(runs))
 
 
 def compare(runs, factor, noise_runs=None):
