@@ -3,6 +3,8 @@
 
   /usr/bin/python3 scripts/rates.py RUN.h5 [RUN2.h5 ...] [-o RATES.json] [--md RATES.md]
                                     [--figure PREFIX] [--factor F] [--noise RUN.h5 ...]
+                                    [--static ESHELBY [--static-strains P1,P2,...]
+                                     [--static-rule stuck|free] [--static-dir DIR]]
 
 The runs (outputs of `eshelby biaxial`) are grouped by N and friction mu (and
 mu_r) as their stored configurations say; within a group, by loading rate
@@ -32,11 +34,25 @@ the slowest, is within the noise. The rows of the runs need the same strain
 spacing (biaxial.record_every proportional to 1 / rate) for the smoothing to
 mean the same at every rate.
 
+--static ESHELBY adds the inclusion's static response to the numbers: at each
+strain of --static-strains (percent of eps_yy; default 0.1,0.2,0.3,0.4,0.5) of
+each run, `ESHELBY static` on the run's snapshot there, with the run's own
+stored configuration and static.sliding = --static-rule (default stuck: the
+free rule's stiffness matrix loses its positive definiteness once many
+contacts slide), and `ESHELBY analyze` on it; its mean band angle and b_4
+are compared like the other numbers. A snapshot more than 5% of the strain
+away from it, or one whose stiffness matrix does not factorise, gives no
+value, and a number is compared over the seeds that have it at both rates.
+The summaries are kept in --static-dir (default rates-static/), named by the
+run's file and made once.
+
 --figure PREFIX draws PREFIX-N<N>-mu<mu>.png per group: sigma_yy and eps_v of
 the compared packings at every rate, and the other packings in grey.
 """
 import argparse
+import json
 import os
+import subprocess
 import sys
 
 import numpy as np
@@ -67,12 +83,55 @@ def load(path):
             raise SystemExit("rates.py: %s: no stored configuration (/parameters config): not an "
                              "output of eshelby biaxial" % path)
         values = ini_values(config, path)
-    return {"file": path, "n": n, "mu": value(values, "contact", "mu", float("nan")),
+    return {"file": path, "config": config, "n": n, "mu": value(values, "contact", "mu", float("nan")),
             "mu_r": value(values, "contact", "mu_r", 0.0),
             "rate": value(values, "biaxial", "rate", float("nan")),
             "seed": int(value(values, "grains", "seed", 1)),
             "inertial_number": value(values, "biaxial", "rate", float("nan")) * mean_d,
             "series": series}
+
+
+def static_key(kind, percent):
+    return "static_%s_at_%g" % (kind, percent)
+
+
+def static_numbers(run, config, eshelby, percents, rule, cache):
+    """The mean band angle and b_4 of the static response at each strain of
+    percents in the run's snapshots (None where there is none): see the
+    module's docstring."""
+    os.makedirs(cache, exist_ok=True)
+    stem = os.path.join(cache, os.path.splitext(os.path.basename(run))[0])
+    ini = stem + ".ini"
+    with open(ini, "w") as f:
+        f.write(config)
+    out = {}
+    for pc in percents:
+        eps = pc / 100.0
+        base = "%s-e%g-%s" % (stem, pc, rule)
+        if not os.path.exists(base + ".json"):
+            made = subprocess.run([eshelby, "static", "-c", ini, "--set", "static.sliding=" + rule,
+                                   "--from", run, "--strain", repr(eps), "-o", base + ".h5", "--force", "-q"],
+                                  capture_output=True, text=True)
+            if made.returncode == 1:  # a numerical failure: nothing written
+                print("rates.py: %s at %g%%: %s" % (run, pc, made.stderr.strip()), file=sys.stderr)
+                with open(base + ".json", "w") as f:
+                    json.dump({"solved": False, "why": made.stderr.strip()}, f)
+            elif made.returncode:
+                raise SystemExit("rates.py: %s static --from %s failed: %s" % (eshelby, run, made.stderr.strip()))
+            else:
+                subprocess.run([eshelby, "analyze", base + ".h5", "-o", base + ".json", "--force", "--quiet"],
+                               check=True)
+                os.remove(base + ".h5")
+        with open(base + ".json") as f:
+            j = json.load(f)
+        ok = j.get("solved", True)
+        if ok and abs(float(j["eps_yy"]) - eps) > 0.05 * eps:
+            print("rates.py: %s: no snapshot within 5%% of eps_yy = %g%% (the nearest at %.4g%%)"
+                  % (run, pc, 100.0 * float(j["eps_yy"])), file=sys.stderr)
+            ok = False
+        out[static_key("angle", pc)] = float(j["band_angle_mean_deg"]) if ok else None
+        out[static_key("b4", pc)] = float(j["b4"]) if ok else None
+    return out
 
 
 def numbers(series, upto):
@@ -96,7 +155,9 @@ def on_grid(series, key, grid):
 
 
 def pooled_sd(groups):
-    """The pooled sample deviation of lists of values (each list one rate)."""
+    """The pooled sample deviation of lists of values (each list one rate;
+    None values left out)."""
+    groups = [[v for v in g if v is not None] for g in groups]
     ss = sum(float(((np.asarray(g) - np.mean(g)) ** 2).sum()) for g in groups if len(g) > 1)
     dof = sum(len(g) - 1 for g in groups if len(g) > 1)
     return (ss / dof) ** 0.5 if dof else float("nan"), dof
@@ -107,13 +168,15 @@ def by_rate(runs):
     return [[r for r in runs if r["rate"] == q] for q in sorted({r["rate"] for r in runs})]
 
 
-def noise_of(runs, grid):
-    """The pooled packing-to-packing deviations of the numbers and curves of
-    runs already read over grid (grouped by rate), and their degrees of freedom."""
+def noise_of(runs, grid, keys):
+    """The pooled packing-to-packing deviations of the numbers (keys) and
+    curves of runs already read over grid (grouped by rate), and the degrees
+    of freedom of the first number's."""
     per_rate = by_rate(runs)
-    noise, dof = {}, 0
-    for k in NUMBERS:
-        noise[k], dof = pooled_sd([[r[k] for r in g] for g in per_rate])
+    noise, dof = {}, None
+    for k in keys:
+        noise[k], d = pooled_sd([[r[k] for r in g] for g in per_rate])
+        dof = d if dof is None else dof
     for k in CURVES:
         per_strain = [pooled_sd([[r["curves"][k][i] for r in g] for g in per_rate])[0]
                       for i in range(len(grid))]
@@ -126,10 +189,11 @@ def noise_pairs(runs):
     return sum(len(g) - 1 for g in by_rate(runs))
 
 
-def compare(runs, factor, noise_runs=None):
+def compare(runs, factor, noise_runs=None, extra=()):
     """The comparison of one group (same N, mu, mu_r): see the module's
     docstring. noise_runs: the runs whose deviation is the noise (--noise),
-    or None for the group's own."""
+    or None for the group's own; extra: the keys of numbers the runs already
+    carry (the static response's)."""
     upto = min(float(r["series"]["eps_yy"][-1]) for r in runs + (noise_runs or []))
     grid = np.linspace(0.0, upto, 401)
     for r in runs + (noise_runs or []):
@@ -138,10 +202,10 @@ def compare(runs, factor, noise_runs=None):
     rates = sorted({r["rate"] for r in runs})
     by = {(r["rate"], r["seed"]): r for r in runs}
     seeds = {q: sorted(s for (rr, s) in by if rr == q) for q in rates}
-    noise, dof = noise_of(noise_runs or runs, grid)
+    noise, dof = noise_of(noise_runs or runs, grid, NUMBERS + tuple(extra))
     slow = rates[0]
     rising = any(by[slow, s]["rising"] for s in seeds[slow])
-    compared = [k for k in NUMBERS if not (rising and k != "max_density_percent")]
+    compared = [k for k in NUMBERS if not (rising and k != "max_density_percent")] + list(extra)
     rows, fastest, ok_so_far = [], slow, True
     for q in rates[1:]:
         pair = [s for s in seeds[q] if s in seeds[slow]]
@@ -149,7 +213,10 @@ def compare(runs, factor, noise_runs=None):
             continue
         row = {"rate": q, "seeds": pair, "differences": {}, "within": {}}
         for k in compared:
-            d = float(np.mean([by[q, s][k] - by[slow, s][k] for s in pair]))
+            have = [s for s in pair if by[q, s][k] is not None and by[slow, s][k] is not None]
+            if not have or not np.isfinite(noise[k]):
+                continue
+            d = float(np.mean([by[q, s][k] - by[slow, s][k] for s in have]))
             row["differences"][k] = d
             row["within"][k] = bool(abs(d) <= factor * noise[k])
         for k in CURVES:
@@ -170,7 +237,8 @@ def compare(runs, factor, noise_runs=None):
             [{k: r[k] for k in ("file", "n", "rate", "seed")} for r in noise_runs],
             "fastest_within_noise": fastest,
             "inertial_number": {repr(q): by[q, seeds[q][0]]["inertial_number"] for q in rates},
-            "runs": [{k: r[k] for k in ("file", "rate", "seed", "rising") + NUMBERS} for r in runs]}
+            "runs": [{k: r[k] for k in ("file", "rate", "seed", "rising") + NUMBERS + tuple(extra)}
+                     for r in runs]}
 
 
 def markdown(results):
@@ -179,6 +247,9 @@ def markdown(results):
              "coordination_at_peak": "z at peak", "curve_sigma_yy": "sigma_yy curve",
              "curve_eps_v": "eps_v curve", "curve_sliding_fraction": "sliding curve",
              "curve_coordination": "z curve"}
+    for k in [k for g in results for k in g["noise"] if k.startswith("static_")]:
+        kind, pc = k[len("static_"):].split("_at_")
+        names.setdefault(k, "static %s at %s%%" % ("angle [deg]" if kind == "angle" else "b4", pc))
     cols = list(names)
     out = ["| N | mu | rate [H0/T0] | I | seeds | " + " | ".join(names[k] for k in cols) + " | within |",
            "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
@@ -186,7 +257,7 @@ def markdown(results):
         src = "" if not g.get("noise_from") else \
             ", N = %s" % "/".join(sorted({"%d" % r["n"] for r in g["noise_from"]}))
         out.append("| %d | %g | noise (sd, %d dof%s) | | | " % (g["n"], g["mu"], g["noise_dof"], src) +
-                   " | ".join("%.3g" % g["noise"][k] for k in cols) + " | |")
+                   " | ".join("%.3g" % g["noise"][k] if k in g["noise"] else "" for k in cols) + " | |")
         for row in g["rows"]:
             cells = []
             for k in cols:
@@ -253,9 +324,28 @@ def main(argv=None):
     ap.add_argument("--noise", nargs="+", metavar="RUN.h5",
                     help="runs whose packing-to-packing deviation is the noise, for every group "
                          "of their mu and mu_r (instead of the group's own seeds)")
+    ap.add_argument("--static", metavar="ESHELBY", help="compare the static response too, made by this binary")
+    ap.add_argument("--static-strains", default="0.1,0.2,0.3,0.4,0.5", metavar="P1,P2,...",
+                    help="the strains of the static responses, percent of eps_yy (default 0.1,...,0.5)")
+    ap.add_argument("--static-rule", choices=("stuck", "free"), default="stuck",
+                    help="static.sliding of the static responses (default stuck)")
+    ap.add_argument("--static-dir", default="rates-static", metavar="DIR",
+                    help="where the static responses' summaries are kept (default rates-static)")
     a = ap.parse_args(argv)
     runs = [load(p) for p in a.files]
     noise_runs = [load(p) for p in a.noise] if a.noise else None
+    extra = ()
+    if a.static:
+        try:
+            percents = [float(x) for x in a.static_strains.split(",")]
+        except ValueError:
+            ap.error("--static-strains: %r is not a list of numbers" % a.static_strains)
+        if not percents or any(not 0.0 < x < 100.0 for x in percents):
+            ap.error("--static-strains: each strain in percent, above 0 and below 100 (got %s)"
+                     % a.static_strains)
+        extra = tuple(static_key(kind, pc) for pc in percents for kind in ("angle", "b4"))
+        for r in runs + (noise_runs or []):
+            r.update(static_numbers(r["file"], r["config"], a.static, percents, a.static_rule, a.static_dir))
     groups = {}
     for r in runs:
         groups.setdefault((r["n"], r["mu"], r["mu_r"]), []).append(r)
@@ -271,7 +361,7 @@ def main(argv=None):
             if noise_pairs(ng) < 1:
                 raise SystemExit("rates.py: --noise: no two runs at one rate with mu %g, mu_r %g, "
                                  "the friction of N %d's runs" % (key[1], key[2], key[0]))
-        res = compare(g, a.factor, ng)
+        res = compare(g, a.factor, ng, extra)
         results.append(res)
         if a.figure:
             print("figure: %s" % figure(res, g, a.figure))

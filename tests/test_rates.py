@@ -30,6 +30,15 @@ noise), 1e-1 adds 0.5 to A (five times it).
    noise is theirs, 0.1 with 4 degrees of freedom (to 1e-9), the 256 group's
    differences are seed 1's, and the table names the noise's N. Runs of
    another friction only are refused, with the friction named.
+8. --static, through a stand-in for the eshelby binary that writes a known
+   static response: band angle 45 + (seed - 2) degrees (+0.1 at 1e-2, +5 at
+   1e-1), b_4 -0.3 + 0.01 (seed - 2), at the strain asked for or the run's
+   last if it stops short; seed 3 "does not factorise" at 0.5%. At 0.3%
+   the noise is 1 degree and 0.01 (4 dof, to 1e-9), 1e-2 is within (+0.1),
+   1e-1 outside (+5); at 0.5% the noise comes from seeds 1 and 2 alone
+   (0.7071 degrees); at 0.8%, past every run's end, nothing is compared. The
+   stand-in gets the run's stored configuration and the rule, and a second
+   call makes nothing anew. Strains out of range are refused.
 """
 import json
 import os
@@ -63,6 +72,32 @@ def write_run(path, rate, seed, upto, extra_a, extra_ev, extra_s=0.0, plateau=0.
                "coordination": 3.5 - 50 * e + 0.02 * (seed - 2)}
         for k, v in obs.items():
             f["observables/%s/value" % k] = v
+
+
+# The stand-in binary of point 8: "static" writes its known response (as JSON,
+# under the .h5 name), "analyze" copies it to the summary; each call logged.
+FAKE = """#!%(python)s
+import configparser, json, sys
+import h5py
+a = sys.argv[1:]
+with open(%(calls)r, "a") as f:
+    f.write(" ".join(a) + "\\n")
+if a[0] == "static":
+    cp = configparser.ConfigParser()
+    cp.read(a[a.index("-c") + 1])
+    seed, rate = int(cp["grains"]["seed"]), float(cp["biaxial"]["rate"])
+    eps = float(a[a.index("--strain") + 1])
+    with h5py.File(a[a.index("--from") + 1], "r") as f:
+        eps = min(eps, float(f["observables/eps_yy/value"][-1]))
+    if seed == 3 and abs(eps - 0.005) < 1e-9:
+        sys.exit("eshelby static: K is not positive definite")
+    angle = 45.0 + (seed - 2) + {1e-3: 0.0, 1e-2: 0.1, 1e-1: 5.0}[rate]
+    with open(a[a.index("-o") + 1], "w") as f:
+        json.dump({"band_angle_mean_deg": angle, "b4": -0.3 + 0.01 * (seed - 2), "eps_yy": eps}, f)
+elif a[0] == "analyze":
+    with open(a[1]) as f, open(a[a.index("-o") + 1], "w") as g:
+        g.write(f.read())
+"""
 
 
 def rates(files, *extra):
@@ -165,6 +200,39 @@ def main():
     rc, text = rates(one, "--noise", other, one[1])
     check(rc != 0 and "mu 0.6" in text and "Traceback" not in text,
           "--noise without two runs of the group's friction is refused: %s" % text.strip()[-160:])
+    # 8. --static through a stand-in binary
+    fake = os.path.join(work, "fake-eshelby")
+    calls = os.path.join(work, "fake-calls.txt")
+    with open(fake, "w") as f:
+        f.write(FAKE % {"python": sys.executable, "calls": calls})
+    os.chmod(fake, 0o755)
+    sdir = os.path.join(work, "static")
+    st = ["--static", fake, "--static-strains", "0.3,0.5,0.8", "--static-dir", sdir, "-o", out]
+    rc, text = rates(files, *st)
+    g = json.load(open(out))[0] if rc == 0 else {"noise": {}, "rows": [{}, {}]}
+    nz, (r2, r1) = g["noise"], g["rows"]
+    d2, d1 = r2.get("differences", {}), r1.get("differences", {})
+    check(rc == 0 and abs(nz.get("static_angle_at_0.3", 0) - 1.0) < 1e-9 and
+          abs(nz.get("static_b4_at_0.3", 0) - 0.01) < 1e-9 and
+          abs(d2.get("static_angle_at_0.3", 0) - 0.1) < 1e-9 and r2["within"]["static_angle_at_0.3"] and
+          abs(d1.get("static_angle_at_0.3", 0) - 5.0) < 1e-9 and not r1["within"]["static_angle_at_0.3"],
+          "--static at 0.3%%: noise %s deg, %s; 1e-2 %+.4g within, 1e-1 %+.4g outside: %s"
+          % (nz.get("static_angle_at_0.3"), nz.get("static_b4_at_0.3"), d2.get("static_angle_at_0.3", 0),
+             d1.get("static_angle_at_0.3", 0), text.strip()[-200:]))
+    check(rc == 0 and abs(nz.get("static_angle_at_0.5", 0) - 0.5 ** 0.5) < 1e-9 and
+          "static_angle_at_0.8" not in d2 and "static_angle_at_0.8" not in d1,
+          "--static: at 0.5%% (seed 3 unsolved) the noise %s; at 0.8%% nothing compared (%s)"
+          % (nz.get("static_angle_at_0.5"), sorted(k for k in d2 if k.startswith("static"))))
+    made = open(calls).read().split("\n") if os.path.exists(calls) else []
+    statics = [c for c in made if c.startswith("static ")]
+    check(len(statics) == 3 * len(files) and all("static.sliding=stuck" in c and " -c " in c for c in statics),
+          "--static: %d static calls for %d runs at 3 strains, each with the run's configuration and the "
+          "rule" % (len(statics), len(files)))
+    rc, _ = rates(files, *st)
+    check(rc == 0 and len(open(calls).read().split("\n")) == len(made), "--static: a second call makes nothing anew")
+    rc, text = rates(files, "--static", fake, "--static-strains", "0,0.3")
+    check(rc != 0 and "above 0 and below 100" in text and "Traceback" not in text,
+          "--static-strains out of range refused: %s" % text.strip()[-100:])
     print("test_rates: %d failures" % len(FAILS))
     return 1 if FAILS else 0
 
