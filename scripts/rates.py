@@ -3,8 +3,9 @@
 
   /usr/bin/python3 scripts/rates.py RUN.h5 [RUN2.h5 ...] [-o RATES.json] [--md RATES.md]
                                     [--figure PREFIX] [--factor F] [--noise RUN.h5 ...]
-                                    [--static ESHELBY [--static-strains P1,P2,...]
-                                     [--static-rule stuck|free] [--static-dir DIR]]
+                                    [--at P1,P2,...] [--mechanical]
+                                    [--static ESHELBY [--static-rule stuck|free]
+                                     [--static-dir DIR]]
 
 The runs (outputs of `eshelby biaxial`) are grouped by N and friction mu (and
 mu_r) as their stored configurations say; within a group, by loading rate
@@ -34,16 +35,25 @@ the slowest, is within the noise. The rows of the runs need the same strain
 spacing (biaxial.record_every proportional to 1 / rate) for the smoothing to
 mean the same at every rate.
 
+--at P1,P2,... names strains of the runs' snapshots (percent of eps_yy;
+default 0.1,0.2,0.3,0.4,0.5) where --mechanical and --static add numbers. A
+snapshot more than 5% of the strain away from it gives no value, and a
+number is compared over the seeds that have it at both rates.
+
+--mechanical adds, at each of those snapshots, the coordination and the
+sliding fraction of the load-bearing network: rattlers removed, that is the
+grains with fewer than two contacts whose normal force exceeds 1e-4 of the
+median, found again until none is left (a grain held by gravity alone weighs
+some 1e-5 of the median force), and only the contacts between the grains
+left counted. The time series' coordination counts every contact.
+
 --static ESHELBY adds the inclusion's static response to the numbers: at each
-strain of --static-strains (percent of eps_yy; default 0.1,0.2,0.3,0.4,0.5) of
-each run, `ESHELBY static` on the run's snapshot there, with the run's own
+strain of --at of each run, `ESHELBY static` on the run's snapshot there, with the run's own
 stored configuration and static.sliding = --static-rule (default stuck: the
 free rule's stiffness matrix loses its positive definiteness once many
 contacts slide), and `ESHELBY analyze` on it; its mean band angle and b_4
-are compared like the other numbers. A snapshot more than 5% of the strain
-away from it, or one whose stiffness matrix does not factorise, gives no
-value, and a number is compared over the seeds that have it at both rates.
-The summaries are kept in --static-dir (default rates-static/), named by the
+are compared like the other numbers; a snapshot whose stiffness matrix does
+not factorise gives no value. The summaries are kept in --static-dir (default rates-static/), named by the
 run's file and made once.
 
 --figure PREFIX draws PREFIX-N<N>-mu<mu>.png per group: sigma_yy and eps_v of
@@ -89,6 +99,64 @@ def load(path):
             "seed": int(value(values, "grains", "seed", 1)),
             "inertial_number": value(values, "biaxial", "rate", float("nan")) * mean_d,
             "series": series}
+
+
+RATTLER_FORCE = 1e-4
+
+
+def snapshot_near(f, eps):
+    """The index of the run's snapshot nearest eps_yy = eps, or None when it is
+    more than 5% of eps away; and the snapshot's strain."""
+    steps = f["particles/grains/position/step"][()]
+    e = np.interp(steps, f["observables/eps_yy/step"][()], f["observables/eps_yy/value"][()])
+    k = int(np.argmin(np.abs(e - eps)))
+    return (k if abs(e[k] - eps) <= 0.05 * eps else None), float(e[k])
+
+
+def load_bearing(n, i, j, fn):
+    """The mask of the contacts between grains that are no rattlers (see the
+    module's docstring)."""
+    strong = fn > RATTLER_FORCE * np.median(fn) if len(fn) else np.zeros(0, bool)
+    keep = np.ones(n, bool)
+    while True:
+        e = strong & keep[i] & keep[j]
+        drop = keep & (np.bincount(np.concatenate([i[e], j[e]]), minlength=n) < 2)
+        if not drop.any():
+            return e, keep
+        keep &= ~drop
+
+
+def mechanical_numbers(path, mu, percents):
+    """The load-bearing network's coordination and sliding fraction at the
+    snapshots of percents (None where there is none)."""
+    out = {}
+    with open_h5(path) as f:
+        if "contacts/offset" not in f:
+            raise SystemExit("rates.py: %s: no contacts in its snapshots: --mechanical needs them" % path)
+        n = int(f["grains/radius"].shape[0])
+        off = f["contacts/offset"][()]
+        for pc in percents:
+            k, got = snapshot_near(f, pc / 100.0)
+            out[mech_key("z", pc)] = out[mech_key("sliding", pc)] = None
+            if k is None:
+                print("rates.py: %s: no snapshot within 5%% of eps_yy = %g%% (the nearest at %.4g%%)"
+                      % (path, pc, 100.0 * got), file=sys.stderr)
+                continue
+            a, b = int(off[k]), int(off[k + 1])
+            i, j = f["contacts/i"][a:b].astype(np.int64), f["contacts/j"][a:b].astype(np.int64)
+            fn, ft = f["contacts/fn"][a:b], f["contacts/ft"][a:b]
+            on = fn > 0
+            i, j, fn, ft = i[on], j[on], fn[on], ft[on]
+            e, keep = load_bearing(n, i, j, fn)
+            if not e.any():
+                continue
+            out[mech_key("z", pc)] = 2.0 * float(e.sum()) / float(keep.sum())
+            out[mech_key("sliding", pc)] = float(np.mean(np.abs(ft[e]) >= mu * fn[e] * (1.0 - 1e-9)))
+    return out
+
+
+def mech_key(kind, percent):
+    return "mech_%s_at_%g" % (kind, percent)
 
 
 def static_key(kind, percent):
@@ -250,6 +318,9 @@ def markdown(results):
     for k in [k for g in results for k in g["noise"] if k.startswith("static_")]:
         kind, pc = k[len("static_"):].split("_at_")
         names.setdefault(k, "static %s at %s%%" % ("angle [deg]" if kind == "angle" else "b4", pc))
+    for k in [k for g in results for k in g["noise"] if k.startswith("mech_")]:
+        kind, pc = k[len("mech_"):].split("_at_")
+        names.setdefault(k, "%s without rattlers at %s%%" % ("z" if kind == "z" else "sliding", pc))
     cols = list(names)
     out = ["| N | mu | rate [H0/T0] | I | seeds | " + " | ".join(names[k] for k in cols) + " | within |",
            "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
@@ -257,7 +328,8 @@ def markdown(results):
         src = "" if not g.get("noise_from") else \
             ", N = %s" % "/".join(sorted({"%d" % r["n"] for r in g["noise_from"]}))
         out.append("| %d | %g | noise (sd, %d dof%s) | | | " % (g["n"], g["mu"], g["noise_dof"], src) +
-                   " | ".join("%.3g" % g["noise"][k] if k in g["noise"] else "" for k in cols) + " | |")
+                   " | ".join("%.3g" % g["noise"][k] if np.isfinite(g["noise"].get(k, np.nan)) else "n/a"
+                              for k in cols) + " | |")
         for row in g["rows"]:
             cells = []
             for k in cols:
@@ -324,9 +396,13 @@ def main(argv=None):
     ap.add_argument("--noise", nargs="+", metavar="RUN.h5",
                     help="runs whose packing-to-packing deviation is the noise, for every group "
                          "of their mu and mu_r (instead of the group's own seeds)")
-    ap.add_argument("--static", metavar="ESHELBY", help="compare the static response too, made by this binary")
-    ap.add_argument("--static-strains", default="0.1,0.2,0.3,0.4,0.5", metavar="P1,P2,...",
-                    help="the strains of the static responses, percent of eps_yy (default 0.1,...,0.5)")
+    ap.add_argument("--at", default="0.1,0.2,0.3,0.4,0.5", metavar="P1,P2,...",
+                    help="the snapshots' strains of --mechanical and --static, percent of eps_yy "
+                         "(default 0.1,...,0.5)")
+    ap.add_argument("--mechanical", action="store_true",
+                    help="compare the coordination and sliding fraction without rattlers at --at")
+    ap.add_argument("--static", metavar="ESHELBY", help="compare the static response at --at too, "
+                                                         "made by this binary")
     ap.add_argument("--static-rule", choices=("stuck", "free"), default="stuck",
                     help="static.sliding of the static responses (default stuck)")
     ap.add_argument("--static-dir", default="rates-static", metavar="DIR",
@@ -335,15 +411,19 @@ def main(argv=None):
     runs = [load(p) for p in a.files]
     noise_runs = [load(p) for p in a.noise] if a.noise else None
     extra = ()
-    if a.static:
+    if a.static or a.mechanical:
         try:
-            percents = [float(x) for x in a.static_strains.split(",")]
+            percents = [float(x) for x in a.at.split(",")]
         except ValueError:
-            ap.error("--static-strains: %r is not a list of numbers" % a.static_strains)
+            ap.error("--at: %r is not a list of numbers" % a.at)
         if not percents or any(not 0.0 < x < 100.0 for x in percents):
-            ap.error("--static-strains: each strain in percent, above 0 and below 100 (got %s)"
-                     % a.static_strains)
-        extra = tuple(static_key(kind, pc) for pc in percents for kind in ("angle", "b4"))
+            ap.error("--at: each strain in percent, above 0 and below 100 (got %s)" % a.at)
+    if a.mechanical:
+        extra += tuple(mech_key(kind, pc) for pc in percents for kind in ("z", "sliding"))
+        for r in runs + (noise_runs or []):
+            r.update(mechanical_numbers(r["file"], r["mu"], percents))
+    if a.static:
+        extra += tuple(static_key(kind, pc) for pc in percents for kind in ("angle", "b4"))
         for r in runs + (noise_runs or []):
             r.update(static_numbers(r["file"], r["config"], a.static, percents, a.static_rule, a.static_dir))
     groups = {}

@@ -39,6 +39,14 @@ noise), 1e-1 adds 0.5 to A (five times it).
    (0.7071 degrees); at 0.8%, past every run's end, nothing is compared. The
    stand-in gets the run's stored configuration and the rule, and a second
    call makes nothing anew. Strains out of range are refused.
+9. --mechanical on snapshots (eps_yy = 0.1 and 0.3%) whose contacts are a ring
+   through grains 0..59, a quarter of its contacts sliding, and rattlers: grain
+   60 with one contact, 61 with two of 1e-6 times the median force (sliding),
+   62 touching only 63, and 63 touching 62 and the ring, so that removing 62
+   leaves it one. Without the rattlers the coordination is 2 (to 1e-12) and
+   the sliding fraction 0.25 at both strains; at 0.2%, no snapshot within 5%,
+   there is no value (named on stderr); a run without contacts in its
+   snapshots is refused by name.
 """
 import json
 import os
@@ -98,6 +106,22 @@ elif a[0] == "analyze":
     with open(a[1]) as f, open(a[a.index("-o") + 1], "w") as g:
         g.write(f.read())
 """
+
+
+def add_snapshots(path):
+    """Snapshots at eps_yy = 0.1 and 0.3% (rows 100 and 300) with the contacts
+    of point 9."""
+    ring = [(k, (k + 1) % 60, 1.0, 0.6 if k % 4 == 0 else 0.1) for k in range(60)]
+    rattlers = [(0, 60, 1.0, 0.0), (1, 61, 1e-6, 0.6e-6), (2, 61, 1e-6, 0.6e-6), (62, 63, 1.0, 0.0),
+                (5, 63, 1.0, 0.0)]
+    c = ring + rattlers
+    with h5py.File(path, "a") as f:
+        rows = f["observables/eps_yy/value"].shape[0]
+        f["observables/eps_yy/step"] = 10 * np.arange(rows)
+        f["particles/grains/position/step"] = np.array([1000, 3000])
+        f["contacts/offset"] = np.array([0, len(c), 2 * len(c)])
+        for k, name in enumerate(("i", "j", "fn", "ft")):
+            f["contacts/" + name] = np.array([x[k] for x in c] * 2)
 
 
 def rates(files, *extra):
@@ -207,7 +231,7 @@ def main():
         f.write(FAKE % {"python": sys.executable, "calls": calls})
     os.chmod(fake, 0o755)
     sdir = os.path.join(work, "static")
-    st = ["--static", fake, "--static-strains", "0.3,0.5,0.8", "--static-dir", sdir, "-o", out]
+    st = ["--static", fake, "--at", "0.3,0.5,0.8", "--static-dir", sdir, "-o", out]
     rc, text = rates(files, *st)
     g = json.load(open(out))[0] if rc == 0 else {"noise": {}, "rows": [{}, {}]}
     nz, (r2, r1) = g["noise"], g["rows"]
@@ -230,9 +254,24 @@ def main():
           "rule" % (len(statics), len(files)))
     rc, _ = rates(files, *st)
     check(rc == 0 and len(open(calls).read().split("\n")) == len(made), "--static: a second call makes nothing anew")
-    rc, text = rates(files, "--static", fake, "--static-strains", "0,0.3")
+    rc, text = rates(files, "--static", fake, "--at", "0,0.3")
     check(rc != 0 and "above 0 and below 100" in text and "Traceback" not in text,
-          "--static-strains out of range refused: %s" % text.strip()[-100:])
+          "--at out of range refused: %s" % text.strip()[-100:])
+    # 9. --mechanical: the load-bearing network at the snapshots
+    for p in files:
+        add_snapshots(p)
+    rc, text = rates(files, "--mechanical", "--at", "0.1,0.2,0.3", "-o", out)
+    g = json.load(open(out))[0] if rc == 0 else {"runs": []}
+    vals = [(r.get("mech_z_at_0.1"), r.get("mech_sliding_at_0.1"), r.get("mech_z_at_0.3"),
+             r.get("mech_sliding_at_0.3"), r.get("mech_z_at_0.2")) for r in g["runs"]]
+    check(rc == 0 and len(vals) == len(files) and
+          all(abs(z1 - 2.0) < 1e-12 and abs(s1 - 0.25) < 1e-12 and abs(z3 - 2.0) < 1e-12 and
+              abs(s3 - 0.25) < 1e-12 and z2 is None for z1, s1, z3, s3, z2 in vals) and
+          "no snapshot within 5% of eps_yy = 0.2%" in text,
+          "--mechanical: z and sliding without rattlers %s" % (vals[:1],))
+    rc, text = rates(one, "--mechanical")
+    check(rc != 0 and "no contacts in its snapshots" in text and "Traceback" not in text,
+          "--mechanical without contacts refused by name: %s" % text.strip()[-120:])
     print("test_rates: %d failures" % len(FAILS))
     return 1 if FAILS else 0
 
