@@ -48,13 +48,13 @@ some 1e-5 of the median force), and only the contacts between the grains
 left counted. The time series' coordination counts every contact.
 
 --static ESHELBY adds the inclusion's static response to the numbers: at each
-strain of --at of each run, `ESHELBY static` on the run's snapshot there, with the run's own
-stored configuration and static.sliding = --static-rule (default stuck: the
-free rule's stiffness matrix loses its positive definiteness once many
-contacts slide), and `ESHELBY analyze` on it; its mean band angle and b_4
-are compared like the other numbers; a snapshot whose stiffness matrix does
-not factorise gives no value. The summaries are kept in --static-dir (default rates-static/), named by the
-run's file and made once.
+snapshot of --at of each run, `ESHELBY static` with the run's own stored
+configuration and static.sliding = --static-rule (default stuck: the free
+rule's stiffness matrix loses its positive definiteness once many contacts
+slide), then `ESHELBY analyze`; its mean band angle and b_4 are compared like
+the other numbers. A snapshot whose stiffness matrix does not factorise gives
+no value. The summaries are kept in --static-dir (default rates-static/),
+named by the run's file, and made once.
 
 --figure PREFIX draws PREFIX-N<N>-mu<mu>.png per group: sigma_yy and eps_v of
 the compared packings at every rate, and the other packings in grey.
@@ -104,13 +104,18 @@ def load(path):
 RATTLER_FORCE = 1e-4
 
 
-def snapshot_near(f, eps):
-    """The index of the run's snapshot nearest eps_yy = eps, or None when it is
-    more than 5% of eps away; and the snapshot's strain."""
+def snapshot_near(f, path, percent):
+    """The index of the open run's snapshot nearest eps_yy = percent %, or None
+    (said on stderr) when it is more than 5% of that strain away."""
+    eps = percent / 100.0
     steps = f["particles/grains/position/step"][()]
     e = np.interp(steps, f["observables/eps_yy/step"][()], f["observables/eps_yy/value"][()])
     k = int(np.argmin(np.abs(e - eps)))
-    return (k if abs(e[k] - eps) <= 0.05 * eps else None), float(e[k])
+    if abs(e[k] - eps) <= 0.05 * eps:
+        return k
+    print("rates.py: %s: no snapshot within 5%% of eps_yy = %g%% (the nearest at %.4g%%)"
+          % (path, percent, 100.0 * e[k]), file=sys.stderr)
+    return None
 
 
 def load_bearing(n, i, j, fn):
@@ -136,11 +141,9 @@ def mechanical_numbers(path, mu, percents):
         n = int(f["grains/radius"].shape[0])
         off = f["contacts/offset"][()]
         for pc in percents:
-            k, got = snapshot_near(f, pc / 100.0)
+            k = snapshot_near(f, path, pc)
             out[mech_key("z", pc)] = out[mech_key("sliding", pc)] = None
             if k is None:
-                print("rates.py: %s: no snapshot within 5%% of eps_yy = %g%% (the nearest at %.4g%%)"
-                      % (path, pc, 100.0 * got), file=sys.stderr)
                 continue
             a, b = int(off[k]), int(off[k + 1])
             i, j = f["contacts/i"][a:b].astype(np.int64), f["contacts/j"][a:b].astype(np.int64)
@@ -172,14 +175,18 @@ def static_numbers(run, config, eshelby, percents, rule, cache):
     ini = stem + ".ini"
     with open(ini, "w") as f:
         f.write(config)
+    with open_h5(run) as f:
+        frames = {pc: snapshot_near(f, run, pc) for pc in percents}
     out = {}
     for pc in percents:
-        eps = pc / 100.0
+        out[static_key("angle", pc)] = out[static_key("b4", pc)] = None
+        if frames[pc] is None:
+            continue
         base = "%s-e%g-%s" % (stem, pc, rule)
         if not os.path.exists(base + ".json"):
             made = subprocess.run([eshelby, "static", "-c", ini, "--set", "static.sliding=" + rule,
-                                   "--from", run, "--strain", repr(eps), "-o", base + ".h5", "--force", "-q"],
-                                  capture_output=True, text=True)
+                                   "--from", run, "--frame", str(frames[pc]), "-o", base + ".h5", "--force",
+                                   "-q"], capture_output=True, text=True)
             if made.returncode == 1:  # a numerical failure: nothing written
                 print("rates.py: %s at %g%%: %s" % (run, pc, made.stderr.strip()), file=sys.stderr)
                 with open(base + ".json", "w") as f:
@@ -192,13 +199,9 @@ def static_numbers(run, config, eshelby, percents, rule, cache):
                 os.remove(base + ".h5")
         with open(base + ".json") as f:
             j = json.load(f)
-        ok = j.get("solved", True)
-        if ok and abs(float(j["eps_yy"]) - eps) > 0.05 * eps:
-            print("rates.py: %s: no snapshot within 5%% of eps_yy = %g%% (the nearest at %.4g%%)"
-                  % (run, pc, 100.0 * float(j["eps_yy"])), file=sys.stderr)
-            ok = False
-        out[static_key("angle", pc)] = float(j["band_angle_mean_deg"]) if ok else None
-        out[static_key("b4", pc)] = float(j["b4"]) if ok else None
+        if j.get("solved", True):
+            out[static_key("angle", pc)] = float(j["band_angle_mean_deg"])
+            out[static_key("b4", pc)] = float(j["b4"])
     return out
 
 
@@ -261,7 +264,7 @@ def compare(runs, factor, noise_runs=None, extra=()):
     """The comparison of one group (same N, mu, mu_r): see the module's
     docstring. noise_runs: the runs whose deviation is the noise (--noise),
     or None for the group's own; extra: the keys of numbers the runs already
-    carry (the static response's)."""
+    carry (--mechanical's and --static's)."""
     upto = min(float(r["series"]["eps_yy"][-1]) for r in runs + (noise_runs or []))
     grid = np.linspace(0.0, upto, 401)
     for r in runs + (noise_runs or []):

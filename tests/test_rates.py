@@ -30,21 +30,22 @@ noise), 1e-1 adds 0.5 to A (five times it).
    noise is theirs, 0.1 with 4 degrees of freedom (to 1e-9), the 256 group's
    differences are seed 1's, and the table names the noise's N. Runs of
    another friction only are refused, with the friction named.
-8. --static, through a stand-in for the eshelby binary that writes a known
-   static response: band angle 45 + (seed - 2) degrees (+0.1 at 1e-2, +5 at
-   1e-1), b_4 -0.3 + 0.01 (seed - 2), at the strain asked for or the run's
-   last if it stops short; seed 3 "does not factorise" at 0.5%. At 0.3%
+8. --static on snapshots at eps_yy = 0.1, 0.3 and 0.5% (rows 100, 300 and
+   500), through a stand-in for the eshelby binary that writes a known static
+   response: band angle 45 + (seed - 2) degrees (+0.1 at 1e-2, +5 at 1e-1),
+   b_4 -0.3 + 0.01 (seed - 2); seed 3 "does not factorise" at 0.5%. At 0.3%
    the noise is 1 degree and 0.01 (4 dof, to 1e-9), 1e-2 is within (+0.1),
    1e-1 outside (+5); at 0.5% the noise comes from seeds 1 and 2 alone
-   (0.7071 degrees); at 0.8%, past every run's end, nothing is compared. The
-   stand-in gets the run's stored configuration and the rule, and a second
-   call makes nothing anew. Strains out of range are refused.
-9. --mechanical on snapshots (eps_yy = 0.1 and 0.3%) whose contacts are a ring
+   (0.7071 degrees); at 0.8%, no snapshot within 5%, nothing is compared. The
+   stand-in gets the run's stored configuration, the rule and the snapshot's
+   index, and a second call makes nothing anew. Strains out of range are
+   refused.
+9. --mechanical on the same snapshots, whose contacts are a ring
    through grains 0..59, a quarter of its contacts sliding, and rattlers: grain
    60 with one contact, 61 with two of 1e-6 times the median force (sliding),
    62 touching only 63, and 63 touching 62 and the ring, so that removing 62
    leaves it one. Without the rattlers the coordination is 2 (to 1e-12) and
-   the sliding fraction 0.25 at both strains; at 0.2%, no snapshot within 5%,
+   the sliding fraction 0.25 at 0.1 and 0.3%; at 0.2%, no snapshot within 5%,
    there is no value (named on stderr); a run without contacts in its
    snapshots is refused by name.
 """
@@ -86,7 +87,6 @@ def write_run(path, rate, seed, upto, extra_a, extra_ev, extra_s=0.0, plateau=0.
 # under the .h5 name), "analyze" copies it to the summary; each call logged.
 FAKE = """#!%(python)s
 import configparser, json, sys
-import h5py
 a = sys.argv[1:]
 with open(%(calls)r, "a") as f:
     f.write(" ".join(a) + "\\n")
@@ -94,10 +94,8 @@ if a[0] == "static":
     cp = configparser.ConfigParser()
     cp.read(a[a.index("-c") + 1])
     seed, rate = int(cp["grains"]["seed"]), float(cp["biaxial"]["rate"])
-    eps = float(a[a.index("--strain") + 1])
-    with h5py.File(a[a.index("--from") + 1], "r") as f:
-        eps = min(eps, float(f["observables/eps_yy/value"][-1]))
-    if seed == 3 and abs(eps - 0.005) < 1e-9:
+    eps = (0.001, 0.003, 0.005)[int(a[a.index("--frame") + 1])]
+    if seed == 3 and eps == 0.005:
         sys.exit("eshelby static: K is not positive definite")
     angle = 45.0 + (seed - 2) + {1e-3: 0.0, 1e-2: 0.1, 1e-1: 5.0}[rate]
     with open(a[a.index("-o") + 1], "w") as f:
@@ -109,8 +107,8 @@ elif a[0] == "analyze":
 
 
 def add_snapshots(path):
-    """Snapshots at eps_yy = 0.1 and 0.3% (rows 100 and 300) with the contacts
-    of point 9."""
+    """Snapshots at eps_yy = 0.1, 0.3 and 0.5% (rows 100, 300 and 500) with the
+    contacts of point 9."""
     ring = [(k, (k + 1) % 60, 1.0, 0.6 if k % 4 == 0 else 0.1) for k in range(60)]
     rattlers = [(0, 60, 1.0, 0.0), (1, 61, 1e-6, 0.6e-6), (2, 61, 1e-6, 0.6e-6), (62, 63, 1.0, 0.0),
                 (5, 63, 1.0, 0.0)]
@@ -118,10 +116,10 @@ def add_snapshots(path):
     with h5py.File(path, "a") as f:
         rows = f["observables/eps_yy/value"].shape[0]
         f["observables/eps_yy/step"] = 10 * np.arange(rows)
-        f["particles/grains/position/step"] = np.array([1000, 3000])
-        f["contacts/offset"] = np.array([0, len(c), 2 * len(c)])
+        f["particles/grains/position/step"] = np.array([1000, 3000, 5000])
+        f["contacts/offset"] = len(c) * np.arange(4)
         for k, name in enumerate(("i", "j", "fn", "ft")):
-            f["contacts/" + name] = np.array([x[k] for x in c] * 2)
+            f["contacts/" + name] = np.array([x[k] for x in c] * 3)
 
 
 def rates(files, *extra):
@@ -225,6 +223,8 @@ def main():
     check(rc != 0 and "mu 0.6" in text and "Traceback" not in text,
           "--noise without two runs of the group's friction is refused: %s" % text.strip()[-160:])
     # 8. --static through a stand-in binary
+    for p in files:
+        add_snapshots(p)
     fake = os.path.join(work, "fake-eshelby")
     calls = os.path.join(work, "fake-calls.txt")
     with open(fake, "w") as f:
@@ -249,17 +249,16 @@ def main():
           % (nz.get("static_angle_at_0.5"), sorted(k for k in d2 if k.startswith("static"))))
     made = open(calls).read().split("\n") if os.path.exists(calls) else []
     statics = [c for c in made if c.startswith("static ")]
-    check(len(statics) == 3 * len(files) and all("static.sliding=stuck" in c and " -c " in c for c in statics),
-          "--static: %d static calls for %d runs at 3 strains, each with the run's configuration and the "
-          "rule" % (len(statics), len(files)))
+    check(len(statics) == 2 * len(files) and
+          all("static.sliding=stuck" in c and " -c " in c and " --frame " in c for c in statics),
+          "--static: %d static calls for %d runs at the 2 snapshots, each with the run's configuration, the "
+          "rule and the snapshot" % (len(statics), len(files)))
     rc, _ = rates(files, *st)
     check(rc == 0 and len(open(calls).read().split("\n")) == len(made), "--static: a second call makes nothing anew")
     rc, text = rates(files, "--static", fake, "--at", "0,0.3")
     check(rc != 0 and "above 0 and below 100" in text and "Traceback" not in text,
           "--at out of range refused: %s" % text.strip()[-100:])
     # 9. --mechanical: the load-bearing network at the snapshots
-    for p in files:
-        add_snapshots(p)
     rc, text = rates(files, "--mechanical", "--at", "0.1,0.2,0.3", "-o", out)
     g = json.load(open(out))[0] if rc == 0 else {"runs": []}
     vals = [(r.get("mech_z_at_0.1"), r.get("mech_sliding_at_0.1"), r.get("mech_z_at_0.3"),
