@@ -309,7 +309,7 @@ def main():
     table = [measure(k, S) for k in ks]
     print("how the numbers fall with the number of seeds k (intervals: 95%; chi2/dof over the 72 bins "
           "and the sign-flip p; against the static response of the solved snapshots, n of k)")
-    print("   k  band angle        b4                1e-3 vs 1e-2   -sigma* vs     "
+    print("   k  band angle        b4                1e-3 vs 1e-2   -s* vs s*      "
           "static: twins  1e-3           -sigma*        n")
 
     def cp(t):
