@@ -18,11 +18,12 @@ run stored and its time series, and gives:
   ones (the rolling torque at mu_r r_eff F_n), before the maximum stress and
   over the whole run, and the coordination at the maximum stress.
 The paper's values (N = 65536, 2e-5 H0/T0, its text and Fig. 6) are printed
-beside each friction it studied. --figure PREFIX draws PREFIX-stress.png and
-PREFIX-volume.png (sigma_yy and eps_v against eps_yy, as Figs. 2 and 3) with
-the paper's two state strains of each friction marked (dashed: maximum
-density, dotted: maximum stress), in the run's colour. A run whose sigma_yy
-still rises near its end is flagged: its peak is a lower bound.
+beside each friction it studied. --figure PREFIX draws PREFIX-stress.png,
+PREFIX-volume.png (sigma_yy and eps_v against eps_yy, as Figs. 2 and 3),
+PREFIX-sliding.png and PREFIX-coordination.png (the sliding fraction and the
+coordination), with the paper's two state strains of each friction marked
+(dashed: maximum density, dotted: maximum stress) in the run's colour. A run
+whose sigma_yy still rises near its end is flagged: its peak is a lower bound.
 """
 import argparse
 import json
@@ -144,14 +145,16 @@ def markdown(rows):
 
 
 def figure(rows, labels, prefix):
-    """PREFIX-stress.png and PREFIX-volume.png with the paper's state strains."""
+    """PREFIX-stress.png, -volume.png, -sliding.png and -coordination.png with
+    the paper's state strains."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from plot_biaxial import draw_curves
     colours = ["C%d" % (k % 10) for k in range(len(rows))]
     written = []
-    for key, name in (("sigma_yy", "stress"), ("eps_v", "volume")):
+    for key, name in (("sigma_yy", "stress"), ("eps_v", "volume"), ("sliding_fraction", "sliding"),
+                      ("coordination", "coordination")):
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
         draw_curves(ax, [(lab, r["series"]) for lab, r in zip(labels, rows)], key, colours)
         for r, c in zip(rows, colours):
@@ -185,7 +188,8 @@ def main(argv=None):
     ap.add_argument("files", nargs="+", metavar="RUN.h5")
     ap.add_argument("-o", "--out", metavar="TABLE.json", help="the numbers as JSON")
     ap.add_argument("--md", metavar="TABLE.md", help="the table as Markdown")
-    ap.add_argument("--figure", metavar="PREFIX", help="draw PREFIX-stress.png and PREFIX-volume.png")
+    ap.add_argument("--figure", metavar="PREFIX",
+                    help="draw PREFIX-stress.png, -volume.png, -sliding.png and -coordination.png")
     ap.add_argument("--label", nargs="+", action="extend", default=[], metavar="L",
                     help="legend label of each file (default: N, mu, mu_r and rate)")
     args = ap.parse_args(argv)

@@ -30,7 +30,9 @@ from eshelby_files import IniError, ini_values, open_h5, stored_config  # noqa: 
 SERIES = ("eps_yy", "eps_v", "sigma_yy")
 # the quantities against eps_yy: (factor, y label); strains in percent
 CURVES = {"sigma_yy": (1.0, r"$\sigma_{yy} / p_0$"),
-          "eps_v": (100.0, r"$\varepsilon_v = \varepsilon_{xx} + \varepsilon_{yy}$ [%] (compaction > 0)")}
+          "eps_v": (100.0, r"$\varepsilon_v = \varepsilon_{xx} + \varepsilon_{yy}$ [%] (compaction > 0)"),
+          "sliding_fraction": (100.0, "sliding contacts [% of the contacts]"),
+          "coordination": (1.0, "coordination z (every contact)")}
 
 
 def friction(config):
@@ -54,7 +56,7 @@ def read_run(path):
 
 
 def draw_curves(ax, runs, key, colours=None):
-    """key (sigma_yy or eps_v) against eps_yy for each run of runs, [(label,
+    """key (one of CURVES) against eps_yy for each run of runs, [(label,
     series)], in the colours given (else matplotlib's), with the axes'
     labels and grid. Returns the factor the values were drawn with (100 for
     eps_v: percent)."""

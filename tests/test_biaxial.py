@@ -169,7 +169,7 @@ def test_biaxial(d, pk):
               and abs(m["inertial_number"] - 1e-2 * 2 * rmean) < 1e-15,
               "macro.py: sliding fraction before the peak %.4f, I = %.3g"
               % (m["max_sliding_before_peak"], m["inertial_number"]))
-        for s in ("-stress.png", "-volume.png"):
+        for s in ("-stress.png", "-volume.png", "-sliding.png", "-coordination.png"):
             check(open(mprefix + s, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "macro.py figure %s" % s)
 
 

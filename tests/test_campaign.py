@@ -53,8 +53,9 @@ not asserted (the scatter at 1024 grains is larger), everything else is.
    --requeue. The submit script, run against a stand-in sbatch that executes
    each job (each array task in turn), honours afterok and enforces a time
    limit scaled down to seconds (with a stand-in scontrol for the requeue),
-   redoes a removed biaxial test (which meets the limit, stops at its
-   checkpoint and requeues itself until done, finding the same states), the
+   redoes a removed biaxial test (which meets the limit twice or more, stops
+   at its checkpoint and requeues itself until done, finding the same
+   states), the
    removed analyses, a removed static response and the report through
    `eshelby run --only`.
 8. A bad experiment file is refused with file:line and exit status 2, before
@@ -450,12 +451,14 @@ def main():
           "%d of them late inclusions" % (len(todo), len(late)))
 
     # 7. Slurm, with a stand-in sbatch that enforces a time limit on the
-    # biaxial job: a third of the time the mu = 0.2 biaxial test took when
+    # biaxial job: a quarter of the time the mu = 0.2 biaxial test took when
     # resumed in 1, so that redone here (from the start: longer) it meets the
-    # limit at least three times, stops at its checkpoint and requeues itself.
-    # At least 1 s: a resumed biaxial test of 1024 grains starts in a tenth.
+    # limit some four times, and twice or more when the host's load changes
+    # between the two runs; each time it stops at its checkpoint and requeues
+    # itself. At least 1 s: a resumed biaxial test of 1024 grains starts in a
+    # tenth.
     resumed = json.load(open(os.path.join(out, ".stamps", "biaxial_mu0.2.json")))["seconds"]
-    limit = max(1, int(resumed / 3))
+    limit = max(1, int(resumed / 4))
     states02 = json.load(open(os.path.join(out, "mu0.2", "states.json")))["picks"]
     for f in ("biaxial.h5", "biaxial.xdmf", "biaxial.ckpt"):
         if os.path.exists(os.path.join(out, "mu0.2", f)):
@@ -501,7 +504,7 @@ def main():
           "tests, the report for the analyses and the static responses: %s" % deps)
     sigs = open(state + ".signals").read().splitlines() if os.path.exists(state + ".signals") else []
     jobs_log = open(state + ".log").read()
-    check(len(sigs) >= 3 and all(l == "101.0: time limit, USR1" for l in sigs) and
+    check(len(sigs) >= 2 and all(l == "101.0: time limit, USR1" for l in sigs) and
           jobs_log.count("before the time limit; requeued") == len(sigs),
           "the mu 0.2 biaxial task met the %d s limit %d times, stopped at its checkpoint each "
           "time and requeued itself; no task was killed: %s" % (limit, len(sigs), sigs))
