@@ -355,16 +355,15 @@ def figure(group, runs, prefix):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from plot_biaxial import CURVES as AXES
     slow = group["slowest_rate"]
     pair = {s for row in group["rows"] for s in row["seeds"]} | \
         {r["seed"] for r in runs if r["rate"] == slow}
     fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
     axes = axes.ravel()
     rates = sorted({r["rate"] for r in runs})
-    for ax, key, scale, label in ((axes[0], "sigma_yy", 1.0, r"$\sigma_{yy}/p_0$"),
-                                  (axes[1], "eps_v", 100.0, r"$\varepsilon_v$ [%]"),
-                                  (axes[2], "sliding_fraction", 100.0, "sliding contacts [%]"),
-                                  (axes[3], "coordination", 1.0, "coordination z")):
+    for ax, key in zip(axes, CURVES):
+        scale, label = AXES[key]
         for r in runs:
             if r["seed"] not in pair:
                 s = r["series"]
