@@ -353,12 +353,14 @@ def main():
     n_st = r["static_n"]
     for tag, name, letter in (("twin", "alpha* = %g" % ALPHA, "d. linearity"),
                               ("reversed", "alpha* = %g" % -ALPHA, "e. reversal")):
-        st, pw = r["static_" + tag], static_power(S, tag)
-        check(st is not None and st["p_value"] > P,
+        # fewer than two seeds solved: no comparison, the check fails
+        st = r["static_" + tag] or {"dof": 0, "p_value": 0.0, "patterns": 0, "chi2_per_dof": 0.0, "p_chi2": 0.0}
+        pw = static_power(S, tag)
+        check(st["p_value"] > P,
               "%s: the %s responses against the static ones over %d bins, %d of %d seeds solved: "
               "sign-flip p %.3g > %g (%d patterns; chi2/dof %.3f, parametric p %.3g)"
-              % (letter, name, st["dof"] if st else 0, n_st, K, st["p_value"] if st else 1.0, P,
-                 st["patterns"] if st else 0, st["chi2_per_dof"] if st else 0.0, st["p_chi2"] if st else 1.0))
+              % (letter, name, st["dof"], n_st, K, st["p_value"], P, st["patterns"], st["chi2_per_dof"],
+                 st["p_chi2"]))
         check(all(v <= P for v in pw.values()),
               "%s, its power: the same test rejects (p <= %g) the static responses scaled by %s: p = %s"
               % (letter, P, " and ".join("%g" % x for x in SCALES),
