@@ -32,6 +32,11 @@ noise smooth over six bins, 22% of p-values fall below 0.05 instead of 5%
 sign-flip p-value (sign_flip: exact whatever the correlation, from all 2^n
 patterns of signs of the realisations' differences, or --flips of them drawn
 from seed 1 when there are more); that is the one to assert on.
+A test robust to a heavy-tailed floor (a few realisations far from the rest):
+each realisation's amplitude along a reference profile (amplitude, e.g. a
+twin's profile along the static response of its own snapshot), then the exact
+sign test of the median amplitude (sign_test), which uses only how many lie
+above and below.
 tests/test_ensemble_stats.py checks the special functions against tables and
 the p-values' calibration on synthetic ensembles.
 """
@@ -275,6 +280,32 @@ def sign_flip(a, b, scale_a=1.0, scale_b=1.0, flips=4096, seed=1):
     hits = sum(stat(sg) >= observed * (1.0 - 1e-12) for sg in patterns)
     return {"p_value": hits / len(patterns), "patterns": len(patterns), "exhaustive": exhaustive,
             "bins": bins, "T": observed}
+
+
+def amplitude(values, reference):
+    """The least-squares amplitude A of values along reference, bin by bin:
+    sum v r / sum r^2 over the bins finite in both (values = A x reference
+    gives A exactly). Raises ValueError when no bin is finite in both or the
+    reference is zero there."""
+    pairs = [(v, r) for v, r in zip(values, reference) if _finite(v) and _finite(r)]
+    rr = sum(r * r for _, r in pairs)
+    if not pairs or rr == 0.0:
+        raise ValueError("no bin where both profiles are finite and the reference is not zero")
+    return sum(v * r for v, r in pairs) / rr
+
+
+def sign_test(values, centre):
+    """The exact two-sided sign test of the median of values (independent
+    realisations) against centre: with n_above of them above and n_below
+    below (equal ones left out, n = n_above + n_below), p = min(1, 2 P(X <=
+    min(n_above, n_below))) for X binomial(n, 1/2). It assumes only that the
+    values are independent, whatever their law's tails. Returns {"p_value",
+    "above", "below"}; its smallest possible p-value is 2 / 2^n."""
+    v = [x for x in values if _finite(x)]
+    above, below = sum(x > centre for x in v), sum(x < centre for x in v)
+    n = above + below
+    tail = sum(math.comb(n, i) for i in range(min(above, below) + 1)) / 2.0 ** n
+    return {"p_value": min(1.0, 2.0 * tail), "above": above, "below": below}
 
 
 def unpaired(a, b, scale_a=1.0, scale_b=1.0):

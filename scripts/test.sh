@@ -8,11 +8,12 @@
 #                               quick study end to end at N = 1024 (4 to 5
 #                               minutes on two cores)
 #   scripts/test.sh --long      Release build, the long validations, not in CI
-#                               (label "long": the inclusion on seeds 1..12
+#                               (label "long": the inclusion on seeds 1..48
 #                               at N = 4096, the quick study at its own size,
 #                               the static response against the twins at
-#                               mu = 2 and at all three frictions; 1.5 to 2
-#                               hours), then all 200 fuzz
+#                               mu = 2 and at all three frictions; about 2
+#                               hours on the AMD EPYC host, more on the
+#                               Skylake-SP one), then all 200 fuzz
 #                               cases under the sanitizers (label "fuzz_long");
 #                               run and report them at every change to the physics
 #   scripts/test.sh --sanitize  -fsanitize=address,undefined build in

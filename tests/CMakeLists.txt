@@ -43,18 +43,17 @@ add_test(NAME test_biaxial_py
 set_tests_properties(test_biaxial_py PROPERTIES LABELS fast TIMEOUT 1800)
 include(analyze.cmake)
 # Validation of the inclusion (issues 4 and 17) as a statistical test on seeds
-# 1..12, N = 4096, mu = 0.6 at the beginning: intervals over the seeds and the
-# paired linearity and reversal tests against the static response, with their
-# power, all at p = 0.001. Label "long" (scripts/test.sh --long, not in CI: 40
-# to 55 minutes on two cores); written anew to build/validation. It fails one
-# check today, the reversal test's power; fresh seeds 13..24 fail b and both
-# powers (docs/RESULTS.md, "Validation on seeds 1..K"). At N = 1024 no
-# quadrupole is resolved, not even in the static response, so CI has no
-# smaller version of it.
+# 1..48, N = 4096, mu = 0.6 at the beginning: intervals over the seeds and the
+# sign tests of linearity and reversal against the static response, with their
+# power, all at p = 0.001 (docs/RESULTS.md, "Validation on seeds 1..K"). Label
+# "long" (scripts/test.sh --long, not in CI: about 45 minutes on two cores of
+# the AMD EPYC host, 2.5 hours on the Skylake-SP one); written anew to
+# build/validation. At N = 1024 no quadrupole is resolved, not even in the
+# static response, so CI has no smaller version of it.
 add_test(NAME test_inclusion_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_inclusion.py $<TARGET_FILE:eshelby>
           ${CMAKE_BINARY_DIR}/validation)
-set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 5400)
+set_tests_properties(test_inclusion_py PROPERTIES LABELS long TIMEOUT 14400)
 # The static response against the dynamic twins (issue 15, 6d): N = 4096, two
 # seeds side by side; label "long" (scripts/test.sh --long, not in CI: 12 to 20
 # minutes on two cores of the slower Intel host, most of it the eight

@@ -177,6 +177,40 @@ def main():
     r = es.paired(plus, b)
     check(r["p_value"] == 0.0, "B + 1 against B: p %g" % r["p_value"])
 
+    # 4b. the amplitude along a reference and the sign test of its median
+    ref = [math.cos(4 * math.radians(5 * i)) for i in range(72)]
+    vals = [1.3 * x for x in ref]
+    vals[3], ref[5] = None, float("nan")
+    v = es.amplitude(vals, ref)
+    check(rel(v, 1.3) < 1e-14, "amplitude of 1.3 x the reference, two bins missing: %.15g" % v)
+    try:
+        es.amplitude([1.0, None], [None, 2.0])
+        check(False, "an amplitude without a common bin accepted")
+    except ValueError as e:
+        check("no bin" in str(e), "an amplitude without a common bin refused: %s" % e)
+    # closed forms: 8 of 10 above, 2 x (1 + 10 + 45) / 1024; 12 of 12 above,
+    # 2 / 4096; equal values left out; 5 above and 5 below, 1
+    for values, centre, want in (([2.0] * 8 + [0.0] * 2, 1.0, 112 / 1024), ([5.0] * 12, 1.0, 2 / 4096),
+                                 ([5.0] * 12 + [1.0] * 3, 1.0, 2 / 4096), ([0.0] * 5 + [2.0] * 5, 1.0, 1.0)):
+        r = es.sign_test(values, centre)
+        check(r["p_value"] == want, "sign test, %d above and %d below %g: p %.6g (%.6g)"
+              % (r["above"], r["below"], centre, r["p_value"], want))
+    # calibration and power on Cauchy values (no mean, no variance): 400 sets of
+    # 24 about median 1, at most 5% below 0.05 (the test is exact and discrete,
+    # so below); 100 sets about median 3 with a scale of 0.2 (10 scales above:
+    # each value above 1 with probability 0.968, 21 or more of 24 above with
+    # 0.9935) rejected at p <= 0.001
+    rnd = random.Random(3)
+
+    def cauchy(m, s, n):
+        return [m + s * math.tan(math.pi * (rnd.random() - 0.5)) for _ in range(n)]
+    low = sum(es.sign_test(cauchy(1.0, 0.2, 24), 1.0)["p_value"] <= 0.05 for _ in range(400)) / 400
+    check(0.01 <= low <= 0.05, "sign test, Cauchy values about the median tested: %.3f of 400 p-values "
+          "at most 0.05 (0.01 .. 0.05)" % low)
+    seen = sum(es.sign_test(cauchy(3.0, 0.2, 24), 1.0)["p_value"] <= 0.001 for _ in range(100))
+    check(seen >= 95, "sign test, Cauchy values 10 scales above the median tested: %d of 100 rejected at "
+          "p <= 0.001 (95 or more)" % seen)
+
     # 5. bad input
     try:
         es.paired(pair(3)[0], summary(b["realisations"] and

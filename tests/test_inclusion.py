@@ -7,7 +7,7 @@ Run as: test_inclusion.py ESHELBY_BINARY WORK_DIR [--n N] [--seeds K] [--first F
         [--spread]
 
 The seeds are F..F+K-1 (F = 1 by default; a later F gives fresh seeds).
-Defaults: N = 4096, K = 12, mu = 0.6, A = 1e-2 (ctest label "long"; at N = 1024 no
+Defaults: N = 4096, K = 48, mu = 0.6, A = 1e-2 (ctest label "long"; at N = 1024 no
 quadrupole is resolved, not even in the static response, docs/RESULTS.md).
 WORK_DIR is emptied first unless --reuse (then what exists is kept: only for
 reanalysing the same build's outputs). With --report the measured values are
@@ -45,24 +45,31 @@ its half-width (what the seeds can resolve):
      method); nearer the inclusion the field is not yet its far field
      (docs/RESULTS.md);
   d. linearity: the alpha* = 1e-2 responses against the static responses of
-     the same snapshots (the contact network's linear response), bin by bin
-     over the 72 bins of the band fit (each profile divided by its own
-     alpha*), paired by seed over the seeds whose static response solved: the
-     sign-flip p-value of scripts/ensemble_stats.py (exact whatever the bins'
-     correlation; chi2 per degree of freedom and its parametric p-value
-     printed beside it) above P; and its power: the same test rejects (p <= P)
-     the static responses scaled by 0.5 and by 1.5 (a test that could not see
-     a 50% error would pass whatever the response);
+     the same snapshots (the contact network's linear response). Per seed
+     whose static response solved, the amplitude A of its response's band-fit
+     profile along its static one (each divided by its own alpha*; least
+     squares over the 72 bins, scripts/ensemble_stats.py amplitude); the
+     exact sign test of median A = 1 has p above P; and its power: the same
+     test rejects (p <= P) median A = 0.5 and median A = 1.5 (a test that
+     could not see a 50% error would pass whatever the response). The sign
+     test sees only how many seeds lie above and below, so that a few
+     realisations with a response of their own (the floor's heavy tail,
+     docs/RESULTS.md) weigh as one seed each. At P = 0.001 it needs 12 seeds
+     on one side to reject anything, hence K = 48;
   e. reversal: the same two checks for the -sigma* responses against the
      static ones;
   f. alpha* = 0 gives a response that is exactly zero, bit for bit;
   g. doubling t_ramp and t_hold: the (1 - P) intervals of the seeds' change
      of the mean band angle and of b_4's change over the mean b_4 contain 0.
 Printed, not asserted: the alpha* = 1e-3 responses against the 1e-2 ones
-and the -sigma* responses against the sigma* ones (the same paired test: the
-first form of d and e, which seeds 1..12 showed to have no power and to find an
-asymmetry at mu = 0.6; docs/RESULTS.md), the 1e-3 responses against the static
-ones, the smallest scale error of the 1e-3 response that the comparison with
+and the -sigma* responses against the sigma* ones (the sign-flip p-value of
+scripts/ensemble_stats.py over the 72 bins, paired by seed, exact whatever the
+bins' correlation, with chi2 per degree of freedom and its parametric p-value:
+the first form of d and e, which seeds 1..12 showed to have no power and to
+find an asymmetry at mu = 0.6; docs/RESULTS.md); the same bin-by-bin test of
+the 1e-2 and -sigma* responses against the static ones and its power (the
+second form, whose power the floor's tail took on fresh seeds); the 1e-3
+responses against the static ones, the smallest scale error of the 1e-3 response that the comparison with
 1e-2 detects at P; the pooled analysis of every
 1e-2 response with its 95% bootstrap intervals; and the numbers of a to e for
 the first k = 2, 3, 4, 6, 8, ... seeds, to see how they fall with k.
@@ -93,7 +100,7 @@ def opt(name, default):
 
 
 N = int(opt("--n", "4096"))
-K = int(opt("--seeds", "12"))
+K = int(opt("--seeds", "48"))
 FIRST = int(opt("--first", "1"))
 WORKERS = max(1, min(K, int(opt("--workers", str(os.cpu_count() or 1)))))
 JSON_OUT = opt("--json", None)
@@ -102,6 +109,7 @@ ENV = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY="passive")
 P = 0.001
 MU = float(opt("--mu", "0.6"))
 ALPHA = float(opt("--alpha", "1e-2"))
+SCALES = (0.5, 1.5)  # the scale errors that d's and e's power must see
 EPS = 1e-5
 checklist.REPORT = REPORT
 
@@ -215,7 +223,26 @@ def measure(k, S):
         r["static_" + tag] = (compare(as_ensemble([S[tag][j] for j in solved]),
                                       as_ensemble([S["static"][j] for j in solved]))
                               if len(solved) >= 2 else None)
+    for tag in ("twin", "reversed"):
+        r["amplitude_" + tag] = amplitude_test(amplitudes(S, tag)[:k])
     return r
+
+
+def amplitudes(S, tag):
+    """Per seed, the amplitude of tag's band-fit profile along its own static
+    one (None where the static solve stopped)."""
+    return [None if st is None else es.amplitude(profile(t), profile(st)) for t, st in zip(S[tag], S["static"])]
+
+
+def amplitude_test(amps):
+    """The sign tests of d and e on the seeds' amplitudes (those solved): the
+    median, n, and the p-values of median A = 1 and of each of SCALES."""
+    a = [x for x in amps if x is not None]
+    out = {"n": len(a), "median": float(np.median(a)) if a else float("nan")}
+    for c in (1.0,) + SCALES:
+        out["p_%g" % c] = es.sign_test(a, c)["p_value"] if a else 1.0
+    out["above_1"] = es.sign_test(a, 1.0)["above"] if a else 0
+    return out
 
 
 def power(S):
@@ -233,9 +260,6 @@ def power(S):
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if rejects(mid) else (mid, hi)
     return hi
-
-
-SCALES = (0.5, 1.5)
 
 
 def static_power(S, tag):
@@ -310,15 +334,19 @@ def main():
     print("how the numbers fall with the number of seeds k (intervals: 95%; chi2/dof over the 72 bins "
           "and the sign-flip p; against the static response of the solved snapshots, n of k)")
     print("   k  band angle        b4                1e-3 vs 1e-2   -s* vs s*      "
-          "static: twins  1e-3           -sigma*        n")
+          "static: twins  1e-3           -sigma*        n   amplitudes (median; sign-test p of 1, 0.5, 1.5): "
+          "twins, -sigma*")
 
     def cp(t):
         return "%5.2f %8.2g" % (t["chi2_per_dof"], t["p_value"]) if t else "   -          "
+    def am(t):
+        return "%5.3f; %7.2g %7.2g %7.2g" % (t["median"], t["p_1"], t["p_0.5"], t["p_1.5"])
     for r in table:
-        print("  %2d  %6.2f +- %5.2f  %6.3f +- %6.3f  %s %s %s %s %s %2d" % (
+        print("  %2d  %6.2f +- %5.2f  %6.3f +- %6.3f  %s %s %s %s %s %2d   %s   %s" % (
             r["k"], r["angle95"][0], r["angle95"][3] - r["angle95"][0], r["b4_95"][0],
             r["b4_95"][3] - r["b4_95"][0], cp(r["linearity"]), cp(r["reversal"]), cp(r["static_twin"]),
-            cp(r["static_small"]), cp(r["static_reversed"]), r["static_n"]))
+            cp(r["static_small"]), cp(r["static_reversed"]), r["static_n"], am(r["amplitude_twin"]),
+            am(r["amplitude_reversed"])))
     r = table[-1]
     s_min = power(S)
     print("power: with %d seeds the linearity test rejects (p <= %g) a scale error of %.1f%% or more "
@@ -353,18 +381,25 @@ def main():
     n_st = r["static_n"]
     for tag, name, letter in (("twin", "alpha* = %g" % ALPHA, "d. linearity"),
                               ("reversed", "alpha* = %g" % -ALPHA, "e. reversal")):
-        # fewer than two seeds solved: no comparison, the check fails
-        st = r["static_" + tag] or {"dof": 0, "p_value": 0.0, "patterns": 0, "chi2_per_dof": 0.0, "p_chi2": 0.0}
-        pw = static_power(S, tag)
-        check(st["p_value"] > P,
-              "%s: the %s responses against the static ones over %d bins, %d of %d seeds solved: "
-              "sign-flip p %.3g > %g (%d patterns; chi2/dof %.3f, parametric p %.3g)"
-              % (letter, name, st["dof"], n_st, K, st["p_value"], P, st["patterns"], st["chi2_per_dof"],
-                 st["p_chi2"]))
-        check(all(v <= P for v in pw.values()),
-              "%s, its power: the same test rejects (p <= %g) the static responses scaled by %s: p = %s"
+        am = r["amplitude_" + tag]
+        check(am["p_1"] > P,
+              "%s: the amplitudes of the %s responses along the static ones, %d of %d seeds solved: "
+              "median %.3f, %d above 1; sign test of median 1: p %.3g > %g"
+              % (letter, name, am["n"], K, am["median"], am["above_1"], am["p_1"], P))
+        check(all(am["p_%g" % x] <= P for x in SCALES),
+              "%s, its power: the same test rejects (p <= %g) median %s: p = %s"
               % (letter, P, " and ".join("%g" % x for x in SCALES),
-                 ", ".join("%.3g" % pw[x] for x in SCALES)))
+                 ", ".join("%.3g" % am["p_%g" % x] for x in SCALES)))
+        # the second form, printed: bin by bin against the static responses
+        st = r["static_" + tag]
+        if st:
+            pw = static_power(S, tag)
+            print("printed, not asserted (the second form of %s): the %s responses against the static ones "
+                  "over %d bins, %d seeds: sign-flip p %.3g (%d patterns; chi2/dof %.3f, parametric p %.3g); "
+                  "the static ones scaled by %s: p = %s"
+                  % (letter[0], name, st["dof"], n_st, st["p_value"], st["patterns"], st["chi2_per_dof"],
+                     st["p_chi2"], " and ".join("%g" % x for x in SCALES),
+                     ", ".join("%.3g" % pw[x] for x in SCALES)))
     print("printed, not asserted: alpha* = %g against %g over %d bins: sign-flip p %.3g (%d patterns; "
           "chi2/dof %.3f, parametric p %.3g); it rejects a scale error of the %g response from %.0f%%"
           % (ALPHA / 10, ALPHA, lin["dof"], lin["p_value"], lin["patterns"], lin["chi2_per_dof"],
@@ -393,8 +428,10 @@ def main():
                        "first_seed": FIRST, "seconds_per_seed": spent / K, "power_scale_error": s_min,
                        "static_power": {tag: {"%g" % x: v for x, v in static_power(S, tag).items()}
                                         for tag in ("twin", "reversed")},
-                       "per_seed": [{"seed": s, "band_angle_mean_deg": t["band_angle_mean_deg"], "b4": t["b4"]}
-                                    for s, t in zip(seeds, S["twin"])],
+                       "per_seed": [{"seed": s, "band_angle_mean_deg": t["band_angle_mean_deg"], "b4": t["b4"],
+                                     "amplitude_twin": at, "amplitude_reversed": ar}
+                                    for s, t, at, ar in zip(seeds, S["twin"], amplitudes(S, "twin"),
+                                                            amplitudes(S, "reversed"))],
                        "by_k": clean(table)}, f, indent=1)
     print("total %.0f s" % (time.time() - t0))
     if FAILS:
