@@ -88,6 +88,20 @@ static void record_row(h5out *o, const sim *s, const strain *e, double *eps_yy, 
     *syy = v[4];
 }
 
+/* The share of the run done, for the progress line and its ETA: the top wall's
+ * strain so far over the wall strain at which eps_yy will reach the target, if
+ * eps_yy follows the wall from now on. The packing's eps_yy lags the wall's
+ * strain (0.37 of it early in a run, 0.6 to 0.8 at eps_yy = 0.5%), so
+ * eps_yy / target read as the share done gave ETAs 1.7 to 2.2 times the run's
+ * early on; this one is 0.7 to 0.8 times it early and within 5% from the
+ * middle on (README.md, "Progress"). */
+static double bx_progress(const sim *s, const bx_state *bs, double eps_yy, double target)
+{
+    const double done = (bs->h0 - sim_height(s)) / bs->h0;
+    const double left = fmax(0.0, target - eps_yy);
+    return done > 0.0 ? fmin(1.0, done / (done + left)) : 0.0;
+}
+
 static const char BX_USAGE[] =
     "usage: eshelby biaxial [-c FILE.ini] [--set section.key=value ...] --from PACKING.h5\n"
     "                       -o RUN.h5 [--force] [--quiet]\n"
@@ -295,7 +309,7 @@ int biaxial_main(int argc, char **argv)
         char what[200];
         snprintf(what, sizeof what, "eps_yy %.4e sigma_yy/p0 %.4f | %.1f M p-steps/s", eps_yy, syy,
                  (s.step - steps_rate) * (double)s.g.n / fmax(1e-9, now - t_rate) * 1e-6);
-        cli_progress_show(&prog, fmin(1.0, fmax(0.0, eps_yy / target)), what, 0);
+        cli_progress_show(&prog, bx_progress(&s, &bs, eps_yy, target), what, eps_yy >= target);
         stopped = cli_stop_requested();
         double every = cf->biaxial.checkpoint_interval;
         if (stopped || (every > 0.0 ? now - last_ckpt >= every : snap)) {

@@ -30,6 +30,10 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      above 1%) and rolling springs; without it, none.
   7. bad configurations: each class gets its message and status 2, and
      nothing is written or overwritten.
+  8. the progress lines: the share done that each reports is the top wall's
+     (the wall leads the packing's eps_yy), at least eps_yy over the target
+     (100% at most), never falls by more than 0.2 percentage points from one
+     line to the next, and the last line says 100.0%.
 """
 import json
 import os
@@ -201,24 +205,25 @@ def test_output_invariance(d, pk):
                   "observable %s equal at every common step" % name)
 
 
-def progress_until(p, fraction):
+def progress_until(p, eps):
     """Reads the progress lines of a running biaxial command (on its stderr)
-    until one reports at least `fraction` of the run; True when one did,
-    False when the command ended first."""
+    until one reports eps_yy >= eps; True when one did, False when the
+    command ended first."""
     for line in p.stderr:
-        head = line.split("%", 1)[0]
+        words = line.split()
         try:
-            if float(head) >= 100.0 * fraction:
+            if float(words[words.index("eps_yy") + 1]) >= eps:
                 return True
-        except ValueError:
+        except (ValueError, IndexError):
             continue
     return False
 
 
 def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), tag=""):
     """A run started on 2 threads, stopped at a random point between 15% and
-    45% of its progress (the progress lines, every 0.1 s, say where it is; the
-    run lasts seconds and writes a checkpoint every tenth of it), then resumed
+    45% of its target strain (the progress lines, every 0.1 s, say where it is;
+    the run lasts seconds and writes a checkpoint at every tenth of the target
+    strain, its snapshots), then resumed
     on 1 thread, must end bitwise identical to the uninterrupted run on 1.
     threads.adapt = 0 keeps each run on the threads it was given, even beside
     busy tasks: the part run on 2 threads is kept short for that. extra: more
@@ -226,6 +231,7 @@ def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), 
     args = ["biaxial", "--from", pk, "--set", "biaxial.target_strain=0.01", "--set", "biaxial.checkpoint_interval=0",
             "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST + list(extra)
     one, two = (dict(os.environ, OMP_NUM_THREADS=t) for t in ("1", "2"))
+    target = [float(a.split("=")[1]) for a in args if a.startswith("biaxial.target_strain=")][-1]
     ref = os.path.join(d, "ref%s.h5" % tag)
     check(eshelby(ESHELBY, args + ["-q", "-o", ref], one)[0] == 0, "uninterrupted reference run%s, 1 thread" % tag)
     with h5py.File(ref, "r") as f:
@@ -245,11 +251,11 @@ def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), 
         at = rng.uniform(0.15, 0.45)
         p = subprocess.Popen([ESHELBY] + args + ["-o", out], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                              text=True, env=two)
-        running = progress_until(p, at)
+        running = progress_until(p, at * target)
         had_ckpt = os.path.exists(ckpt)
         p.send_signal(sig)
         p.communicate()
-        check(running and had_ckpt, "signal %d sent at %.0f%% of the run, while it ran, after a checkpoint" % (sig, 100 * at))
+        check(running and had_ckpt, "signal %d sent at %.0f%% of the target strain, while it ran, after a checkpoint" % (sig, 100 * at))
         want = -signal.SIGKILL if sig == signal.SIGKILL else 128 + signal.SIGTERM
         check(p.returncode == want, "signal %d: exit status %d == %d (SIGKILL: killed; SIGTERM: 143 after a checkpoint)"
               % (sig, p.returncode, want))
@@ -274,6 +280,26 @@ def test_rolling_resume(d, pk):
     (to eps_yy = 0.4%, to keep it short)."""
     test_kill_resume(d, pk, ["--set", "contact.mu_r=0.2", "--set", "biaxial.target_strain=0.004"],
                      (signal.SIGTERM,), "-rolling")
+
+
+def test_progress(d, pk):
+    """Item 8 on a run's progress lines (every 0.1 s, not on a terminal)."""
+    target = 0.01
+    r = subprocess.run([ESHELBY, "biaxial", "--from", pk, "--set", "biaxial.target_strain=%g" % target,
+                        "--set", "output.progress_interval=0.1", "-o", os.path.join(d, "progress.h5")] + FAST,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines = [ln.split() for ln in r.stderr.splitlines() if "% eps_yy" in ln and " ETA " in ln]
+    shares = [float(w[0].rstrip("%")) for w in lines]
+    eps = [float(w[w.index("eps_yy") + 1]) for w in lines]
+    check(r.returncode == 0 and len(lines) >= 5, "progress: run done with %d progress lines (5 or more)" % len(lines))
+    if not lines:
+        return
+    lag = min(sh - min(100.0, 100.0 * e / target) for sh, e in zip(shares, eps))
+    check(lag >= -0.1, "progress: every line's share done at least eps_yy over the target (smallest lead %.2f "
+          "points, -0.1 allowed for the print's rounding)" % lag)
+    drop = max([a - b for a, b in zip(shares, shares[1:])] + [0.0])
+    check(drop <= 0.2, "progress: the share done never falls by more than 0.2 points (largest fall %.2f)" % drop)
+    check(shares[-1] == 100.0, "progress: the last line says %.1f%% (100.0%%)" % shares[-1])
 
 
 def test_bad_config(d, pk):
@@ -311,7 +337,8 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         t = time.time()
         pk = test_prepare(d)
-        for test in (test_biaxial, test_output_invariance, test_kill_resume, test_rolling_resume, test_bad_config):
+        for test in (test_biaxial, test_output_invariance, test_kill_resume, test_rolling_resume, test_progress,
+                     test_bad_config):
             t1 = time.time()
             test(d, pk)
             print("  (%s: %.1f s)" % (test.__name__, time.time() - t1))
