@@ -69,10 +69,10 @@ the first form of d and e, which seeds 1..12 showed to have no power and to
 find an asymmetry at mu = 0.6; docs/RESULTS.md); the same bin-by-bin test of
 the 1e-2 and -sigma* responses against the static ones and its power (the
 second form, whose power the floor's tail took on fresh seeds); the 1e-3
-responses against the static ones, the smallest scale error of the 1e-3 response that the comparison with
-1e-2 detects at P; the pooled analysis of every
-1e-2 response with its 95% bootstrap intervals; and the numbers of a to e for
-the first k = 2, 3, 4, 6, 8, ... seeds, to see how they fall with k.
+responses against the static ones, the smallest scale error of the 1e-3
+response that the comparison with 1e-2 detects at P; the pooled analysis of
+every 1e-2 response with its 95% bootstrap intervals; and the numbers of a to
+e for the first k = 2, 3, 4, 6, 8, ... seeds, to see how they fall with k.
 """
 import concurrent.futures
 import json
@@ -339,14 +339,15 @@ def main():
 
     def cp(t):
         return "%5.2f %8.2g" % (t["chi2_per_dof"], t["p_value"]) if t else "   -          "
-    def am(t):
+
+    def amp(t):
         return "%5.3f; %7.2g %7.2g %7.2g" % (t["median"], t["p_1"], t["p_0.5"], t["p_1.5"])
     for r in table:
         print("  %2d  %6.2f +- %5.2f  %6.3f +- %6.3f  %s %s %s %s %s %2d   %s   %s" % (
             r["k"], r["angle95"][0], r["angle95"][3] - r["angle95"][0], r["b4_95"][0],
             r["b4_95"][3] - r["b4_95"][0], cp(r["linearity"]), cp(r["reversal"]), cp(r["static_twin"]),
-            cp(r["static_small"]), cp(r["static_reversed"]), r["static_n"], am(r["amplitude_twin"]),
-            am(r["amplitude_reversed"])))
+            cp(r["static_small"]), cp(r["static_reversed"]), r["static_n"], amp(r["amplitude_twin"]),
+            amp(r["amplitude_reversed"])))
     r = table[-1]
     s_min = power(S)
     print("power: with %d seeds the linearity test rejects (p <= %g) a scale error of %.1f%% or more "
