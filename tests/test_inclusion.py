@@ -71,8 +71,11 @@ the 1e-2 and -sigma* responses against the static ones and its power (the
 second form, whose power the floor's tail took on fresh seeds); the 1e-3
 responses against the static ones, the smallest scale error of the 1e-3
 response that the comparison with 1e-2 detects at P; the pooled analysis of
-every 1e-2 response with its 95% bootstrap intervals; and the numbers of a to
-e for the first k = 2, 3, 4, 6, 8, ... seeds, to see how they fall with k.
+every 1e-2 response with its 95% bootstrap intervals; the numbers of a to e
+for the first k = 2, 3, 4, 6, 8, ... seeds, to see how they fall with k; and,
+for the same k, the part of the response even in sigma* (even_part: the
+cos 2theta coefficients b_2 and the mean band angles of the -sigma* runs
+against the twins', per seed, by the sign test; docs/RESULTS.md).
 """
 import concurrent.futures
 import json
@@ -225,7 +228,30 @@ def measure(k, S):
                               if len(solved) >= 2 else None)
     for tag in ("twin", "reversed"):
         r["amplitude_" + tag] = amplitude_test(amplitudes(S, tag)[:k])
+    r["even"] = even_part(S, k)
     return r
+
+
+def even_part(S, k):
+    """The part of the response that does not change sign with sigma*, on the
+    first k seeds: per seed the cos 2theta coefficient b_2 of the -sigma*
+    response minus that of the sigma* twins (each divided by its own alpha*,
+    so that a linear response gives 0 and an even one twice its b_2), and the
+    difference of their mean band angles; the median, how many are positive
+    and the sign test of median 0 of each. And the odd part, the mean of the
+    two profiles: its amplitude along the static one (sign test of median 1)."""
+    db2 = [rv["fourier"]["b"][1] - tw["fourier"]["b"][1] for tw, rv in zip(S["twin"][:k], S["reversed"][:k])]
+    dang = [tw["band_angle_mean_deg"] - rv["band_angle_mean_deg"] for tw, rv in zip(S["twin"][:k], S["reversed"][:k])]
+    odd = [None if st is None else es.amplitude([0.5 * (a + b) for a, b in zip(profile(tw), profile(rv))],
+                                                 profile(st))
+           for tw, rv, st in zip(S["twin"][:k], S["reversed"][:k], S["static"][:k])]
+    odd = [x for x in odd if x is not None]
+    out = {}
+    for name, v, c in (("db2", db2, 0.0), ("dangle", dang, 0.0), ("odd_amplitude", odd, 1.0)):
+        t = es.sign_test(v, c) if v else {"p_value": 1.0, "above": 0, "below": 0}
+        out[name] = {"median": float(np.median(v)) if v else float("nan"), "n": len(v), "above": t["above"],
+                     "p_value": t["p_value"]}
+    return out
 
 
 def amplitudes(S, tag):
@@ -348,6 +374,14 @@ def main():
             r["b4_95"][3] - r["b4_95"][0], cp(r["linearity"]), cp(r["reversal"]), cp(r["static_twin"]),
             cp(r["static_small"]), cp(r["static_reversed"]), r["static_n"], amp(r["amplitude_twin"]),
             amp(r["amplitude_reversed"])))
+    print("the even part of the reversal (printed, not asserted): per seed b_2(-sigma*) - b_2(sigma*), the "
+          "twins' mean band angle minus the -sigma* runs' [deg], and the amplitude of the odd part (their mean "
+          "profile) along the static one; median, how many above 0 (0, 1) of n, sign-test p")
+    for r in table:
+        e = r["even"]
+        print("  %2d  %s" % (r["k"], "   ".join("%+.3f %2d of %2d %8.2g" % (e[x]["median"], e[x]["above"], e[x]["n"],
+                                                                          e[x]["p_value"])
+                                             for x in ("db2", "dangle", "odd_amplitude"))))
     r = table[-1]
     s_min = power(S)
     print("power: with %d seeds the linearity test rejects (p <= %g) a scale error of %.1f%% or more "
