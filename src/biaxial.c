@@ -93,7 +93,7 @@ static void record_row(h5out *o, const sim *s, const strain *e, double *eps_yy, 
  * eps_yy follows the wall from now on. The packing's eps_yy lags the wall's
  * strain (0.37 of it early in a run, 0.6 to 0.8 at eps_yy = 0.5%), so
  * eps_yy / target read as the share done gave ETAs 1.7 to 2.2 times the run's
- * early on; this one is 0.7 to 0.8 times it early and within 5% from the
+ * early on; this one is 0.65 to 0.85 times it early and within 5% from the
  * middle on (README.md, "Progress"). */
 static double bx_progress(const sim *s, const bx_state *bs, double eps_yy, double target)
 {
