@@ -266,8 +266,10 @@ def amplitude_test(amps):
     a = [x for x in amps if x is not None]
     out = {"n": len(a), "median": float(np.median(a)) if a else float("nan")}
     for c in (1.0,) + SCALES:
-        out["p_%g" % c] = es.sign_test(a, c)["p_value"] if a else 1.0
-    out["above_1"] = es.sign_test(a, 1.0)["above"] if a else 0
+        t = es.sign_test(a, c) if a else {"p_value": 1.0, "above": 0}
+        out["p_%g" % c] = t["p_value"]
+        if c == 1.0:
+            out["above_1"] = t["above"]
     return out
 
 
