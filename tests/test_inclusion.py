@@ -248,7 +248,7 @@ def even_part(S, k):
     odd = [x for x in odd if x is not None]
     out = {}
     for name, v, c in (("db2", db2, 0.0), ("dangle", dang, 0.0), ("odd_amplitude", odd, 1.0)):
-        t = es.sign_test(v, c) if v else {"p_value": 1.0, "above": 0, "below": 0}
+        t = es.sign_test(v, c)
         out[name] = {"median": float(np.median(v)) if v else float("nan"), "n": len(v), "above": t["above"],
                      "p_value": t["p_value"]}
     return out
@@ -266,7 +266,7 @@ def amplitude_test(amps):
     a = [x for x in amps if x is not None]
     out = {"n": len(a), "median": float(np.median(a)) if a else float("nan")}
     for c in (1.0,) + SCALES:
-        t = es.sign_test(a, c) if a else {"p_value": 1.0, "above": 0}
+        t = es.sign_test(a, c)
         out["p_%g" % c] = t["p_value"]
         if c == 1.0:
             out["above_1"] = t["above"]
