@@ -285,7 +285,8 @@ def main():
     ckpts = [m for m in ("mu0.2", "mu0.6", "mu2") if os.path.exists(os.path.join(out, m, "biaxial.ckpt"))]
     check(rc == 130 and "interrupted" in log and len(ckpts) >= 2,
           "SIGTERM %.1f s into the biaxial tests: exit %d, checkpoints of %s" % (into or 0, rc, ckpts))
-    check(re.search(r"estimated \d", log) is not None, "an estimated time is printed before the run")
+    check(re.search(r"estimated (?:between )?\d", log) is not None, "an estimated time is printed before the run "
+          "(one figure, or a range when the speed probes disagree)")
     rc, log, took = run([esh, "run", exp0, "--output", out])
     print(log)
     check(rc == 0, "the rerun finishes the study (%.0f s)" % took)
