@@ -25,7 +25,7 @@
 
 static const char ANALYZE_USAGE[] =
     "usage: eshelby analyze RESPONSE.h5 [MORE.h5 ...] [-o SUMMARY.json] [--force] [-q | --quiet]\n"
-    "         [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
+    "         [--odd] [--rmin 0.1] [--rmax 0.3] [--bins 72]\n"
     "         [--classes-from 0.05] [--classes-to 0.45] [--class-width 0.05] [--class-bins 36]\n"
     "         [--collapse-rmax 0.35] [--fit-at-centres] [--moduli MODULI.json]\n"
     "         [--bootstrap 1000] [--bootstrap-seed 1]\n"
@@ -44,7 +44,13 @@ static const char ANALYZE_USAGE[] =
     "mean of the files' bin means and its standard error, the mean and standard error of\n"
     "their band angles and b_4, and 68% and 95% bootstrap intervals of the pooled fit's\n"
     "harmonics and band angles from --bootstrap resamples of the files (0: none), drawn\n"
-    "from --bootstrap-seed.\n";
+    "from --bootstrap-seed.\n"
+    "--odd: the inputs are pairs, each a response to sigma* followed by the response of the\n"
+    "same snapshot and centre to its reverse (`eshelby inclusion --set inclusion.alpha=-A\n"
+    "--unperturbed FIRST.h5`). Each pair counts as one response: its odd part (R(sigma*) -\n"
+    "R(-sigma*)) / 2, the part linear in sigma*, is what is analysed and pooled; its even part\n"
+    "(R(sigma*) + R(-sigma*)) / 2, the part that keeps its sign, is fitted too (`odd` in the\n"
+    "summary: each pair's even b_2 and b_4, and the even parts' pooled fit).\n";
 
 /* The command line. */
 typedef struct {
@@ -55,19 +61,23 @@ typedef struct {
     const char *out;    /* -o, or NULL */
     const char *moduli; /* --moduli, or NULL */
     int force, quiet;
+    int odd;            /* --odd: the inputs are pairs (sigma*, -sigma*) */
     int resamples;      /* --bootstrap */
     long boot_seed;     /* --bootstrap-seed */
     char *json;         /* the summary's path: out, or in with .h5 replaced by .json */
 } args;
 
-/* The responses read: pooled into one, and each analysed alone. */
+/* The responses read: pooled into one, and each analysed alone. With
+ * --odd a response is a pair's odd part, and its even part is kept beside. */
 typedef struct {
-    analyze_response r;      /* every file's grains, normalised as the first's */
-    analyze_realisation *rs; /* [nr] each file alone; nr = 0 for a single file */
+    analyze_response r;      /* every response's grains, normalised as the first's */
+    analyze_realisation *rs; /* [nr] each response alone; nr = 0 for a single one */
     analyze_result *alone;   /* [nr] their analyses */
     int nr;
-    double median;           /* of the files' own fit_resid (analyze_flag_outliers) */
+    double median;           /* of the responses' own fit_resid (analyze_flag_outliers) */
     char *names;             /* the files, space-separated, for the summary */
+    analyze_response even;   /* --odd: the even parts, pooled as r */
+    analyze_odd odd;         /* --odd: the pairs and their even parts' fits */
 } inputs;
 
 static void args_free(args *c)
@@ -77,16 +87,21 @@ static void args_free(args *c)
     memset(c, 0, sizeof *c);
 }
 
-/* What the options leave to check: an input, -o for several, and options
- * that make an analysis (caught before reading anything). Returns the number
- * of problems, each reported. */
+/* What the options leave to check: an input (pairs with --odd), -o for
+ * several, and options that make an analysis (caught before reading
+ * anything). Returns the number of problems, each reported. */
 static int check_args(const args *c)
 {
     if (!c->in) {
         fputs("eshelby analyze: no response file given\n", stderr);
         return 1;
     }
-    if (c->nmore && !c->out) {
+    if (c->odd && c->nmore % 2 == 0) {
+        fprintf(stderr, "eshelby analyze: --odd takes pairs of files (a response, then its "
+                        "reverse); %d given\n", c->nmore + 1);
+        return 1;
+    }
+    if (c->nmore > c->odd && !c->out) {
         fputs("eshelby analyze: several responses are pooled into one summary: give -o\n", stderr);
         return 1;
     }
@@ -123,6 +138,7 @@ static int parse_args(int argc, char **argv, args *c)
         {"--force", NULL, OPT_FLAG, &c->force, OPT_ANY, NULL, NULL},
         {"--quiet", "-q", OPT_FLAG, &c->quiet, OPT_ANY, NULL, NULL},
         {"--fit-at-centres", NULL, OPT_FLAG, &c->o.at_centres, OPT_ANY, NULL, NULL},
+        {"--odd", NULL, OPT_FLAG, &c->odd, OPT_ANY, NULL, NULL},
         {"--bootstrap", NULL, OPT_INT, &c->resamples, 0, 1e9, NULL, NULL},
         {"--bootstrap-seed", NULL, OPT_LONG, &c->boot_seed, 0, 0x1p53, NULL, NULL},
     };
@@ -173,6 +189,14 @@ static int claim_output(args *c)
 static void inputs_free(inputs *in)
 {
     analyze_response_free(&in->r);
+    analyze_response_free(&in->even);
+    if (in->odd.even)
+        analyze_result_free(in->odd.even);
+    util_free(in->odd.even);
+    util_free(in->odd.files);
+    util_free(in->odd.alpha);
+    util_free(in->odd.even_b2);
+    util_free(in->odd.even_b4);
     for (int k = 0; k < in->nr && in->alone; k++)
         analyze_result_free(&in->alone[k]);
     util_free(in->alone);
@@ -181,29 +205,83 @@ static void inputs_free(inputs *in)
     memset(in, 0, sizeof *in);
 }
 
-/* Pooled file k, named name (k = 0: the first, already read into in->r):
- * analysed alone into in->alone[k] and in->rs[k], then its grains appended
- * to in->r. Returns
- * 0, or -1 with a message in err. */
-static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o, char *err,
-                     int errlen)
+/* Input file k: the first, or one of the others. */
+static const char *input_file(const args *c, int k)
 {
-    analyze_response b = {.n = 0};
-    const analyze_response *alone = &in->r;
+    return k ? c->more[k - 1] : c->in;
+}
+
+/* Response k into r: input file k, or with --odd the odd part of pair k
+ * (files 2k and 2k + 1), its even part into even and both alphas* into
+ * in->odd. Returns 0, or -1 after saying why (r and even are then empty). */
+static int read_response(const args *c, inputs *in, int k, analyze_response *r,
+                         analyze_response *even)
+{
+    char err[512];
+    const char *f = input_file(c, c->odd ? 2 * k : k);
+    if (analyze_read(f, r, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: %s\n", err);
+        return -1;
+    }
+    if (!c->odd)
+        return 0;
+    const char *g = input_file(c, 2 * k + 1);
+    if (analyze_read(g, even, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: %s\n", err);
+        analyze_response_free(r);
+        return -1;
+    }
+    in->odd.files[2 * k] = f;
+    in->odd.files[2 * k + 1] = g;
+    in->odd.alpha[2 * k] = r->alpha;
+    in->odd.alpha[2 * k + 1] = even->alpha;
+    if (analyze_response_halves(r, even, err, sizeof err) != 0) {
+        fprintf(stderr, "eshelby analyze: --odd: '%s' and '%s': %s\n", f, g, err);
+        analyze_response_free(r);
+        analyze_response_free(even);
+        return -1;
+    }
+    return 0;
+}
+
+/* Response k (k = 0: the first, already in in->r and in->even), analysed
+ * alone into in->alone[k] and in->rs[k] under name, then pooled into in->r;
+ * with --odd its even part's b_2 and b_4 into in->odd and the even part
+ * pooled into in->even. Returns 0, or -1 after saying why. */
+static int pool_response(const args *c, inputs *in, int k, const char *name)
+{
+    char err[512];
+    analyze_response b = {.n = 0}, be = {.n = 0};
+    const analyze_response *alone = &in->r, *even = &in->even;
     if (k) {
-        if (analyze_read(name, &b, err, errlen) != 0)
+        if (read_response(c, in, k, &b, &be) != 0)
             return -1;
         alone = &b;
+        even = &be;
     }
     analyze_result *one = &in->alone[k];
-    int rc = analyze_run(alone, o, one, err, errlen);
+    int rc = analyze_run(alone, &c->o, one, err, sizeof err);
     if (rc == 0) {
         in->rs[k] = (analyze_realisation){name, one->n_fit, one->b4, one->bands.mean_deg,
                                           one->fit_resid, 0, one->fit_values};
         if (k)
-            rc = analyze_response_pool(&in->r, k, &b, err, errlen);
+            rc = analyze_response_pool(&in->r, k, &b, err, sizeof err);
     }
+    if (rc == 0 && c->odd) {
+        analyze_result ev;
+        rc = analyze_run(even, &c->o, &ev, err, sizeof err);
+        if (rc == 0) {
+            in->odd.even_b2[k] = ev.b[1];
+            in->odd.even_b4[k] = ev.b[3];
+            analyze_result_free(&ev);
+        }
+        if (rc == 0 && k)
+            rc = analyze_response_pool(&in->even, k, &be, err, sizeof err);
+    }
+    if (rc)
+        fprintf(stderr, "eshelby analyze: '%s': %s\n", name, err);
     analyze_response_free(&b);
+    analyze_response_free(&be);
     return rc ? -1 : 0;
 }
 
@@ -212,35 +290,55 @@ static int pool_file(inputs *in, int k, const char *name, const analyze_opts *o,
  * Returns 0, or -1 after saying why (in is then empty). */
 static int load_inputs(const args *c, inputs *in)
 {
-    char err[512];
     memset(in, 0, sizeof *in);
-    if (analyze_read(c->in, &in->r, err, sizeof err) != 0) {
-        fprintf(stderr, "eshelby analyze: %s\n", err);
+    const int nfiles = c->nmore + 1, nresp = c->odd ? nfiles / 2 : nfiles;
+    if (c->odd) {
+        in->odd.npairs = nresp;
+        in->odd.files = util_alloc((size_t)nfiles, sizeof(char *));
+        in->odd.alpha = util_alloc((size_t)nfiles, sizeof(double));
+        in->odd.even_b2 = util_alloc((size_t)nresp, sizeof(double));
+        in->odd.even_b4 = util_alloc((size_t)nresp, sizeof(double));
+    }
+    if (read_response(c, in, 0, &in->r, &in->even) != 0) {
+        inputs_free(in);
         return -1;
     }
-    size_t len = strlen(c->in) + 1;
-    for (int k = 0; k < c->nmore; k++)
-        len += strlen(c->more[k]) + 1;
+    size_t len = 1;
+    for (int k = 0; k < nfiles; k++)
+        len += strlen(input_file(c, k)) + 1;
     in->names = util_alloc(len, 1);
-    strcpy(in->names, c->in);
-    /* Pooled files are also analysed one by one, to show which of them
-     * scatter far more than the others. */
-    in->nr = c->nmore ? c->nmore + 1 : 0;
+    for (int k = 0; k < nfiles; k++) {
+        strcat(in->names, k ? " " : "");
+        strcat(in->names, input_file(c, k));
+    }
+    /* Pooled responses are also analysed one by one, to show which of them
+     * scatter far more than the others; so is a pair's even part. */
+    in->nr = nresp > 1 ? nresp : 0;
     in->rs = util_alloc((size_t)in->nr + 1, sizeof(analyze_realisation));
     in->alone = util_alloc((size_t)in->nr + 1, sizeof(analyze_result));
-    for (int k = 0; k < in->nr; k++) {
-        const char *name = k ? c->more[k - 1] : c->in;
-        if (pool_file(in, k, name, &c->o, err, sizeof err) != 0) {
-            fprintf(stderr, "eshelby analyze: '%s': %s\n", name, err);
+    /* A single pair goes through too, for its even part's own b_2 and b_4. */
+    const int walk = in->nr ? in->nr : c->odd;
+    for (int k = 0; k < walk; k++) {
+        const char *name = input_file(c, c->odd ? 2 * k : k);
+        if (pool_response(c, in, k, name) != 0) {
             inputs_free(in);
             return -1;
         }
-        if (k) {
-            strcat(in->names, " ");
-            strcat(in->names, name);
-        }
+        if (!in->nr)
+            analyze_result_free(&in->alone[0]);
     }
     in->median = analyze_flag_outliers(in->rs, in->nr);
+    if (c->odd) {
+        in->odd.even = util_alloc(1, sizeof(analyze_result));
+        char err[512];
+        if (analyze_run(&in->even, &c->o, in->odd.even, err, sizeof err) != 0) {
+            fprintf(stderr, "eshelby analyze: the even part: %s\n", err);
+            util_free(in->odd.even);
+            in->odd.even = NULL;
+            inputs_free(in);
+            return -1;
+        }
+    }
     return 0;
 }
 
@@ -272,7 +370,8 @@ static int write_summary(const char *json, const inputs *in, const analyze_resul
     if (!f) {
         fprintf(stderr, "eshelby analyze: cannot write '%s': %s\n", tmp, strerror(errno));
     } else {
-        analyze_write_json(f, &in->r, res, in->names, in->rs, in->nr, pp, ens);
+        analyze_write_json(f, &in->r, res, in->names, in->rs, in->nr, pp, ens,
+                           in->odd.npairs ? &in->odd : NULL);
         int bad = ferror(f);
         bad |= fclose(f) != 0;
         if (bad || rename(tmp, json) != 0) {
@@ -338,6 +437,10 @@ static void report(const args *c, const inputs *in, const analyze_result *res,
         print_summary(in->names, c->json, &in->r, res, in->rs, in->nr);
     if (!c->quiet && ens)
         print_ensemble(ens);
+    if (!c->quiet && in->odd.npairs)
+        printf("  odd part of %d pair%s (sigma*, -sigma*); even part: b2 %.4g, b4 %.4g (per "
+               "alpha* p0), fit residual %.3g\n", in->odd.npairs, in->odd.npairs > 1 ? "s" : "",
+               in->odd.even->b[1], in->odd.even->b[3], in->odd.even->fit_resid);
     if (!c->quiet && pp)
         printf("  predicted from %s: b2 %.4g b4 %.4g b6 %.4g, band angles %.3f %.3f %.3f "
                "%.3f, mean %.3f\n", c->moduli, pp->b[1], pp->b[3], pp->b[5],

@@ -107,9 +107,50 @@ static void write_ensemble(FILE *f, const ensemble *e)
     fputs("\n    }\n  }", f);
 }
 
+/* The `odd` block: the pairs, each with its even part's b_2 and b_4, and the
+ * even parts' pooled fit. */
+static void write_odd(FILE *f, const analyze_odd *d, int bins)
+{
+    const analyze_result *e = d->even;
+    fputs(",\n  \"odd\": {\n    \"pairs\": [", f);
+    for (int k = 0; k < d->npairs; k++) {
+        fputs(k ? ",\n      {\"response\": " : "\n      {\"response\": ", f);
+        json_str(f, d->files[2 * k]);
+        fputs(", \"reversed\": ", f);
+        json_str(f, d->files[2 * k + 1]);
+        fputs(", \"alpha\": ", f);
+        json_arr(f, d->alpha + 2 * k, 2);
+        fputs(", \"even_b2\": ", f);
+        json_num(f, d->even_b2[k]);
+        fputs(", \"even_b4\": ", f);
+        json_num(f, d->even_b4[k]);
+        fputc('}', f);
+    }
+    fprintf(f, "\n    ],\n    \"even\": {\"fit_ok\": %s", e->fit_ok ? "true" : "false");
+    fputs(", \"fourier\": {\"a0\": ", f);
+    json_num(f, e->a0);
+    fputs(", \"a\": ", f);
+    json_arr(f, e->a, ANALYZE_KMAX);
+    fputs(", \"b\": ", f);
+    json_arr(f, e->b, ANALYZE_KMAX);
+    fputc('}', f);
+    json_key(f, "      ", "harmonics");
+    json_arr(f, e->c, ANALYZE_KMAX);
+    json_key(f, "      ", "b2");
+    json_num(f, e->b[1]);
+    json_key(f, "      ", "b4");
+    json_num(f, e->b[3]);
+    json_key(f, "      ", "fit_residual_rms");
+    json_num(f, e->fit_resid);
+    json_key(f, "      ", "fit_values");
+    json_arr(f, e->fit_values, bins);
+    fputs("}\n  }", f);
+}
+
 void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result *res,
                         const char *input, const analyze_realisation *rs, int nr,
-                        const analyze_prediction *pred, const ensemble *ens)
+                        const analyze_prediction *pred, const ensemble *ens,
+                        const analyze_odd *odd)
 {
     const analyze_opts *o = &res->o;
     const int K = ANALYZE_KMAX, cb = o->class_bins;
@@ -216,6 +257,8 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     }
     if (ens)
         write_ensemble(f, ens);
+    if (odd)
+        write_odd(f, odd, o->bins);
     if (pred) {
         fputs(",\n  \"prediction\": {\n    \"moduli\": ", f);
         json_str(f, pred->source ? pred->source : "");

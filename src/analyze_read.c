@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "util.h"
 
@@ -43,6 +44,60 @@ int analyze_response_pool(analyze_response *a, int na, const analyze_response *b
     for (int c = 0; c < 4; c++)
         a->D[c] = (a->D[c] * na + b->D[c] * kd) / (na + 1);
     a->n_c = (int)lround(((double)a->n_c * na + b->n_c) / (na + 1));
+    return 0;
+}
+
+/* Why a and b are not a pair of reversed responses, into why; 0 when they are. */
+static int not_a_pair(const analyze_response *a, const analyze_response *b, char *why, int len)
+{
+    if (!(a->alpha * b->alpha < 0.0))
+        return snprintf(why, (size_t)len, "alpha* %g and %g are not of opposite signs", a->alpha,
+                        b->alpha);
+    for (int c = 0; c < 4; c++)
+        if (fabs(a->sigma_star[c] / a->alpha - b->sigma_star[c] / b->alpha) >
+            1e-12 * (fabs(a->sigma_star[c] / a->alpha) + 1e-300))
+            return snprintf(why, (size_t)len, "sigma* / alpha* differ (component %d)", c);
+    if (!a->source || !b->source || strcmp(a->source, b->source) || a->frame != b->frame ||
+        a->step != b->step || a->steps != b->steps)
+        return snprintf(why, (size_t)len,
+                        "they come from other runs or snapshots (source '%s' and '%s', snapshot "
+                        "%ld and %ld, %ld and %ld steps)",
+                        a->source ? a->source : "?", b->source ? b->source : "?", a->frame,
+                        b->frame, a->steps, b->steps);
+    if (a->R != b->R || a->centre[0] != b->centre[0] || a->centre[1] != b->centre[1])
+        return snprintf(why, (size_t)len, "their inclusions differ (R %g and %g, centre (%g, %g) "
+                        "and (%g, %g))", a->R, b->R, a->centre[0], a->centre[1], b->centre[0],
+                        b->centre[1]);
+    if (a->n != b->n)
+        return snprintf(why, (size_t)len, "%d and %d grains", a->n, b->n);
+    for (int i = 0; i < a->n; i++)
+        if (a->x[i] != b->x[i] || a->y[i] != b->y[i] || a->inside[i] != b->inside[i])
+            return snprintf(why, (size_t)len, "grain row %d is not at the same place", i);
+    return 0;
+}
+
+int analyze_response_halves(analyze_response *a, analyze_response *b, char *err, int errlen)
+{
+    char why[400];
+    if (not_a_pair(a, b, why, sizeof why)) {
+        snprintf(err, (size_t)errlen, "not a response and its reverse: %s", why);
+        return -1;
+    }
+    /* k R_b is b's response per a's alpha*: its odd part is a's, its even
+     * part a's with the other sign. */
+    const double k = a->alpha / b->alpha;
+    for (long i = 0; i < 3 * (long)a->n; i++) {
+        double p = a->dstress[i], m = k * b->dstress[i];
+        a->dstress[i] = 0.5 * (p + m);
+        b->dstress[i] = 0.5 * (p - m);
+    }
+    for (int c = 0; c < 4; c++) {
+        double p = a->D[c], m = k * b->D[c];
+        a->D[c] = 0.5 * (p + m);
+        b->D[c] = 0.5 * (p - m);
+        b->sigma_star[c] = a->sigma_star[c];
+    }
+    b->alpha = a->alpha;
     return 0;
 }
 

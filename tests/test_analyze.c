@@ -531,6 +531,87 @@ static void ensemble_block(const char *json, int k, const char *what)
     }
 }
 
+/* A response and its reverse built from the uniform file: an odd part
+ * g = -cos 4theta and an even part 0.3 cos 2theta (in g's units per alpha*),
+ * the reverse at alpha* = -2 SYN_ALPHA. analyze_response_halves gives both
+ * back exactly, and refuses pairs that are not of one snapshot and centre. */
+static void halves(const char *uni, const analyze_opts *o)
+{
+    printf("odd and even parts of a pair\n");
+    analyze_response a, b;
+    analyze_result res;
+    char err[512];
+    const double k = -2.0, even = 0.3;
+    for (int t = 0; t <= 5; t++) {
+        if (analyze_read(uni, &a, err, sizeof err) || analyze_read(uni, &b, err, sizeof err))
+            util_die("%s", err);
+        /* The synthetic file names no run: both name the same one (pair 5: another). */
+        char *src[2];
+        for (int m = 0; m < 2; m++) {
+            src[m] = util_alloc(16, 1);
+            strcpy(src[m], m && t == 5 ? "other.h5" : "run.h5");
+        }
+        a.source = src[0];
+        b.source = src[1];
+        /* a = odd + even; b, the response at k alpha*, = k odd + |k| even */
+        for (int i = 0; i < a.n; i++) {
+            double r2 = a.x[i] * a.x[i] + a.y[i] * a.y[i], th = atan2(a.y[i], a.x[i]);
+            double e = even * cos(2.0 * th) * SYN_ALPHA * a.p0 * a.R * a.R / r2;
+            double *da = a.dstress + 3 * (size_t)i, *db = b.dstress + 3 * (size_t)i;
+            for (int c = 0; c < 3; c++)
+                db[c] = k * da[c];
+            da[0] -= 0.5 * e;
+            da[1] += 0.5 * e;
+            db[0] -= fabs(k) * 0.5 * e;
+            db[1] += fabs(k) * 0.5 * e;
+        }
+        b.alpha = k * a.alpha;
+        for (int c = 0; c < 4; c++)
+            b.sigma_star[c] = k * a.sigma_star[c];
+        const char *bad = NULL;
+        if (t == 1) {
+            b.alpha = -b.alpha;
+            for (int c = 0; c < 4; c++)
+                b.sigma_star[c] = -b.sigma_star[c];
+            bad = "opposite signs";
+        } else if (t == 2) {
+            b.x[17] += 1e-9;
+            bad = "row 17";
+        } else if (t == 3) {
+            b.centre[0] += 1e-3;
+            bad = "inclusions differ";
+        } else if (t == 4) {
+            b.sigma_star[1] = 0.5 * b.alpha;
+            bad = "sigma* / alpha*";
+        } else if (t == 5) {
+            bad = "other runs";
+        }
+        int rc = analyze_response_halves(&a, &b, err, sizeof err);
+        if (bad) {
+            CHECK(rc != 0 && strstr(err, bad), "pair %d: not refused, or the message '%s' lacks '%s'",
+                  t, rc ? err : "", bad);
+        } else {
+            CHECK(rc == 0, "halves: %s", err);
+            CHECK(b.alpha == a.alpha, "the even part is not per the first file's alpha*");
+            if (analyze_run(&a, o, &res, err, sizeof err))
+                util_die("%s", err);
+            printf("  odd part: b2 %.3g, b4 %.12g\n", res.b[1], res.b[3]);
+            CHECK_ABS(res.b[3], -1.0, 1e-9, "the odd part's b4");
+            CHECK_ABS(res.b[1], 0.0, 1e-9, "the odd part's b2");
+            CHECK_ABS(res.bands.mean_deg, 45.0, 1e-6, "the odd part's band angle");
+            analyze_result_free(&res);
+            if (analyze_run(&b, o, &res, err, sizeof err))
+                util_die("%s", err);
+            printf("  even part: b2 %.12g, b4 %.3g\n", res.b[1], res.b[3]);
+            CHECK_ABS(res.b[1], even, 1e-9, "the even part's b2");
+            CHECK_ABS(res.b[3], 0.0, 1e-9, "the even part's b4");
+            analyze_result_free(&res);
+        }
+        analyze_response_free(&a);
+        analyze_response_free(&b);
+    }
+}
+
 static int run_cmd(int argc, const char **argv)
 {
     return analyze_main(argc, (char **)argv);
@@ -580,6 +661,7 @@ static void synthetic(const char *dir, int keep)
           res.b4_class[0]);
     analyze_result_free(&res);
     analyze_response_free(&r);
+    halves(uni, &o);
     /* The paper's literal recipe (basis at the bin centres) on the same file:
      * b4 damped by sinc(2 * 5 deg) = 0.99493, within the sampling noise. */
     analyze_opts oc = o;

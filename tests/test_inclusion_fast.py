@@ -39,6 +39,15 @@ dynamics amplify, some 4e-9 p0 whatever alpha* (so 4e-4 of the response here).
 5. A bad call: -o in a missing folder, exit 2, the folder named on stderr,
    nothing created, within 10 s although inclusion.t_hold = 1000 T0 would make
    the twins run for many minutes: the check comes before them.
+6. `eshelby analyze --odd` on the responses of 1 and 2: exit 0; its pair and
+   alphas* in the summary; linear at this alpha*, so the odd part's b_k are
+   those of the response alone within 2e-3 and the even part's within 2e-3
+   of them (L2); the pair in the other order gives the same odd b_k and the
+   even ones negated (the even part is per the first file's alpha*), bit for
+   bit; the pair pooled with itself in the other order: two realisations,
+   their even b_2 +-b_2 of the pair alone, the odd b_k one pair's and the even
+   ones cancelled, within 1e-9 (relative); a pair with the alpha* = 0 file of 3, or three files, is exit 2 with
+   the reason and no summary.
 """
 import json
 import math
@@ -114,6 +123,53 @@ def check_layout(f):
     return d
 
 
+def odd_parts(esh, w, plus, minus, zero):
+    """Check 6: `eshelby analyze --odd` on the pair (plus, minus) and on it reversed."""
+    def fit(name):
+        with open(w(name)) as f:
+            j = json.load(f)
+        return j, np.array(j["fourier"]["b"]), np.array(j["odd"]["even"]["fourier"]["b"])
+    rc, out, err, _ = run(esh, ["analyze", "--odd", plus, minus, "-o", w("odd.json")])
+    check(rc == 0 and "odd part of 1 pair" in out, "analyze --odd PLUS MINUS: exit %d, the odd part "
+          "named %s" % (rc, tail(err)))
+    rc2, _, err2, _ = run(esh, ["analyze", "--odd", minus, plus, "-o", w("odd-rev.json"), "-q"])
+    check(rc2 == 0, "analyze --odd MINUS PLUS: exit %d %s" % (rc2, tail(err2)))
+    if rc or rc2:
+        return
+    j, b, be = fit("odd.json")
+    with open(w("plus.json")) as f:
+        b_plus = np.array(json.load(f)["fourier"]["b"])
+    pair = j["odd"]["pairs"]
+    check(len(pair) == 1 and pair[0]["alpha"] == [ALPHA, -ALPHA],
+          "the summary's pair: %s" % [(p["response"], p["reversed"], p["alpha"]) for p in pair])
+    dev = np.linalg.norm(b - b_plus) / np.linalg.norm(b_plus)
+    check(dev <= 2e-3, "linear at alpha* %g: the odd part's b_k are the response's within %.2e "
+          "<= 2e-3 (L2)" % (ALPHA, dev))
+    even = np.linalg.norm(be) / np.linalg.norm(b)
+    check(even <= 2e-3, "the even part's b_k are %.2e <= 2e-3 of the odd part's" % even)
+    _, b_r, be_r = fit("odd-rev.json")
+    check(np.array_equal(b_r, b) and np.array_equal(be_r, -be),
+          "the pair in the other order: the same odd b_k, the even b_k negated, exactly")
+    rc, _, err, _ = run(esh, ["analyze", "--odd", plus, minus, minus, plus, "-o", w("odd2.json"), "-q",
+                              "--bootstrap", "0"])
+    check(rc == 0, "analyze --odd, the pair pooled with itself reversed: exit %d %s" % (rc, tail(err)))
+    if rc == 0:
+        j2, b2, be2 = fit("odd2.json")
+        e2 = [p["even_b2"] for p in j2["odd"]["pairs"]]
+        check(len(e2) == 2 and len(j2.get("realisations", [])) == 2 and e2[0] == -e2[1] == be[1],
+              "two pairs, two realisations, their even b_2 %s = (b_2, -b_2) of the pair alone" % e2)
+        off = np.linalg.norm(b2 - b) / np.linalg.norm(b)
+        left = np.linalg.norm(be2) / np.linalg.norm(be)
+        check(off <= 1e-9 and left <= 1e-9, "pooled: the odd b_k those of one pair within %.1e <= 1e-9, "
+              "the even parts cancel to %.1e <= 1e-9 of one" % (off, left))
+    rc, _, err, _ = run(esh, ["analyze", "--odd", plus, zero, "-o", w("bad.json")])
+    check(rc == 2 and "opposite signs" in err and not os.path.exists(w("bad.json")),
+          "analyze --odd with an alpha* = 0 file: exit %d == 2, said why, nothing written %s" % (rc, tail(err)))
+    rc, _, err, _ = run(esh, ["analyze", "--odd", plus, minus, zero, "-o", w("bad.json")])
+    check(rc == 2 and "takes pairs" in err and not os.path.exists(w("bad.json")),
+          "analyze --odd with three files: exit %d == 2, said why %s" % (rc, tail(err)))
+
+
 def main():
     if len(sys.argv) != 3:
         print(__doc__, file=sys.stderr)
@@ -155,6 +211,10 @@ def main():
     rc, _, err, _ = run(esh, inc + alpha(0.0) + ["--unperturbed", plus, "-o", zero])
     check(rc == 0 and not np.any(dstress(zero)),
           "alpha* 0, twin 0 reused: exit %d, dstress all zeros exactly %s" % (rc, tail(err)))
+
+    # 6. the odd and even parts (after 3: its alpha* = 0 file is a pair it refuses)
+    if os.path.exists(minus):
+        odd_parts(esh, w, plus, minus, zero)
 
     # 4. the static response
     static = w("static.h5")
