@@ -17,8 +17,10 @@ Stages, each one command of eshelby or of this script:
                              peak) and the series of strains for the band-angle curve
   inclusion/mu<M>/<label>    twin runs at one state or strain of the series
                              (at the centres after the first: .../<label>/c<j>, each
-                             reusing the first centre's unperturbed twin)
-  analyze/mu<M>/<label>      band angles, harmonics, collapse (JSON)
+                             reusing the first centre's unperturbed twin; with
+                             reversed = yes each also .../reversed, at -sigma*)
+  analyze/mu<M>/<label>      band angles, harmonics, collapse (JSON); with reversed,
+                             of the odd part of the pair
   pool/mu<M>/<label>         with several realisations or centres: every response of
                              the label pooled, with the ensemble's statistics
   static/mu<M>/<label>/<rule>  the static (linear) response of the same snapshot,
@@ -76,6 +78,10 @@ EXPERIMENT_KEYS = {
                 "nearest points of a square grid of centre_spacing whose band-fit annulus "
                 "clears the walls by centre_clearance (with the defaults 9 fit, at any N and "
                 "target strains up to 15%)"),
+    "reversed": (bool, False, None, None, "also run each inclusion with -sigma* (reusing its "
+                 "unperturbed twin, half the cost of the first) and analyse the odd part (R(sigma*) "
+                 "- R(-sigma*)) / 2, the response linear in sigma*, with the even part's b2 beside "
+                 "it (docs/RESULTS.md: the twins alone carry an even part that tilts their bands)"),
     "centre_spacing": (float, 0.1, 0.01, 0.5, "spacing of the grid of inclusion centres, in L0"),
     "centre_clearance": (float, 0.05, 0.0, 0.5, "least distance in L0 from the band-fit annulus "
                          "(r < 0.3 L0) of a centre to a wall of the smallest box of the test"),
@@ -284,6 +290,7 @@ class Stage:
         self.failed = failed
         self.provisional = False  # of a denser series guessed before its states are found
         self.twin = None  # inclusion: the earlier response whose unperturbed twin it reuses
+        self.reverse = False  # inclusion: at -sigma* (reversed = yes)
 
 
 class Study:
@@ -313,6 +320,10 @@ class Study:
             raise ExperimentError("%s: [experiment] static_every = %g is below biaxial.snapshot_strain "
                                   "= %g: strains of the denser series would share a snapshot"
                                   % (self.exp_path, self.every, snap))
+        if self.exp["reversed"] and float(self.config_value("inclusion", "alpha")) == 0:
+            raise ExperimentError("%s:%d: [experiment] reversed = yes needs inclusion.alpha != 0 "
+                                  "(sigma* and -sigma* are then the same)"
+                                  % (self.exp_path, self.lines["reversed"]))
         # realisation k has seed grains.seed + k - 1 (the first: the configuration's)
         seed = int(self.config_value("grains", "seed"))
         self.seeds = [seed + k for k in range(self.exp["realisations"])]
@@ -412,11 +423,18 @@ class Study:
                                   [self.path(t, "inc-%s.h5" % name)], "inclusion")
                         i.twin = first.outputs[0] if first else None
                         first = first or i
-                        a = Stage("analyze/" + sid, [i.id], [self.path(t, "inc-%s.json" % name)],
-                                  "analyze")
-                        i.label = a.label = lab
-                        i.centre = a.centre = c
-                        st += [i, a]
+                        pair = [i]
+                        if self.exp["reversed"]:
+                            # at -sigma*, with the unperturbed twin of i (its own or reused)
+                            v = Stage("inclusion/%s/reversed" % sid, [i.id],
+                                      [self.path(t, "inc-%s-reversed.h5" % name)], "inclusion")
+                            v.twin, v.reverse = i.outputs[0], True
+                            pair.append(v)
+                        a = Stage("analyze/" + sid, [x.id for x in pair],
+                                  [self.path(t, "inc-%s.json" % name)], "analyze")
+                        for x in pair + [a]:
+                            x.label, x.centre = lab, c
+                        st += pair + [a]
                     st += self.static_stages(t, lab, s.id)
                 dense, guess = self.dense_labels(t)
                 for lab in dense:
@@ -433,7 +451,9 @@ class Study:
             # every response of a friction and label, of every realisation and centre
             for mu in self.exp["frictions"]:
                 for lab in self.labels:
-                    ins = [x.id for x in st if x.kind == "inclusion" and x.mu == mu and x.label == lab]
+                    # the responses (with reversed, pairs) in their analyses' order
+                    ins = [d for x in st if x.kind == "analyze" and x.mu == mu and x.label == lab
+                           for d in x.deps]
                     x = Stage("pool/%s/%s" % (mu_tag(mu), lab), ins,
                               [self.path(mu_tag(mu), "pooled-%s.json" % lab)], "pool")
                     x.mu, x.label, x.tag = mu, lab, mu_tag(mu)
@@ -505,6 +525,8 @@ class Study:
              "static_every": self.every, "rules": list(RULES)}
         if len(self.seeds) * len(self.centres) > 1:  # an ensemble, pooled per label
             d.update(seeds=self.seeds, centres=[list(c) for c in self.centres])
+        if self.exp["reversed"]:  # the analyses are of the odd parts
+            d["reversed"] = True
         return json.dumps(d, indent=1) + "\n"
 
     def key(self, x, hasher):
@@ -593,6 +615,8 @@ def inclusion_command(s, x, resume):
     if x.centre:
         cmd += ["--set", "inclusion.dx=%.12g" % s.centres[x.centre][0],
                 "--set", "inclusion.dy=%.12g" % s.centres[x.centre][1]]
+    if x.reverse:
+        cmd += ["--set", "inclusion.alpha=%r" % -float(s.config_value("inclusion", "alpha"))]
     if x.label != "beginning":
         cmd += ["--set", "inclusion.rate_factor=%g" % s.exp["late_rate_factor"]]
         if s.exp["late_quiet_time"]:
@@ -624,7 +648,8 @@ def analyze_command(s, x, resume):
     label pooled, with the ensemble's statistics and bootstrap intervals."""
     ins = [s.stages[d].outputs[0] for d in x.deps]
     boot = ["--bootstrap", str(POOL_BOOTSTRAP), "--bootstrap-seed", "1"] if x.kind == "pool" else []
-    return [s.eshelby, "analyze"] + ins + ["-o", x.outputs[0]] + boot + ["--force", "--quiet"]
+    odd = ["--odd"] if s.exp["reversed"] else []
+    return [s.eshelby, "analyze"] + odd + ins + ["-o", x.outputs[0]] + boot + ["--force", "--quiet"]
 
 
 def report_command(s, x, resume):
@@ -1333,10 +1358,12 @@ def write_slurm(study, folder, cpus):
     groups = [("prepare", [x.id for x in st if x.kind == "prepare"], []),
               ("biaxial", ["biaxial/%s,states/%s" % (t, t) for t in fr], ["prepare"]),
               ("static", ["static/%s/*,moduli/%s/*" % (t, t) for t in fr], ["biaxial"]),
-              # one task per friction and state, with its other centres, which
-              # reuse the first one's unperturbed twin
-              ("inclusion", [x.id + (",%s/c*" % x.id if len(study.centres) > 1 else "")
-                             for x in st if x.kind == "inclusion" and not x.centre], ["biaxial"]),
+              # one task per friction and state, with its other centres and its
+              # reversed runs, which reuse the first one's unperturbed twin
+              ("inclusion", [x.id + (",%s/*" % x.id if len(study.centres) > 1 or
+                                     study.exp["reversed"] else "")
+                             for x in st if x.kind == "inclusion" and not x.centre and
+                             not x.reverse], ["biaxial"]),
               ("analyze", [x.id for x in st if x.kind == "analyze"], ["inclusion"])] + \
         [("pool", pool, ["inclusion"])] * bool(pool) + \
         [("report", ["report"], ["analyze", "static"] + ["pool"] * bool(pool))]

@@ -578,7 +578,8 @@ def numbers(out, study, runs):
     with open(os.path.join(out, "config.ini")) as f:
         config = f.read()
     res = {"name": study["name"], "n": study["n"], "eshelby_version": first.get("eshelby_version"),
-           "git": first.get("git"), "config": config, "frictions": []}
+           "git": first.get("git"), "config": config, "reversed": bool(study.get("reversed")),
+           "frictions": []}
     for run in runs:
         st = run["states"]
         rows = []
@@ -592,6 +593,8 @@ def numbers(out, study, runs):
                          "sliding_fraction": p.get("sliding_fraction"),
                          "coordination": p.get("coordination"), "sigma_yy": p.get("sigma_yy"),
                          "flag": flag_of(s)})
+            if "odd" in s:  # reversed = yes: the row is the odd part's; the even part's b2
+                rows[-1]["even_b2"] = s["odd"]["even"]["b2"]
         res["frictions"].append({"mu": run["mu"], "peak_sigma_yy": st["peak_sigma_yy"],
                                  "eps_yy_at_peak": st["eps_yy_at_peak"],
                                  "max_eps_v": st["max_eps_v"],
@@ -692,16 +695,19 @@ def tables(res):
             fr["mu"], f(fr["peak_sigma_yy"], "%.3f"), f(100 * fr["eps_yy_at_peak"], "%.3f"),
             f(100 * fr["max_eps_v"], "%.3f"), f(100 * fr["eps_yy_at_max_eps_v"], "%.3f")))
     out = [("Peak stress and maximum density per friction", lines)]
+    even = res.get("reversed")
     for fr in res["frictions"]:
         t = ["| state | eps_yy | band angles [deg] | mean +- s.e. | b4 | c_1..c_8 (per alpha* p0) "
-             "| b4 / D | sliding | Z | warning |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| b4 / D |%s sliding | Z | warning |" % (" even b2 |" if even else ""),
+             "|---|---|---|---|---|---|---|---|---|---|" + "---|" * bool(even)]
         for r in sorted(fr["states"], key=lambda r: r["eps_yy"]):
-            t.append("| %s | %s%% | %s | %s +- %s | %s | %s | %s | %s | %s | %s |" % (
+            t.append("| %s | %s%% | %s | %s +- %s | %s | %s | %s |%s %s | %s | %s |" % (
                 STATE_TITLES.get(r["state"], r["state"]), f(100 * r["eps_yy"], "%.4f"),
                 ", ".join(f(a, "%.1f") for a in r["band_angles_deg"]),
                 f(r["band_angle_mean_deg"], "%.1f"), f(r["band_angle_sem_deg"], "%.1f"),
                 f(r["b4"], "%.3f"), " ".join(f(c, "%.2f") for c in r["harmonics"]),
-                f(r["b4_over_D"], "%.3f"), f(r["sliding_fraction"], "%.3f"),
+                f(r["b4_over_D"], "%.3f"), " %s |" % f(r.get("even_b2"), "%.3f") if even else "",
+                f(r["sliding_fraction"], "%.3f"),
                 f(r["coordination"], "%.3f"), WARN + r["flag"] if r["flag"] else ""))
         out.append(("mu = %g" % fr["mu"], t))
         if any(r["moduli"] is not None for r in fr.get("static_series", [])):
@@ -772,6 +778,13 @@ def write(out, study, figs, res):
                  len(study["labels"]) - 3, " and every %g of eps_yy up to the maximum stress"
                  % study["static_every"] if study.get("static_every") else "",
                  res["eshelby_version"], res["git"], when))
+    if res.get("reversed"):
+        intro += (" Every inclusion also ran with -sigma* (reusing its unperturbed twin): the band "
+                  "angles, harmonics and figures of the analyses are those of the odd part "
+                  "(R(sigma*) - R(-sigma*)) / 2, the response linear in sigma*, and the tables' "
+                  "even b2 is the cos 2theta coefficient of the even part (R(sigma*) + R(-sigma*)) "
+                  "/ 2 per alpha* p0, which tilts the bands of a response to sigma* alone "
+                  "(docs/RESULTS.md). The maps of Fig. 6 are of the response to sigma*.")
     fl = res["flagged"]
     flag_line = ("%d of the %d responses (twins and static) %s flagged: %s a rearrangement "
                  "or a failed fit, not a linear response (a harmonic above %g per alpha* p0, or "

@@ -131,6 +131,14 @@ add_test(NAME test_campaign_ensemble_py
   COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign_ensemble.py $<TARGET_FILE:eshelby>
           ${CMAKE_CURRENT_BINARY_DIR}/test_campaign_ensemble.work)
 set_tests_properties(test_campaign_ensemble_py PROPERTIES LABELS fast TIMEOUT 600)
+# eshelby run with reversed = yes (two centres) at N = 256 on one core: the
+# -sigma* stages beside the inclusions, their reuse of the unperturbed twin and
+# cost, the analyses and pooled summaries of the odd parts, the report's even
+# b2, the Slurm tasks, and turning it off and on; about 25 s.
+add_test(NAME test_campaign_reversed_py
+  COMMAND ${ESHELBY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign_reversed.py $<TARGET_FILE:eshelby>
+          ${CMAKE_CURRENT_BINARY_DIR}/test_campaign_reversed.work)
+set_tests_properties(test_campaign_reversed_py PROPERTIES LABELS fast TIMEOUT 600)
 # Random values inside every key's range at N = 256 (issue 22): each run ends
 # with exit status 0, 1 or 2 and a message, never a signal. Run under the
 # sanitizers: label "fuzz", the first 60 cases (CI, `scripts/test.sh
