@@ -30,9 +30,9 @@ int analyze_response_pool(analyze_response *a, int na, const analyze_response *b
  * per a's alpha*), a's dstress becomes the odd part (R_a + k R_b) / 2, the
  * response linear in sigma*, and b's the even part (R_a - k R_b) / 2, which
  * keeps its sign when sigma* flips; both per a's alpha* (for k = -1 they are
- * (R(sigma*) -+ R(-sigma*)) / 2): b takes a's alpha* and sigma*, a's D becomes
- * the pair's odd D and b's the even D. Returns 0, or -1 with a message saying which
- * of these differs. */
+ * (R(sigma*) -+ R(-sigma*)) / 2): b takes a's alpha* and sigma*, a's D
+ * becomes the pair's odd D and b's the even D. Returns 0, or -1 with a
+ * message saying which of these differs. */
 int analyze_response_halves(analyze_response *a, analyze_response *b, char *err, int errlen);
 
 void analyze_response_free(analyze_response *r); /* response_free */

@@ -588,8 +588,8 @@ static void halves(const char *uni, const analyze_opts *o)
         }
         int rc = analyze_response_halves(&a, &b, err, sizeof err);
         if (bad) {
-            CHECK(rc != 0 && strstr(err, bad), "pair %d: not refused, or the message '%s' lacks '%s'",
-                  t, rc ? err : "", bad);
+            CHECK(rc != 0 && strstr(err, bad),
+                  "pair %d: not refused, or the message '%s' lacks '%s'", t, rc ? err : "", bad);
         } else {
             CHECK(rc == 0, "halves: %s", err);
             CHECK(b.alpha == a.alpha, "the even part is not per the first file's alpha*");
