@@ -61,6 +61,24 @@ def read_response(path):
     return d, attrs
 
 
+def read_odd_part(path, reversed_path):
+    """The odd part of a response and its reverse (`eshelby analyze --odd`):
+    read_response of path with dstress (R_a + k R_b) / 2, k = alpha*_a / alpha*_b,
+    per path's alpha*. Exits with a message unless the two have opposite
+    alpha* and their grains at the same places."""
+    import numpy as np
+
+    d, at = read_response(path)
+    e, bt = read_response(reversed_path)
+    if not (at["alpha"] and bt["alpha"] and at["alpha"] * bt["alpha"] < 0) or \
+            d["x"].shape != e["x"].shape or not (np.array_equal(d["x"], e["x"]) and
+                                                 np.array_equal(d["y"], e["y"])):
+        raise SystemExit("%s and %s: not a response and its reverse (alpha* %s and %s, or other "
+                         "grains)" % (path, reversed_path, at["alpha"], bt["alpha"]))
+    d["dstress"] = 0.5 * (d["dstress"] + at["alpha"] / bt["alpha"] * e["dstress"])
+    return d, at
+
+
 # ---- INI ------------------------------------------------------------------------
 
 class IniError(Exception):

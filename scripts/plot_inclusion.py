@@ -58,7 +58,7 @@ from matplotlib.patches import Circle  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from eshelby_files import read_response  # noqa: E402
+from eshelby_files import read_odd_part, read_response  # noqa: E402
 
 DPI = 150
 KMAX = 8
@@ -216,10 +216,12 @@ def save_map(fig, mesh, axes, diverging, out):
 
 
 def read_panels(responses):
-    """read_response of every file, with dstress checked to be [N, 3]."""
+    """read_response of every file, or read_odd_part of every pair (path,
+    reversed path), with dstress checked to be [N, 3]."""
     panels = []
     for path in responses:
-        d, at = read_response(path)
+        d, at = read_odd_part(*path) if isinstance(path, tuple) else read_response(path)
+        path = path[0] if isinstance(path, tuple) else path
         ds = d["dstress"]
         if ds.ndim != 2 or ds.shape[1] != 3:
             raise SystemExit("%s: /response/dstress should be [N, 3]" % path)

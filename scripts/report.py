@@ -27,7 +27,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot_biaxial as pb  # noqa: E402
 import plot_inclusion as pi  # noqa: E402
-from eshelby_files import read_response  # noqa: E402
+from eshelby_files import read_odd_part, read_response  # noqa: E402
 from plot_inclusion import plt, np, DPI, fmt  # noqa: E402
 
 STATE_TITLES = {"beginning": "beginning", "max_density": "maximum density",
@@ -217,7 +217,9 @@ def fig_maps(out, runs, study, path):
     for i, run in enumerate(rows):
         for j, lab in enumerate(STATES):
             ax = axes[i, j]
-            d, at = read_response(os.path.join(out, run["tag"], "inc-%s.h5" % lab))
+            base = os.path.join(out, run["tag"], "inc-%s" % lab)
+            d, at = read_odd_part(base + ".h5", base + "-reversed.h5") if study.get("reversed") \
+                else read_response(base + ".h5")
             _, lim = pi.draw_map(ax, d, at)
             ax.set_xticks([])
             ax.set_yticks([])
@@ -229,8 +231,9 @@ def fig_maps(out, runs, study, path):
                 ax.set_title(STATE_TITLES[lab], fontsize=10)
             if j == 0:
                 ax.set_ylabel(r"$\mu_m$ = %g" % run["mu"], fontsize=10)
-    fig.suptitle(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ (dark: increase, white: decrease), "
-                 r"N = %d, $\alpha^*$ = %g" % (study["n"], runs[0]["inc"]["beginning"]["alpha"]),
+    fig.suptitle(r"%s$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ (dark: increase, white: decrease), "
+                 r"N = %d, $\alpha^*$ = %g" % ("odd part of " if study.get("reversed") else "",
+                                                study["n"], runs[0]["inc"]["beginning"]["alpha"]),
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=100)  # nine maps of every grain: a lighter file
@@ -450,22 +453,23 @@ def pooled_note(runs, labels):
 
 def response_files(out, run, s):
     """The response files of a pooled summary's realisations, as written in it
-    or relative to the study's folder or the friction's; None if one is
-    missing."""
-    files = []
-    for r in s.get("realisations", []):
-        f = r["file"]
+    or relative to the study's folder or the friction's (of a summary of odd
+    parts, the pairs (response, reversed)); None if one is missing."""
+    def find(f):
         at = [p for p in (f, os.path.join(out, f), os.path.join(out, run["tag"], f),
                           os.path.join(out, run["tag"], os.path.basename(f))) if os.path.exists(p)]
-        if not at:
-            return None
-        files.append(at[0])
-    return files
+        return at[0] if at else None
+    if "odd" in s:
+        files = [(find(p["response"]), find(p["reversed"])) for p in s["odd"]["pairs"]]
+        return None if any(None in f for f in files) else files
+    files = [find(r["file"]) for r in s.get("realisations", [])]
+    return None if None in files else files
 
 
-def fig_mean_maps(out, runs, path):
+def fig_mean_maps(out, runs, path, odd=False):
     """The ensemble-mean maps (plot_inclusion.ensemble_map) as Fig. 6 lays out
-    its maps: a row per friction with pooled realisations, a column per state."""
+    its maps: a row per friction with pooled realisations, a column per state;
+    odd: they are maps of odd parts (reversed = yes)."""
     rows = sorted(runs, key=lambda r: -r["mu"])
     fig, axes = plt.subplots(len(rows), 3, figsize=(10.5, 3.6 * len(rows)), squeeze=False)
     for i, run in enumerate(rows):
@@ -488,8 +492,9 @@ def fig_mean_maps(out, runs, path):
                 ax.set_title(STATE_TITLES[lab], fontsize=10)
             if j == 0:
                 ax.set_ylabel(r"$\mu_m$ = %g" % run["mu"], fontsize=10)
-    fig.suptitle(r"ensemble mean of $\Delta\sigma_{yy} - \Delta\sigma_{xx}$ (dark: increase, "
-                 "white: decrease), on square cells about the inclusion centre", fontsize=10)
+    fig.suptitle(r"ensemble mean of %s$\Delta\sigma_{yy} - \Delta\sigma_{xx}$ (dark: increase, "
+                 "white: decrease), on square cells about the inclusion centre"
+                 % ("the odd part of " if odd else ""), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
@@ -512,18 +517,19 @@ def figures(out, study, runs):
                     "the maximum density is its maximum)."))
     pi.plot_theory(out=add("fig5-theory.png", "Fig. 5: the theory's f(theta) for a compressive "
                            "and a dilating eigenstrain."))
+    odd = " (the odd part (R(sigma*) - R(-sigma*)) / 2 of each pair)" if study.get("reversed") else ""
     fig_maps(out, runs, study, add("fig6-maps.png", "Fig. 6: the response "
-             "dsigma_yy - dsigma_xx at the three states, one row per friction."
+             "dsigma_yy - dsigma_xx%s at the three states, one row per friction." % odd
              + flag_note(runs, STATES)))
     means = [run for run in runs if any(lab in run["pooled"] for lab in STATES)]
     if means:
         fig_mean_maps(out, means, add("fig6m-maps-mean.png", "Fig. 6, ensemble mean: "
-                      "dsigma_yy - dsigma_xx averaged over the realisations pooled at each state "
-                      "(%s); each response is binned on square cells about its own inclusion "
+                      "dsigma_yy - dsigma_xx%s averaged over the realisations pooled at each "
+                      "state (%s); each response is binned on square cells about its own inclusion "
                       "centre (the mean of the grains outside V in a cell), then each cell is "
                       "the mean over the responses with grains there; blank: inside V or no "
                       "grain, or a state with one realisation (its map is Fig. 6)."
-                      % pooled_note(means, STATES)))
+                      % (odd, pooled_note(means, STATES))), bool(odd))
     mid = runs[len(runs) // 2]
     ens = pi.ensemble_of(mid["pooled"].get("beginning"))
     pi.plot_collapse(shown(mid, "beginning") if "beginning" in mid["pooled"] else
@@ -780,11 +786,11 @@ def write(out, study, figs, res):
                  res["eshelby_version"], res["git"], when))
     if res.get("reversed"):
         intro += (" Every inclusion also ran with -sigma* (reusing its unperturbed twin): the band "
-                  "angles, harmonics and figures of the analyses are those of the odd part "
+                  "angles, harmonics and figures (the maps included) are those of the odd part "
                   "(R(sigma*) - R(-sigma*)) / 2, the response linear in sigma*, and the tables' "
                   "even b2 is the cos 2theta coefficient of the even part (R(sigma*) + R(-sigma*)) "
                   "/ 2 per alpha* p0, which tilts the bands of a response to sigma* alone "
-                  "(docs/RESULTS.md). The maps of Fig. 6 are of the response to sigma*.")
+                  "(docs/RESULTS.md).")
     fl = res["flagged"]
     flag_line = ("%d of the %d responses (twins and static) %s flagged: %s a rearrangement "
                  "or a failed fit, not a linear response (a harmonic above %g per alpha* p0, or "

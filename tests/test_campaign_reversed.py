@@ -19,7 +19,9 @@ one core (about a minute):
    pools the two pairs of its state (both centres) in order, their odd parts
    as two realisations.
 4. summary.json says reversed and carries each state's even b2 (that of its
-   analysis); report.md names the odd part and has the even b2 column.
+   analysis); report.md names the odd part, in the captions of Figs. 6 and 6m
+   too, and has the even b2 column; the maps' odd part (read_odd_part) is
+   (R(sigma*) - R(-sigma*)) / 2 exactly.
 5. Slurm: the inclusion job's tasks, one per state, cover every inclusion
    stage, the reversed ones included, each once.
 6. The same study without reversed = yes has the analyses of the responses
@@ -149,7 +151,16 @@ def main():
     check(summ.get("reversed") is True and all(rows[lab].get("even_b2") == even[lab] for lab in LABELS),
           "summary.json: reversed, each state's even b2 its analysis' %s" % even)
     md = open(os.path.join(out, "report.md")).read()
-    check("odd part" in md and "| even b2 |" in md, "report.md names the odd part and has an even b2 column")
+    check("odd part" in md and "| even b2 |" in md and
+          re.search(r"Fig\. 6: the response dsigma_yy - dsigma_xx \(the odd part", md) and
+          re.search(r"Fig\. 6, ensemble mean: dsigma_yy - dsigma_xx \(the odd part", md),
+          "report.md names the odd part, in Fig. 6's and 6m's captions too, and has an even b2 column")
+    from eshelby_files import read_odd_part
+    d, _ = read_odd_part(p("inc-beginning.h5"), p("inc-beginning-reversed.h5"))
+    with h5py.File(p("inc-beginning.h5"), "r") as f, h5py.File(p("inc-beginning-reversed.h5"), "r") as g:
+        half = 0.5 * (f["response/dstress"][()] - g["response/dstress"][()])
+    check(np.array_equal(d["dstress"], half), "the maps' odd part (read_odd_part) is (R(sigma*) - "
+          "R(-sigma*)) / 2, exactly")
 
     # 5. Slurm
     slurm = os.path.join(work, "slurm")
