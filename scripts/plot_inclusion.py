@@ -3,7 +3,7 @@
 
   /usr/bin/python3 scripts/plot_inclusion.py map RESPONSE.h5 [RESPONSE2.h5 ...] [-o OUT.png]
                                              [--label L ...] [--cmap grey|diverging] [--limit P0]
-                                             [--mean [--cell L0]]
+                                             [--mean [--cell L0]] [--odd]
   /usr/bin/python3 scripts/plot_inclusion.py collapse SUMMARY.json [-o OUT.png]
   /usr/bin/python3 scripts/plot_inclusion.py harmonics SUMMARY.json [SUMMARY2.json ...]
                                              [-o OUT.png] [--label L ...] [--signed]
@@ -24,7 +24,10 @@ map        every grain as a disk of its true radius about the inclusion centre,
            square cells of --cell L0 (default 4 mean grain radii of the first
            file) about its own inclusion centre (the grains outside V, the
            mean of a cell's grains), then per cell the mean over the files
-           with grains there; blank cells: inside V or no grain.
+           with grains there; blank cells: inside V or no grain. --odd: the
+           responses are pairs, each a response to sigma* and its reverse at
+           -sigma* (`eshelby analyze --odd`), and each pair is drawn as its
+           odd part (R(sigma*) - R(-sigma*)) / 2.
 collapse   f(theta) per radial class from the summary of `eshelby analyze`
            (Fig. 7), with the fitted 8-harmonic series as a thick line. For a
            summary of several pooled responses (its `ensemble`), each class is
@@ -180,9 +183,18 @@ def map_title(at, label):
             % (fmt(at["mu"]), fmt(None if eps is None else 100 * eps, "%.3g"), fmt(at["alpha"])))
 
 
+def first_file(responses):
+    """The first response's file (of a pair: its response to sigma*)."""
+    return responses[0][0] if isinstance(responses[0], tuple) else responses[0]
+
+
+def odd_title(responses):
+    return "odd part of " if isinstance(responses[0], tuple) else ""
+
+
 def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
-    """One panel per response, all on one colour scale: limit, or the largest
-    of the panels' own 98th-percentile limits."""
+    """One panel per response (or pair, read_panels), all on one colour scale:
+    limit, or the largest of the panels' own 98th-percentile limits."""
     if labels and len(labels) != len(responses):
         raise SystemExit("map: %d labels for %d responses" % (len(labels), len(responses)))
     panels = read_panels(responses)
@@ -197,9 +209,10 @@ def plot_map(responses, out=None, labels=(), diverging=False, limit=None):
                       "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim_used))
         ax.set_ylabel(r"$y - y_c$ [$L_0$]")
         label = labels[i] if labels else None
-        ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  " + map_title(at, label)
-                     if n == 1 else map_title(at, label))
-    return [save_map(fig, pc, list(axes[0]), diverging, out or stem(responses[0], ".h5") + "-map.png")]
+        ax.set_title(odd_title(responses) + r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$:  " +
+                     map_title(at, label) if n == 1 else map_title(at, label))
+    return [save_map(fig, pc, list(axes[0]), diverging,
+                     out or stem(first_file(responses), ".h5") + "-map.png")]
 
 
 def save_map(fig, mesh, axes, diverging, out):
@@ -301,9 +314,10 @@ def plot_ensemble_map(responses, out=None, label=None, diverging=False, limit=No
     ax.set_xlabel(r"$x - x_c$ [$L_0$]   (cells of %.3g $L_0$)" % cell + ("" if diverging else
                   "\ndark: increase, white: decrease (limits $\\pm$%.3g $p_0$)" % lim))
     ax.set_ylabel(r"$y - y_c$ [$L_0$]")
-    ax.set_title(r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$, mean of %d:  " % m["k"]
-                 + map_title(m["at"], label))
-    return [save_map(fig, mesh, ax, diverging, out or stem(responses[0], ".h5") + "-mean-map.png")]
+    ax.set_title(odd_title(responses) + r"$\Delta\sigma_{yy} - \Delta\sigma_{xx}$, mean of %d:  "
+                 % m["k"] + map_title(m["at"], label))
+    return [save_map(fig, mesh, ax, diverging,
+                     out or stem(first_file(responses), ".h5") + "-mean-map.png")]
 
 
 def draw_collapse(ax, s, name="summary"):
@@ -453,6 +467,11 @@ def plot_theory(exx=None, eyy=None, out=None):
 
 
 def map_command(a):
+    if a.odd:
+        if len(a.responses) % 2:
+            raise SystemExit("map --odd: the responses come in pairs (a response, then its "
+                             "reverse); %d given" % len(a.responses))
+        a.responses = list(zip(a.responses[0::2], a.responses[1::2]))
     if not a.mean:
         if a.cell is not None:
             raise SystemExit("map: --cell needs --mean")
@@ -482,6 +501,8 @@ def main(argv=None):
                    help="one map, the ensemble mean of the responses (realisations)")
     p.add_argument("--cell", type=float, metavar="L0",
                    help="--mean: the side of a cell (default 4 mean grain radii)")
+    p.add_argument("--odd", action="store_true",
+                   help="the responses are pairs (sigma*, -sigma*), each drawn as its odd part")
     p.set_defaults(func=map_command)
     p = sub.add_parser("collapse", help="f(theta) per radial class and the fit (Fig. 7)")
     p.add_argument("summary", metavar="SUMMARY.json")

@@ -30,6 +30,7 @@ scripts/plot_inclusion.py (Debian's /usr/bin/python3: h5py, numpy, matplotlib).
     summary.json) names the flagged realisation with its fit scatter, and
     keeps all three; the CLI draws the pooled collapse, the signed harmonics
     with intervals and the mean map.
+(6) map --odd (odd_maps below).
 """
 import json
 import os
@@ -327,6 +328,37 @@ def pooled_checks(d, eshelby, src, plot, exact, noisy):
     expect(plot + ["map", exact, "--mean", "--cell", "1e-7"], 1)  # millions of cells a side
 
 
+def odd_maps(d, src, plot, exact, noisy):
+    """(6) map --odd: a reverse of the exact file (alpha* and dstress negated)
+    gives back the exact file's dstress as the odd part (read_odd_part),
+    exactly; the CLI draws it alone and as a mean; an odd number of files, or
+    a pair of two responses to the same sigma*, exits 1."""
+    sys.path.insert(0, os.path.join(src, "scripts"))
+    import plot_inclusion as pi
+    rev = os.path.join(d, "exact-reversed.h5")
+    shutil.copy(exact, rev)
+    with h5py.File(rev, "r+") as f:
+        g = f["response"]
+        alpha = float(g.attrs["alpha"])
+        g.attrs["alpha"] = -alpha
+        g["dstress"][...] = -g["dstress"][()]
+    with h5py.File(exact, "r") as f:
+        want = f["response/dstress"][()]
+    got, at = pi.read_odd_part(exact, rev)
+    check(np.array_equal(got["dstress"], want) and at["alpha"] == alpha,
+          "map --odd: the odd part of the exact file and its reverse is the file's dstress, "
+          "exactly, per its alpha*")
+    for args, name in ((["map", "--odd", exact, rev, "-o", os.path.join(d, "odd.png")], "odd.png"),
+                       (["map", "--odd", exact, rev, exact, rev, "--mean", "-o",
+                         os.path.join(d, "odd-mean.png")], "odd-mean.png")):
+        printed = expect(plot + args)
+        check(os.path.join(d, name) in printed.split(), "map --odd: %s printed" % name)
+        check_png(os.path.join(d, name))
+    expect(plot + ["map", "--odd", exact, rev, noisy], 1)
+    expect(plot + ["map", "--odd", exact, noisy], 1)
+    os.remove(rev)
+
+
 def main():
     if len(sys.argv) != 4:
         print(__doc__)
@@ -405,6 +437,7 @@ def main():
         check(1.8 * widths[0] <= widths[1] <= 2.2 * widths[0],
               "map of two responses: width %d, one response %d" % (widths[1], widths[0]))
         expect(plot + ["map", exact, noisy, "--label", "static"], 1)
+        odd_maps(d, src, plot, exact, noisy)
         pooled_checks(d, eshelby, src, plot, exact, noisy)
     if FAILS:
         print("test_plot_inclusion: %d check(s) failed" % len(FAILS))
