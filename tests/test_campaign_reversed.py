@@ -5,14 +5,15 @@
 
 The tiny study of test_campaign_ensemble (256 grains, friction 0.6, the three
 states, loading at 2e-3 H0/T0 to 1%) with reversed = yes and centres = 2, on
-one core (about a minute):
+one core (about 25 s):
 
 1. It runs to its report; --list names exactly its stages: beside each
    inclusion (both centres) an inclusion .../reversed, each done.
 2. Each reversed response is at alpha* = -0.01 (the configuration's 0.01
    reversed), from the same run and snapshot as its response to sigma*, whose
-   unperturbed twin it reuses: its stress0 is that file's, bit for bit, and
-   its stage cost half of the first centre's inclusion in --estimate's table.
+   unperturbed twin it reuses: its stress0 is that file's, bit for bit; in the
+   study's estimate it costs half the first centre's inclusion, as the second
+   centre's does.
 3. Each state's and centre's analysis is `eshelby analyze --odd` of its pair:
    its `odd` block names the pair, at alpha* 0.01 and -0.01, and its harmonics
    are those that command gives when run here, exactly; each pooled summary
@@ -24,9 +25,9 @@ one core (about a minute):
    (R(sigma*) - R(-sigma*)) / 2 exactly.
 5. Slurm: the inclusion job's tasks, one per state, cover every inclusion
    stage, the reversed ones included, each once.
-6. The same study without reversed = yes has the analyses of the responses
-   to sigma* alone and no reversed stage: switching it on or off redoes only
-   the analyses, the pooled summaries and the report (and the reversed runs).
+6. Turned off (the same study without reversed = yes), only the analyses,
+   the pooled summaries and the report run again, now of the responses to
+   sigma* alone; turned on again, the same, the reversed runs kept.
 7. reversed = yes with inclusion.alpha = 0 is refused with file:line, exit 2,
    nothing written.
 """
@@ -52,21 +53,21 @@ KEYS = "reversed = yes\ncentres = 2\n"
 TAG = "mu0.6"
 
 
-def expected_stages(reversed_):
+def expected_stages():
     ids = ["prepare", "biaxial/" + TAG, "states/" + TAG]
     for lab in LABELS:
         for c in ("", "/c2"):
             sid = "%s/%s%s" % (TAG, lab, c)
-            ids += ["inclusion/" + sid] + ["inclusion/%s/reversed" % sid] * reversed_ + ["analyze/" + sid]
+            ids += ["inclusion/" + sid, "inclusion/%s/reversed" % sid, "analyze/" + sid]
         ids += ["static/%s/%s/free" % (TAG, lab), "static/%s/%s/stuck" % (TAG, lab),
                 "moduli/%s/%s" % (TAG, lab)]
     return ids + ["pool/%s/%s" % (TAG, lab) for lab in LABELS] + ["report"]
 
 
 def attrs(path):
+    """A response file's /response attributes and its stress0."""
     with h5py.File(path, "r") as f:
-        a = dict(f["response"].attrs)
-        return a, f["response/stress0"][()]
+        return dict(f["response"].attrs), f["response/stress0"][()]
 
 
 def text(v):
@@ -91,7 +92,7 @@ def main():
     # 1. the study and its stages
     rc, log, took = run([esh, "run", exp, "--output", out, "--cores", "1"], env=env)
     print(log)
-    want = expected_stages(True)
+    want = expected_stages()
     check(rc == 0 and "%d of %d stages to run" % (len(want), len(want)) in log,
           "the study runs to its report: %d stages (%.0f s)" % (len(want), took))
     rc, log, _ = run([esh, "run", exp, "--output", out, "--list"], env=env)
