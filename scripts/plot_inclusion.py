@@ -233,11 +233,11 @@ def read_panels(responses):
     reversed path), with dstress checked to be [N, 3]."""
     panels = []
     for path in responses:
-        d, at = read_odd_part(*path) if isinstance(path, tuple) else read_response(path)
-        path = path[0] if isinstance(path, tuple) else path
+        pair = isinstance(path, tuple)
+        d, at = read_odd_part(*path) if pair else read_response(path)
         ds = d["dstress"]
         if ds.ndim != 2 or ds.shape[1] != 3:
-            raise SystemExit("%s: /response/dstress should be [N, 3]" % path)
+            raise SystemExit("%s: /response/dstress should be [N, 3]" % (path[0] if pair else path))
         panels.append((d, at))
     return panels
 
