@@ -107,6 +107,18 @@ static void write_ensemble(FILE *f, const ensemble *e)
     fputs("\n    }\n  }", f);
 }
 
+/* A fit's series as "fourier": {"a0": ., "a": [8], "b": [8]}, after its separator. */
+static void write_fourier(FILE *f, const analyze_result *res)
+{
+    fputs("\"fourier\": {\"a0\": ", f);
+    json_num(f, res->a0);
+    fputs(", \"a\": ", f);
+    json_arr(f, res->a, ANALYZE_KMAX);
+    fputs(", \"b\": ", f);
+    json_arr(f, res->b, ANALYZE_KMAX);
+    fputc('}', f);
+}
+
 /* The `odd` block: the pairs, each with its even part's b_2 and b_4, and the
  * even parts' pooled fit. */
 static void write_odd(FILE *f, const analyze_odd *d, int bins)
@@ -126,14 +138,8 @@ static void write_odd(FILE *f, const analyze_odd *d, int bins)
         json_num(f, d->even_b4[k]);
         fputc('}', f);
     }
-    fprintf(f, "\n    ],\n    \"even\": {\"fit_ok\": %s", e->fit_ok ? "true" : "false");
-    fputs(", \"fourier\": {\"a0\": ", f);
-    json_num(f, e->a0);
-    fputs(", \"a\": ", f);
-    json_arr(f, e->a, ANALYZE_KMAX);
-    fputs(", \"b\": ", f);
-    json_arr(f, e->b, ANALYZE_KMAX);
-    fputc('}', f);
+    fprintf(f, "\n    ],\n    \"even\": {\"fit_ok\": %s, ", e->fit_ok ? "true" : "false");
+    write_fourier(f, e);
     json_key(f, "      ", "harmonics");
     json_arr(f, e->c, ANALYZE_KMAX);
     json_key(f, "      ", "b2");
@@ -200,13 +206,8 @@ void analyze_write_json(FILE *f, const analyze_response *r, const analyze_result
     json_num(f, res->bands.mean_deg);
     json_key(f, "  ", "band_angle_sem_deg");
     json_num(f, res->bands.sem_deg);
-    fputs(",\n  \"fourier\": {\"a0\": ", f);
-    json_num(f, res->a0);
-    fputs(", \"a\": ", f);
-    json_arr(f, res->a, K);
-    fputs(", \"b\": ", f);
-    json_arr(f, res->b, K);
-    fputc('}', f);
+    fputs(",\n  ", f);
+    write_fourier(f, res);
     json_key(f, "  ", "harmonics");
     json_arr(f, res->c, K);
     json_key(f, "  ", "b4");
