@@ -39,15 +39,15 @@ dynamics amplify, some 4e-9 p0 whatever alpha* (so 4e-4 of the response here).
 5. A bad call: -o in a missing folder, exit 2, the folder named on stderr,
    nothing created, within 10 s although inclusion.t_hold = 1000 T0 would make
    the twins run for many minutes: the check comes before them.
-6. `eshelby analyze --odd` on the responses of 1 and 2: exit 0; its pair and
-   alphas* in the summary; linear at this alpha*, so the odd part's b_k are
+6. `eshelby analyze --odd` on the responses of 1 and 2: exit 0; the pair and
+   its alpha* in the summary; linear at this alpha*, so the odd part's b_k are
    those of the response alone within 2e-3 and the even part's within 2e-3
    of them (L2); the pair in the other order gives the same odd b_k and the
    even ones negated (the even part is per the first file's alpha*), bit for
    bit; the pair pooled with itself in the other order: two realisations,
    their even b_2 +-b_2 of the pair alone, the odd b_k one pair's and the even
-   ones cancelled, within 1e-9 (relative); a pair with the alpha* = 0 file of 3, or three files, is exit 2 with
-   the reason and no summary.
+   ones cancelled, within 1e-9 (relative); a pair with the alpha* = 0 file of
+   3, or three files, is exit 2 with the reason and no summary.
 """
 import json
 import math
