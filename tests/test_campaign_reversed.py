@@ -46,7 +46,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, run  # noqa: E402
+from checklist import FAILS, check, run, text  # noqa: E402
 from test_campaign_ensemble import EXPERIMENT, LABELS  # noqa: E402
 
 KEYS = "reversed = yes\ncentres = 2\n"
@@ -68,10 +68,6 @@ def attrs(path):
     """A response file's /response attributes and its stress0."""
     with h5py.File(path, "r") as f:
         return dict(f["response"].attrs), f["response/stress0"][()]
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def main():
