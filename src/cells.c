@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "share.h"
 #include "util.h"
 
 void cells_init(cells *c) { memset(c, 0, sizeof *c); }
@@ -109,4 +110,65 @@ int cells_build(cells *c, const grains *g, double h_min)
     for (int k = 0; k < c->nkey; k++)
         sort_small(order + start[k], start[k + 1] - start[k]);
     return 0;
+}
+
+/* The bits of one coordinate of a Morton key: cells_morton's inverse. */
+static uint32_t morton_coordinate(uint32_t k)
+{
+    uint32_t v = 0;
+    for (int b = 0; b < 16; b++)
+        v |= ((k >> (2 * b)) & 1u) << b;
+    return v;
+}
+
+void cells_group_shares(cells *c, int n, int nt, int chunk)
+{
+    const int nc = (n + chunk - 1) / chunk;
+    if (nt < 2 || nc < 2)
+        return;
+    int *first = util_alloc((size_t)nt + 1, sizeof(int)); /* each share's first grain */
+    for (int t = 0; t <= nt; t++) {
+        long f = (long)chunk * share_first(nc, t, nt);
+        first[t] = f < n ? (int)f : n;
+    }
+    int *share = util_alloc((size_t)n, sizeof(int)), *edge = util_alloc((size_t)n, sizeof(int));
+    for (int t = 0; t < nt; t++)
+        for (int p = first[t]; p < first[t + 1]; p++)
+            share[p] = t;
+    const int *start = c->start, *order = c->order, *key = c->key;
+    /* edge[p]: 0 next to a lower share, 2 next to higher ones only, 1 inside.
+     * A cell's grains are consecutive in the curve, so the shares present in
+     * it run from that of its first grain to that of its last. */
+#pragma omp parallel for schedule(static)
+    for (int p = 0; p < n; p++) {
+        const uint32_t k = (uint32_t)key[order[p]];
+        const int cx = (int)morton_coordinate(k), cy = (int)morton_coordinate(k >> 1);
+        const int t = share[p];
+        int lower = 0, higher = 0;
+        for (int qy = cy - 1; qy <= cy + 1; qy++)
+            for (int qx = cx - 1; qx <= cx + 1; qx++) {
+                if (qx < 0 || qy < 0 || qx >= c->nx || qy >= c->ny)
+                    continue;
+                const int q = (int)cells_morton((uint32_t)qx, (uint32_t)qy);
+                if (start[q] == start[q + 1])
+                    continue;
+                lower |= share[start[q]] < t;
+                higher |= share[start[q + 1] - 1] > t;
+            }
+        edge[p] = lower ? 0 : (higher ? 2 : 1);
+    }
+    int *grouped = util_alloc((size_t)n, sizeof(int));
+#pragma omp parallel for schedule(static)
+    for (int t = 0; t < nt; t++) {
+        int o = first[t];
+        for (int e = 0; e < 3; e++)
+            for (int p = first[t]; p < first[t + 1]; p++)
+                if (edge[p] == e)
+                    grouped[o++] = order[p];
+    }
+    memcpy(c->order, grouped, (size_t)n * sizeof(int));
+    util_free(grouped);
+    util_free(edge);
+    util_free(share);
+    util_free(first);
 }

@@ -26,12 +26,16 @@ typedef struct {
     char pad[64 - sizeof(uint64_t)];
 } share_run;
 
-/* Sets the runs of nt threads over chunks 0..nc-1: thread t owns
- * [nc t / nt, nc (t + 1) / nt). Call from one thread before the team starts. */
+/* The first of the chunks 0..nc-1 that thread t of nt owns: thread t owns
+ * [share_first(nc, t, nt), share_first(nc, t + 1, nt)). */
+static inline int share_first(int nc, int t, int nt) { return (int)((long)nc * t / nt); }
+
+/* Sets the runs of nt threads over chunks 0..nc-1. Call from one thread
+ * before the team starts. */
 static inline void share_init(share_run *runs, int nt, int nc)
 {
     for (int t = 0; t < nt; t++) {
-        uint64_t f = (uint64_t)((long)nc * t / nt), b = (uint64_t)((long)nc * (t + 1) / nt);
+        uint64_t f = (uint64_t)share_first(nc, t, nt), b = (uint64_t)share_first(nc, t + 1, nt);
         atomic_store_explicit(&runs[t].fb, f << 32 | b, memory_order_relaxed);
     }
 }

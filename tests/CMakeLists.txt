@@ -8,6 +8,7 @@ set(ESHELBY_TESTS
   test_energy
   test_neighbors
   test_reorder
+  test_cells
   test_threads
   test_walls
   test_reference

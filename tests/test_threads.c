@@ -14,7 +14,10 @@
  * then lie in four and three chunks. (At N = 8192 the grid is 65 x 65, and the
  * last column and row alone, so every grain on those walls, come last on the
  * curve, in one chunk.) FIRE is cut at 2000 iterations to keep the test
- * short: the packing is jammed but need not be at rest, since it is shaken. */
+ * short: the packing is jammed but need not be at rest, since it is shaken.
+ * A team of several threads stores the grains in another order than one
+ * thread (cells_group_shares groups each thread's share by its edges), and the
+ * test checks that it does: the bits must not depend on that order either. */
 #include <omp.h>
 
 #include "check.h"
@@ -71,9 +74,13 @@ int main(void)
     for (int t = 2; t <= 4; t++) {
         sim s;
         run(&s, t);
-        int diff = check_state_diff(&ref, &s);
-        printf("  %d threads: %d grains or walls differ from 1 thread\n", t, diff);
+        int diff = check_state_diff(&ref, &s), moved = 0;
+        for (int i = 0; i < N; i++)
+            moved += s.g.id[i] != ref.g.id[i];
+        printf("  %d threads: %d grains or walls differ from 1 thread; %d grains stored elsewhere\n",
+               t, diff, moved);
         CHECK(diff == 0, "%d threads: %d grains or walls differ", t, diff);
+        CHECK(moved > 0, "%d threads: the grains must be stored in another order", t);
         sim_destroy(&s);
     }
     sim_destroy(&ref);
