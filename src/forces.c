@@ -20,7 +20,14 @@
  * the threads need not keep a static share: each starts on its own run of
  * chunks and then takes over what is left of the others' (share.h), so that a
  * core slowed by its neighbours on a shared host does not hold up the rest at
- * the barrier. */
+ * the barrier.
+ * What the threads do share costs a cache line's trip between cores, up to
+ * 200 ns where a host puts them far apart: the positions of grains whose
+ * partners another thread evaluates, and the forces of pairs whose partner
+ * another thread sums. So the runs of both passes cover the same grains
+ * (pair_runs), and each thread's grains are stored with those next to other
+ * threads' at the ends of its share (cells_group_shares, at every rebuild),
+ * where they fill a few lines instead of one each along the Morton curve. */
 #include "forces.h"
 
 #include <math.h>
@@ -277,6 +284,35 @@ static void pair_sums(const neigh *nl, int n, int gather, int i0, int i1, double
  * the last one taken costs a few per cent of a pass at N = 16384; large
  * enough that the hand-out is negligible. */
 #define PAIR_CHUNK 2048
+
+/* Pass 1's runs follow pass 2's: thread t's chunks cover the list rows of the
+ * grains it sums in pass 2, from slot base[t] (its first grain's row, rounded
+ * down to a cache line of 8 slots) to base[t + 1], PAIR_CHUNK slots each but
+ * the last; first[t] is the index of its first chunk. So each thread writes
+ * the pair forces that it reads back itself, but for the pairs whose partner
+ * is another thread's, and no cache line of pair data is written by two
+ * threads. Sets runs; base and first hold nt + 1 entries. */
+static void pair_runs(const sim *s, int nt, share_run *runs, int *base, int *first)
+{
+    const int n = s->g.n, nc = (n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK;
+    first[0] = base[0] = 0;
+    for (int t = 1; t <= nt; t++) {
+        const long a = (long)FORCES_GRAIN_CHUNK * share_first(nc, t, nt);
+        base[t] = t == nt ? s->nl.npairs : s->nl.start[a < n ? a : n] & ~7;
+        first[t] = first[t - 1] + (base[t] - base[t - 1] + PAIR_CHUNK - 1) / PAIR_CHUNK;
+    }
+    share_init_at(runs, nt, first);
+}
+
+/* The slots s0..s1-1 of pass 1's chunk c, by pair_runs' base and first. */
+static void pair_chunk(int c, const int *base, const int *first, int *s0, int *s1)
+{
+    int t = 0;
+    while (c >= first[t + 1])
+        t++;
+    *s0 = base[t] + (c - first[t]) * PAIR_CHUNK;
+    *s1 = *s0 + PAIR_CHUNK < base[t + 1] ? *s0 + PAIR_CHUNK : base[t + 1];
+}
 _Static_assert(FORCES_GRAIN_CHUNK % SUM_BLOCK == 0, "a grain chunk holds whole blocks");
 
 /* Pass 2, first loop, over grains i0..i1-1: gravity and extra damping into
@@ -427,11 +463,11 @@ static double compute(sim *s, int mode, double h)
     const contact_law law = law_of(s);
     int nth = omp_get_max_threads();
     wall_acc *acc = util_alloc((size_t)nth, sizeof(wall_acc));
-    const int np = s->nl.npairs;
     /* The runs of each thread in pass 1 and in pass 2; a team smaller than
      * nth leaves the missing threads' runs to be stolen. */
     share_run *runs = util_alloc(2 * (size_t)nth, sizeof(share_run));
-    share_init(runs, nth, (np + PAIR_CHUNK - 1) / PAIR_CHUNK);
+    int *base = util_alloc(2 * ((size_t)nth + 1), sizeof(int)), *first = base + nth + 1;
+    pair_runs(s, nth, runs, base, first);
     share_init(runs + nth, nth, (s->g.n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK);
     /* The forces of this pass act at the end of the step being taken. */
     const double t_end = s->t + (mode == FORCES_ONLY ? 0.0 : s->m.dt);
@@ -442,7 +478,8 @@ static double compute(sim *s, int mode, double h)
         int t = omp_get_thread_num();
         /* Each pair is independent of the others, so any split of the slots gives the same bits. */
         for (int c; (c = share_next(runs, t, nth)) >= 0;) {
-            int s0 = c * PAIR_CHUNK, s1 = s0 + PAIR_CHUNK < np ? s0 + PAIR_CHUNK : np;
+            int s0, s1;
+            pair_chunk(c, base, first, &s0, &s1);
             pairs_range(&law, &s->g, &s->nl, s->gather, s0, s1);
         }
 #pragma omp barrier
@@ -453,6 +490,7 @@ static double compute(sim *s, int mode, double h)
         grain_sums(s, my, mode, h, s->m.dt, ext, runs + nth, nth);
     }
     util_free(runs);
+    util_free(base);
 
     for (int k = 0; k < WALL_COUNT; k++) {
         rsum tot;

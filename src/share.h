@@ -30,8 +30,17 @@ typedef struct {
  * [share_first(nc, t, nt), share_first(nc, t + 1, nt)). */
 static inline int share_first(int nc, int t, int nt) { return (int)((long)nc * t / nt); }
 
-/* Sets the runs of nt threads over chunks 0..nc-1. Call from one thread
- * before the team starts. */
+/* Sets the runs of nt threads: thread t owns chunks [first[t], first[t + 1]).
+ * Call from one thread before the team starts. */
+static inline void share_init_at(share_run *runs, int nt, const int *first)
+{
+    for (int t = 0; t < nt; t++) {
+        uint64_t f = (uint64_t)first[t], b = (uint64_t)first[t + 1];
+        atomic_store_explicit(&runs[t].fb, f << 32 | b, memory_order_relaxed);
+    }
+}
+
+/* Sets the runs of nt threads over chunks 0..nc-1, share_first's. */
 static inline void share_init(share_run *runs, int nt, int nc)
 {
     for (int t = 0; t < nt; t++) {

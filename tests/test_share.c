@@ -2,7 +2,8 @@
  * its own run front to back and then steals the others' from the back, in a
  * fixed order (checked on one thread, step by step); and under a real team of
  * 1 to 4 threads, one of them slowed down, and a team smaller than the runs,
- * every chunk is handed out exactly once. */
+ * every chunk is handed out exactly once. Runs set from given first chunks
+ * (share_init_at), one of them empty, are handed out in the same order. */
 #include <omp.h>
 
 #include "check.h"
@@ -17,17 +18,26 @@ static int drain(share_run *runs, int t, int nt, int *out)
     return k;
 }
 
-static void check_sequence(int nt, int nc, int t, const int *want, int nwant, const char *what)
+static void check_sequence_at(int nt, const int *first, int nc, int t, const int *want, int nwant,
+                              const char *what)
 {
     share_run runs[8];
     int got[64];
-    share_init(runs, nt, nc);
+    if (first)
+        share_init_at(runs, nt, first);
+    else
+        share_init(runs, nt, nc);
     int k = drain(runs, t, nt, got);
     int same = k == nwant;
     for (int q = 0; same && q < k; q++)
         same = got[q] == want[q];
     printf("  %-52s %d chunks, %s\n", what, k, same ? "in the expected order" : "DIFFERENT");
     CHECK(same, "%s: %d chunks taken, expected %d in a fixed order", what, k, nwant);
+}
+
+static void check_sequence(int nt, int nc, int t, const int *want, int nwant, const char *what)
+{
+    check_sequence_at(nt, NULL, nc, t, want, nwant, what);
 }
 
 /* A team of `team` threads drains runs set for nt threads over nc chunks,
@@ -80,6 +90,11 @@ int main(void)
     check_sequence(4, 2, 0, (const int[]){0, 1}, 2,
                    "fewer chunks than threads: 2 runs of 4 empty");
     check_sequence(2, 0, 1, (const int[]){0}, 0, "no chunks");
+    /* Runs set from their first chunks (forces.c's pass 1): [0,3), none, [3,7). */
+    check_sequence_at(3, (const int[]){0, 3, 3, 7}, 7, 1, (const int[]){6, 5, 4, 3, 2, 1, 0}, 7,
+                      "runs at 0, 3, 3, 7, thread 1: 2's and 0's from the back");
+    check_sequence_at(3, (const int[]){0, 3, 3, 7}, 7, 2, (const int[]){3, 4, 5, 6, 2, 1, 0}, 7,
+                      "runs at 0, 3, 3, 7, thread 2: own run, then 0's from the back");
 
     const int nc = 200000;
     for (int nt = 1; nt <= 4; nt++)
