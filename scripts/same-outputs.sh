@@ -3,6 +3,7 @@
 # and bits (a refactor):
 #
 #   scripts/same-outputs.sh OLD_ESHELBY NEW_ESHELBY [WORKDIR]
+#   N=4096 scripts/same-outputs.sh ...   (the runs at N grains; default 512)
 #
 # runs the same small runs of every subcommand with each (N = 512: prepare,
 # biaxial at mu 0.6 and 0.2, inclusion, static, moduli, analyze alone, with
@@ -14,7 +15,7 @@
 # naming versions, times or load. Prints each difference; exit 1 if any.
 set -uo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-[ $# -ge 2 ] || { sed -n 2,14p "$0" >&2; exit 2; }
+[ $# -ge 2 ] || { sed -n 2,15p "$0" >&2; exit 2; }
 work=${3:-/tmp/same-outputs}
 for b in "$1" "$2"; do
   [ -x "$b" ] || { echo "same-outputs.sh: $b is not an executable" >&2; exit 2; }
@@ -26,7 +27,7 @@ runs() {  # ESHELBY DIR
   rm -rf "$dir"; mkdir -p "$dir"
   (
     cd "$dir" || exit 2
-    local B=(--set grains.n=512)
+    local B=(--set grains.n="${N:-512}")
     local R=("${B[@]}" --set biaxial.rate=2e-3 --set biaxial.target_strain=3e-4
              --set biaxial.snapshot_strain=1e-4 --set biaxial.record_every=100)
     r() { local tag=$1; shift; echo "+ $tag: $*" >> cmds.log

@@ -20,10 +20,11 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      computed here (to 1e-12) and draws its figures.
   5. output never changes the trajectory: snapshots and rows at every step,
      or every 200 steps, give the same state at the same steps, bit for bit.
-  6. a run killed by SIGKILL at a random point of its progress, and one
-     stopped by SIGTERM, both started on 2 threads: each was still running
-     (status -9, or 143 after its checkpoint; fewer rows than the
-     uninterrupted run), its file stays readable up to its last flush, and
+  6. on N = 2048 grains, two of the step loop's grain chunks: a run killed by
+     SIGKILL at a random point of its progress, and one stopped by SIGTERM,
+     both started on 2 threads (each thread's grains stored apart): each was
+     still running (status -9, or 143 after its checkpoint; fewer rows than
+     the uninterrupted run), its file stays readable up to its last flush, and
      resumed on 1 thread it ends bitwise identical to the uninterrupted run on
      1 (every dataset). Again by SIGTERM with rolling friction (contact.mu_r
      = 0.2), whose run has contacts at the rolling limit (rolling_fraction
@@ -54,8 +55,12 @@ from checklist import FAILS, check, eshelby, run  # noqa: E402
 ESHELBY, SOURCE = sys.argv[1], sys.argv[2]
 N = 1024
 BASE = ["--set", "grains.n=%d" % N]
-FAST = BASE + ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100",
-               "--set", "biaxial.snapshot_strain=1e-3"]
+RATE = ["--set", "biaxial.rate=1e-2", "--set", "biaxial.record_every=100", "--set", "biaxial.snapshot_strain=1e-3"]
+FAST = BASE + RATE
+# Item 6's runs: two of the step loop's grain chunks (FORCES_GRAIN_CHUNK), so
+# that a run on 2 threads stores each thread's share grouped by its edges
+# (cells_group_shares) and its checkpoint holds that order, not one thread's.
+N_RESUME = 2048
 
 
 def datasets(path):
@@ -219,6 +224,14 @@ def progress_until(p, eps):
     return False
 
 
+def prepare_resume(d):
+    """The packing of item 6, N_RESUME grains."""
+    pk = os.path.join(d, "pack-%d.h5" % N_RESUME)
+    rc, stdout, stderr, _ = eshelby(ESHELBY, ["prepare", "-q", "-o", pk, "--set", "grains.n=%d" % N_RESUME])
+    check(rc == 0, "prepare of %d grains exits 0: %s" % (N_RESUME, stderr.strip()[-300:]))
+    return pk
+
+
 def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), tag=""):
     """A run started on 2 threads, stopped at a random point between 15% and
     45% of its target strain (the progress lines, every 0.1 s, say where it is;
@@ -229,7 +242,8 @@ def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), 
     busy tasks: the part run on 2 threads is kept short for that. extra: more
     options for every run (tag names its files)."""
     args = ["biaxial", "--from", pk, "--set", "biaxial.target_strain=0.01", "--set", "biaxial.checkpoint_interval=0",
-            "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0"] + FAST + list(extra)
+            "--set", "output.progress_interval=0.1", "--set", "threads.adapt=0",
+            "--set", "grains.n=%d" % N_RESUME] + RATE + list(extra)
     one, two = (dict(os.environ, OMP_NUM_THREADS=t) for t in ("1", "2"))
     target = [float(a.split("=")[1]) for a in args if a.startswith("biaxial.target_strain=")][-1]
     ref = os.path.join(d, "ref%s.h5" % tag)
@@ -337,10 +351,11 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         t = time.time()
         pk = test_prepare(d)
+        pk_resume = prepare_resume(d)
         for test in (test_biaxial, test_output_invariance, test_kill_resume, test_rolling_resume, test_progress,
                      test_bad_config):
             t1 = time.time()
-            test(d, pk)
+            test(d, pk_resume if test in (test_kill_resume, test_rolling_resume) else pk)
             print("  (%s: %.1f s)" % (test.__name__, time.time() - t1))
         print("total %.1f s" % (time.time() - t))
     if FAILS:
