@@ -39,13 +39,13 @@ int cells_build(cells *c, const grains *g, double h_min);
 
 /* Reorders c->order (the grains sorted by cell key) within each thread's
  * share of the step loop's grain chunks: nt threads, chunks of `chunk` grains,
- * thread t's the runs share_init gives it (share.h). In each share the grains
- * whose cell neighbours a cell holding another share's grains move to its
- * ends, those next to a lower share first and those next to only higher ones
- * last, each group keeping its Morton order. The grains that one thread writes
- * and another reads at every step then fill a few cache lines at the shares'
- * edges, not one line each scattered along the curve. No share changes size,
- * and nothing is done for one thread. */
+ * thread t's share the chunks that share_first gives it (share.h). In each
+ * share the grains whose cell neighbours a cell holding another share's grains
+ * move to its ends, those next to a lower share first and those next to only
+ * higher ones last, each group keeping its Morton order. The grains that one
+ * thread writes and another reads at every step then fill a few cache lines at
+ * the shares' edges, not one line each scattered along the curve. No share
+ * changes size, and nothing is done for one thread. */
 void cells_group_shares(cells *c, int n, int nt, int chunk);
 
 /* Morton key of cell (cx, cy): the bits of cx and cy interleaved. */

@@ -285,13 +285,15 @@ static void pair_sums(const neigh *nl, int n, int gather, int i0, int i1, double
  * enough that the hand-out is negligible. */
 #define PAIR_CHUNK 2048
 
+_Static_assert(FORCES_GRAIN_CHUNK % SUM_BLOCK == 0, "a grain chunk holds whole blocks");
+
 /* Pass 1's runs follow pass 2's: thread t's chunks cover the list rows of the
  * grains it sums in pass 2, from slot base[t] (its first grain's row, rounded
  * down to a cache line of 8 slots) to base[t + 1], PAIR_CHUNK slots each but
- * the last; first[t] is the index of its first chunk. So each thread writes
- * the pair forces that it reads back itself, but for the pairs whose partner
- * is another thread's, and no cache line of pair data is written by two
- * threads. Sets runs; base and first hold nt + 1 entries. */
+ * the last; first[t] is the index of its first chunk. So the pair forces of a
+ * thread's rows are read back by the same thread, but for the pairs whose
+ * partner is another thread's, and no cache line of pair data is written by
+ * two threads. Sets runs; base and first hold nt + 1 entries. */
 static void pair_runs(const sim *s, int nt, share_run *runs, int *base, int *first)
 {
     const int n = s->g.n, nc = (n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK;
@@ -313,7 +315,6 @@ static void pair_chunk(int c, const int *base, const int *first, int *s0, int *s
     *s0 = base[t] + (c - first[t]) * PAIR_CHUNK;
     *s1 = *s0 + PAIR_CHUNK < base[t + 1] ? *s0 + PAIR_CHUNK : base[t + 1];
 }
-_Static_assert(FORCES_GRAIN_CHUNK % SUM_BLOCK == 0, "a grain chunk holds whole blocks");
 
 /* Pass 2, first loop, over grains i0..i1-1: gravity and extra damping into
  * sfx, sfy, stq (indexed from i0), and in near[] whether the grain may touch a
