@@ -140,11 +140,19 @@ int main(void)
            (N + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK);
     for (int nt = 2; nt <= 4; nt++)
         check_team(&s, &morton, nt);
-    int one = unchanged(&morton, N, 1), small = unchanged(&morton, FORCES_GRAIN_CHUNK, 4);
-    printf("  one thread: %s; one chunk of grains: %s\n", one ? "unchanged" : "MOVED",
-           small ? "unchanged" : "MOVED");
+    /* A packing of one chunk: every grain in thread 0's share. */
+    sim s1;
+    check_jammed(&s1, FORCES_GRAIN_CHUNK, 22);
+    cells one_chunk;
+    cells_init(&one_chunk);
+    CHECK(cells_build(&one_chunk, &s1.g, 2.0 * s1.m.r_max + s1.m.skin) == 0, "the grains must bin");
+    int one = unchanged(&morton, N, 1), small = unchanged(&one_chunk, FORCES_GRAIN_CHUNK, 4);
+    printf("  one thread: %s; %d grains (one chunk) on 4 threads: %s\n", one ? "unchanged" : "MOVED",
+           FORCES_GRAIN_CHUNK, small ? "unchanged" : "MOVED");
     CHECK(one, "one thread: the order must not change");
     CHECK(small, "one chunk: the order must not change");
+    cells_destroy(&one_chunk);
+    sim_destroy(&s1);
     cells_destroy(&morton);
     sim_destroy(&s);
     return check_exit("test_cells");
