@@ -5,7 +5,7 @@
 #   scripts/same-outputs.sh OLD_ESHELBY NEW_ESHELBY [WORKDIR]
 #   N=4096 scripts/same-outputs.sh ...   (the runs at N grains; default 512)
 #
-# runs the same small runs of every subcommand with each (N = 512: prepare,
+# runs the same small runs of every subcommand with each (N grains: prepare,
 # biaxial at mu 0.6 and 0.2, inclusion, static, moduli, analyze alone, with
 # --moduli and pooled, theory, the three exports, bench with a FIRE packing and
 # --from, config, two bad usages; about 20 s each on two cores) into
