@@ -155,7 +155,8 @@ int sim_rebuild_from_history(sim *s)
     if (cells_build(&s->c, g, reach))
         return bin_fault(s);
     if (s->p.reorder) {
-        /* The step loop's threads (forces.c) each own a share of the grains. */
+        /* Each of the step loop's threads owns a share of the grains (forces.c):
+         * its edges go to its ends, for as many threads as the loop will run. */
         cells_group_shares(&s->c, g->n, omp_get_max_threads(), FORCES_GRAIN_CHUNK);
         grains_permute(g, s->c.order);
         cells_build(&s->c, g, reach); /* the same grains: it cannot fail now */
