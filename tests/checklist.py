@@ -1,16 +1,34 @@
-"""What the Python tests share: a list of named checks, command runners (one
+"""What the Python tests share: their arguments, a list of named checks, command runners (one
 that keeps stdout and stderr together, one that keeps them apart, one for the
 steps a test cannot go on without, and one that makes a file unless it
 exists), short forms of messages, and the small packing and biaxial run that
 the end-to-end tests of one command start from."""
 import os
+import shutil
 import subprocess
+import sys
 import time
 
 FAILS = []
 # A test run for its measurements (--report) sets this: a failed check is
 # printed as "--" and not remembered.
 REPORT = False
+
+
+def given(argv, doc, count, default_work=None):
+    """The count absolute paths of a test run as TEST.py PATH ... WORK, the last
+    its work folder, emptied and made anew; default_work stands for WORK when it
+    is left out. None, after printing doc, when the arguments are not that."""
+    args = argv[1:]
+    if default_work is not None and len(args) == count - 1:
+        args = args + [default_work]
+    if len(args) != count:
+        print(doc, file=sys.stderr)
+        return None
+    paths = [os.path.abspath(a) for a in args]
+    shutil.rmtree(paths[-1], ignore_errors=True)
+    os.makedirs(paths[-1])
+    return paths
 
 
 def arguments(argv):

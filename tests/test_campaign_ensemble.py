@@ -38,7 +38,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import subprocess
 import sys
 import time
@@ -48,7 +47,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, run  # noqa: E402
+from checklist import FAILS, check, given, run  # noqa: E402
 from test_campaign import fake_slurm  # noqa: E402
 
 EXPERIMENT = """[experiment]
@@ -114,13 +113,10 @@ def datasets(path):
 
 
 def main():
-    if len(sys.argv) < 2:
-        print(__doc__, file=sys.stderr)
+    paths = given(sys.argv, __doc__, 2, "test_campaign_ensemble.work")
+    if not paths:
         return 2
-    esh = os.path.abspath(sys.argv[1])
-    work = os.path.abspath(sys.argv[2] if len(sys.argv) > 2 else "test_campaign_ensemble.work")
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    esh, work = paths
     t0 = time.time()
     out, one = os.path.join(work, "tiny"), os.path.join(work, "tiny-one")
     exp, exp1 = os.path.join(work, "tiny.ini"), os.path.join(work, "tiny-one.ini")

@@ -37,7 +37,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import sys
 import time
 
@@ -46,7 +45,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, run, text  # noqa: E402
+from checklist import FAILS, check, given, run, text  # noqa: E402
 from test_campaign_ensemble import EXPERIMENT, LABELS  # noqa: E402
 
 KEYS = "reversed = yes\ncentres = 2\n"
@@ -71,13 +70,10 @@ def attrs(path):
 
 
 def main():
-    if len(sys.argv) < 2:
-        print(__doc__, file=sys.stderr)
+    paths = given(sys.argv, __doc__, 2, "test_campaign_reversed.work")
+    if not paths:
         return 2
-    esh = os.path.abspath(sys.argv[1])
-    work = os.path.abspath(sys.argv[2] if len(sys.argv) > 2 else "test_campaign_reversed.work")
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    esh, work = paths
     t0 = time.time()
     out, exp = os.path.join(work, "tiny"), os.path.join(work, "tiny.ini")
     with open(exp, "w") as f:

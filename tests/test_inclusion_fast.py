@@ -52,7 +52,6 @@ dynamics amplify, some 4e-9 p0 whatever alpha* (so 4e-4 of the response here).
 import json
 import math
 import os
-import shutil
 import sys
 import time
 
@@ -61,7 +60,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, eshelby, packing_and_run, tail, text  # noqa: E402
+from checklist import FAILS, check, eshelby, given, packing_and_run, tail, text  # noqa: E402
 
 N = 512
 BASE = ["--set", "grains.n=%d" % N]
@@ -171,12 +170,10 @@ def odd_parts(esh, w, plus, minus, zero):
 
 
 def main():
-    if len(sys.argv) != 3:
-        print(__doc__, file=sys.stderr)
+    paths = given(sys.argv, __doc__, 2)
+    if not paths:
         return 2
-    esh, work = (os.path.abspath(a) for a in sys.argv[1:])
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    esh, work = paths
     w = lambda name: os.path.join(work, name)  # noqa: E731
     t_all = time.time()
 

@@ -52,7 +52,6 @@ noise), 1e-1 adds 0.5 to A (five times it).
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 
@@ -60,7 +59,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from checklist import FAILS, check  # noqa: E402
+from checklist import FAILS, check, given  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RATES = os.path.join(HERE, "..", "scripts", "rates.py")
@@ -129,9 +128,10 @@ def rates(files, *extra):
 
 
 def main():
-    work = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else "test_rates.work"
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    paths = given(sys.argv, __doc__, 1, "test_rates.work")
+    if not paths:
+        return 2
+    work, = paths
     shift = {1e-3: (0.0, 0.0, 0.0), 1e-2: (0.01, 2e-5, 0.001), 1e-1: (0.5, 0.0, 0.05)}
     files = []
     for rate, seeds, upto in ((1e-3, [1], 0.006), (1e-2, [1, 2, 3], 0.01), (1e-1, [1, 2, 3], 0.01)):

@@ -44,7 +44,6 @@ import json
 import os
 import re
 import shlex
-import shutil
 import subprocess
 import sys
 
@@ -53,7 +52,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, run, tail  # noqa: E402
+from checklist import FAILS, check, given, run, tail  # noqa: E402
 
 
 def seconds(text):
@@ -114,12 +113,10 @@ def bench_packing(esh, work):
 
 
 def main():
-    if len(sys.argv) != 4:
-        print(__doc__, file=sys.stderr)
+    paths = given(sys.argv, __doc__, 3)
+    if not paths:
         return 2
-    esh, src, work = (os.path.abspath(a) for a in sys.argv[1:])
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    esh, src, work = paths
     campaign = os.path.join(src, "scripts", "campaign.py")
 
     # 1. the documented keys

@@ -55,7 +55,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from checklist import FAILS, check, eshelby, packing_and_run, tail, text  # noqa: E402
+from checklist import FAILS, check, eshelby, given, packing_and_run, tail, text  # noqa: E402
 
 N = 1024
 BASE = ["--set", "grains.n=%d" % N]
@@ -89,12 +89,10 @@ def first(s):
 
 
 def main():
-    if len(sys.argv) != 3:
-        print(__doc__, file=sys.stderr)
+    paths = given(sys.argv, __doc__, 2)
+    if not paths:
         return 2
-    esh, work = (os.path.abspath(a) for a in sys.argv[1:])
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
+    esh, work = paths
     w = lambda name: os.path.join(work, name)  # noqa: E731
     t_all = time.time()
 
