@@ -11,11 +11,15 @@
 
 #include "util.h"
 
-/* Format: MAGIC, n, step, t, the four wall structs, grain arrays, springs
- * (h_start[n + 1] by owner id, then partner ids, both tangential components
- * and the rolling spring),
+/* Format: MAGIC, n, step, t, the four wall structs, grain arrays and ids,
+ * springs (h_start[n + 1] by owner id, then partner ids, both tangential
+ * components and the rolling spring),
  * strain, extra block, configuration text, END. Native byte order: a
- * checkpoint continues a run on the machine (type) that wrote it. */
+ * checkpoint continues a run on the machine (type) that wrote it. The grain
+ * arrays are written in id order (ids 0..n-1), as the strain's already are,
+ * so that a checkpoint is the same file whatever the storage order of the run
+ * that wrote it (which depends on its thread count, cells_group_shares); a
+ * file in any order reads back, since the ids come with it. */
 static const char MAGIC[8] = "ESHCKP2";
 static const char MAGIC_OLD[8] = "ESHCKP1"; /* before the rolling spring */
 static const char END[8] = "ESHEND1";
@@ -29,6 +33,15 @@ static void put(io *o, const void *p, size_t sz, size_t n)
 {
     if (o->ok && n && fwrite(p, sz, n, o->f) != n)
         o->ok = 0;
+}
+
+/* Writes the n values a[k] of grains k in the order of their ids id[k],
+ * through buf (n doubles). */
+static void put_by_id(io *o, const double *a, const int *id, int n, double *buf)
+{
+    for (int k = 0; k < n; k++)
+        buf[id[k]] = a[k];
+    put(o, buf, sizeof(double), (size_t)n);
 }
 
 static void get(io *o, void *p, size_t sz, size_t n)
@@ -52,10 +65,15 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     put(&o, &s->step, sizeof s->step, 1);
     put(&o, &s->t, sizeof s->t, 1);
     put(&o, s->walls, sizeof(wall), WALL_COUNT);
-    double *arr[] = {g->x, g->y, g->vx, g->vy, g->w, g->fx, g->fy, g->tq, g->r};
+    const double *arr[] = {g->x, g->y, g->vx, g->vy, g->w, g->fx, g->fy, g->tq, g->r};
+    double *by_id = util_alloc((size_t)n, sizeof(double));
     for (size_t a = 0; a < sizeof arr / sizeof arr[0]; a++)
-        put(&o, arr[a], sizeof(double), (size_t)n);
-    put(&o, g->id, sizeof(int), (size_t)n);
+        put_by_id(&o, arr[a], g->id, n, by_id);
+    int *ids = util_alloc((size_t)n, sizeof(int));
+    for (int k = 0; k < n; k++)
+        ids[k] = k;
+    put(&o, ids, sizeof(int), (size_t)n);
+    util_free(ids);
     const neigh *nl = &s->nl;
     int nh = nl->h_start[n];
     put(&o, nl->h_start, sizeof(int), (size_t)n + 1);
@@ -63,7 +81,8 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     put(&o, nl->h_xix, sizeof(double), (size_t)nh);
     put(&o, nl->h_xiy, sizeof(double), (size_t)nh);
     put(&o, nl->h_rol, sizeof(double), (size_t)nh);
-    put(&o, e->xr, sizeof(double), (size_t)n);
+    util_free(by_id);
+    put(&o, e->xr, sizeof(double), (size_t)n); /* by id already (strain.h) */
     put(&o, e->yr, sizeof(double), (size_t)n);
     double es[4] = {e->sum_xx, e->sum_yy, e->inc_xx, e->inc_yy};
     put(&o, es, sizeof(double), 4);

@@ -1,7 +1,7 @@
 /* checkpoint.h: the complete state of a run, for --resume.
  *
  * A checkpoint holds everything the next step depends on: grains (positions,
- * velocities, spin, forces, radii, ids, in storage order), the walls, the
+ * velocities, spin, forces, radii, in id order), the walls, the
  * tangential springs by id pairs, the strain reference, the driver's own
  * state (an opaque block) and the configuration text. The neighbour list is
  * rebuilt on reading: it holds every pair that can touch before its next

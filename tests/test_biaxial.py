@@ -26,9 +26,11 @@ its tolerance; a failed check is printed and the script exits 1 at the end.
      still running (status -9, or 143 after its checkpoint; fewer rows than
      the uninterrupted run), its file stays readable up to its last flush, and
      resumed on 1 thread it ends bitwise identical to the uninterrupted run on
-     1 (every dataset). Again by SIGTERM with rolling friction (contact.mu_r
-     = 0.2), whose run has contacts at the rolling limit (rolling_fraction
-     above 1%) and rolling springs; without it, none.
+     1 (every dataset). Uninterrupted on 2 threads it is the run on 1 too, and
+     its last checkpoint is the same file, byte for byte (grains by id, not
+     in the storage order of either). Again by SIGTERM with rolling friction
+     (contact.mu_r = 0.2), whose run has contacts at the rolling limit
+     (rolling_fraction above 1%) and rolling springs; without it, none.
   7. bad configurations: each class gets its message and status 2, and
      nothing is written or overwritten.
   8. the progress lines: the share done that each reports is the top wall's
@@ -258,6 +260,11 @@ def test_kill_resume(d, pk, extra=(), signals=(signal.SIGKILL, signal.SIGTERM), 
               % (tag, rolling.max(), np.abs(theta).max()))
     else:
         check(rolling.max() == 0 and not theta.any(), "without rolling friction: no rolling springs")
+        both = os.path.join(d, "ref-2threads.h5")
+        check(eshelby(ESHELBY, args + ["-q", "-o", both], two)[0] == 0, "the same run on 2 threads")
+        same_datasets(ref, both, "uninterrupted on 2 threads against 1")
+        with open(ref[:-3] + ".ckpt", "rb") as a, open(both[:-3] + ".ckpt", "rb") as b:
+            check(a.read() == b.read(), "the last checkpoints of the runs on 1 and 2 threads are the same bytes")
     rng = random.Random(12345)
     for sig in signals:
         out = os.path.join(d, "killed%s-%d.h5" % (tag, sig))
