@@ -23,8 +23,13 @@ from eshelby_files import open_h5  # noqa: E402
 
 
 def main():
+    if len(sys.argv) != 5:
+        sys.exit(__doc__)
     src, frame, k, out = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
     with open_h5(src) as f:
+        if "observables/eps_yy" not in f:
+            sys.exit("tile_snapshot.py: %s is not a biaxial run (no /observables/eps_yy, which "
+                     "`eshelby static` reads): tile a snapshot of `eshelby biaxial`'s output" % src)
         pos = f["particles/grains/position/value"][frame]
         vel = f["particles/grains/velocity/value"][frame]
         omega = f["grains/omega/value"][frame]
