@@ -69,6 +69,7 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     double *by_id = util_alloc((size_t)n, sizeof(double));
     for (size_t a = 0; a < sizeof arr / sizeof arr[0]; a++)
         put_by_id(&o, arr[a], g->id, n, by_id);
+    util_free(by_id);
     int *ids = util_alloc((size_t)n, sizeof(int));
     for (int k = 0; k < n; k++)
         ids[k] = k;
@@ -81,7 +82,6 @@ void checkpoint_write(const char *path, sim *s, const strain *e, const void *ext
     put(&o, nl->h_xix, sizeof(double), (size_t)nh);
     put(&o, nl->h_xiy, sizeof(double), (size_t)nh);
     put(&o, nl->h_rol, sizeof(double), (size_t)nh);
-    util_free(by_id);
     put(&o, e->xr, sizeof(double), (size_t)n); /* by id already (strain.h) */
     put(&o, e->yr, sizeof(double), (size_t)n);
     double es[4] = {e->sum_xx, e->sum_yy, e->inc_xx, e->inc_yy};

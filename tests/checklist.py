@@ -1,8 +1,8 @@
-"""What the Python tests share: their arguments, a list of named checks, command runners (one
-that keeps stdout and stderr together, one that keeps them apart, one for the
-steps a test cannot go on without, and one that makes a file unless it
-exists), short forms of messages, and the small packing and biaxial run that
-the end-to-end tests of one command start from."""
+"""What the Python tests share: their arguments, a list of named checks,
+command runners (one that keeps stdout and stderr together, one that keeps
+them apart, one for the steps a test cannot go on without, and one that makes
+a file unless it exists), short forms of messages, and the small packing and
+biaxial run that the end-to-end tests of one command start from."""
 import os
 import shutil
 import subprocess
