@@ -14,15 +14,15 @@
 #   bench/device.sh pack PK16384.h5 PK65536.h5 FIRE262144.bin
 # packs build/eshelby, every shared library it loads (the C library and its
 # loader too, so that it runs whatever that machine's system is) and the three
-# packings into .dev/bundle.tar.gz (git-ignored, some 33 MB: the tool carries
+# packings into .dev/bundle.tar.gz (git-ignored, some 32 MB: the tool carries
 # 64 MiB with the working tree). FIRE262144.bin is the cache
 # of `eshelby bench --n 262144 --packing fire --cache FILE`, made by the same
 # build; PK*.h5 come from `eshelby prepare`.
 # There, as the tool's command with carry [".dev"]:
 #   bash bench/device.sh run
-# writes into $OUT (or OUT) device.jsonl (one bench line per run, with its
-# round), device.log (everything printed) and cpu.txt (lscpu), and ends with
-# a table of the medians.
+# writes into $OUT (the tool's folder; elsewhere /tmp/device-out) device.jsonl
+# (one bench line per run, with its round), device.log (everything printed)
+# and cpu.txt (lscpu), and ends with a table of the medians.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bundle=.dev/bundle.tar.gz
