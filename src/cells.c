@@ -127,10 +127,8 @@ void cells_group_shares(cells *c, int n, int nt, int chunk)
     if (nt < 2 || nc < 2)
         return;
     int *first = util_alloc((size_t)nt + 1, sizeof(int)); /* each share's first grain */
-    for (int t = 0; t <= nt; t++) {
-        long f = (long)chunk * share_first(nc, t, nt);
-        first[t] = f < n ? (int)f : n;
-    }
+    for (int t = 0; t <= nt; t++)
+        first[t] = share_first_item(n, chunk, t, nt);
     int *share = util_alloc((size_t)n, sizeof(int)), *edge = util_alloc((size_t)n, sizeof(int));
     for (int t = 0; t < nt; t++)
         for (int p = first[t]; p < first[t + 1]; p++)

@@ -296,11 +296,10 @@ _Static_assert(FORCES_GRAIN_CHUNK % SUM_BLOCK == 0, "a grain chunk holds whole b
  * two threads. Sets runs; base and first hold nt + 1 entries. */
 static void pair_runs(const sim *s, int nt, share_run *runs, int *base, int *first)
 {
-    const int n = s->g.n, nc = (n + FORCES_GRAIN_CHUNK - 1) / FORCES_GRAIN_CHUNK;
     first[0] = base[0] = 0;
     for (int t = 1; t <= nt; t++) {
-        const long a = (long)FORCES_GRAIN_CHUNK * share_first(nc, t, nt);
-        base[t] = t == nt ? s->nl.npairs : s->nl.start[a < n ? a : n] & ~7;
+        const int a = share_first_item(s->g.n, FORCES_GRAIN_CHUNK, t, nt);
+        base[t] = t == nt ? s->nl.npairs : s->nl.start[a] & ~7;
         first[t] = first[t - 1] + (base[t] - base[t - 1] + PAIR_CHUNK - 1) / PAIR_CHUNK;
     }
     share_init_at(runs, nt, first);

@@ -30,6 +30,14 @@ typedef struct {
  * [share_first(nc, t, nt), share_first(nc, t + 1, nt)). */
 static inline int share_first(int nc, int t, int nt) { return (int)((long)nc * t / nt); }
 
+/* The first of n items, in chunks of `chunk`, that thread t of nt owns (n for
+ * t = nt): share_first's chunk, in items. */
+static inline int share_first_item(int n, int chunk, int t, int nt)
+{
+    const long f = (long)chunk * share_first((n + chunk - 1) / chunk, t, nt);
+    return f < n ? (int)f : n;
+}
+
 /* Sets the runs of nt threads: thread t owns chunks [first[t], first[t + 1]).
  * Call from one thread before the team starts. */
 static inline void share_init_at(share_run *runs, int nt, const int *first)
